@@ -1,0 +1,463 @@
+//! Loading glTF 2.0 assets: the JSON document, its buffers, and accessor data.
+//!
+//! The document is kept as a [`serde_json::Value`] with its member order, so
+//! everything the resampler does not rewrite (extensions this crate does not
+//! know, extras on any object, `KHR_animation_pointer` channels) survives
+//! unchanged. Accessors are decoded here rather than through a typed model,
+//! with every count and range checked against the bytes behind it before
+//! anything is allocated.
+
+use std::borrow::Cow;
+use std::path::{Path, PathBuf};
+
+use base64::Engine as _;
+use serde_json::{Map, Value};
+
+use crate::error::{Error, ErrorKind, Result};
+
+/// Largest number of elements accepted for an accessor that has no
+/// bufferView (all zeros plus sparse substitutions), since no data bounds it.
+pub const MAX_UNBACKED_ELEMENTS: u64 = 1 << 24;
+
+/// A loaded glTF asset: the JSON document plus the bytes of every buffer.
+#[derive(Debug, Clone)]
+pub struct Asset {
+    pub(crate) root: Map<String, Value>,
+    pub(crate) buffers: Vec<Vec<u8>>,
+    pub(crate) source: Option<PathBuf>,
+    pub(crate) base_dir: Option<PathBuf>,
+    /// Files the asset references (external buffers), resolved.
+    pub(crate) buffer_files: Vec<PathBuf>,
+}
+
+impl Asset {
+    /// Reads a `.gltf` (with external or `data:` buffers) or a `.glb`.
+    /// Errors name `path`.
+    pub fn open(path: impl AsRef<Path>) -> Result<Asset> {
+        let path = path.as_ref();
+        let bytes = std::fs::read(path).map_err(|e| Error::new(ErrorKind::Io(e)).in_file(path))?;
+        let base = path.parent().map(|p| if p.as_os_str().is_empty() { Path::new(".") } else { p });
+        let mut asset = Asset::from_slice(&bytes, base).map_err(|e| e.in_file(path))?;
+        asset.source = Some(path.to_path_buf());
+        Ok(asset)
+    }
+
+    /// Parses an asset held in memory. External buffer URIs resolve against
+    /// `base_dir`; without one only embedded buffers are accepted.
+    pub fn from_slice(bytes: &[u8], base_dir: Option<&Path>) -> Result<Asset> {
+        let (json, bin) = split_container(bytes)?;
+        let root = parse_json(json)?;
+        let mut asset = Asset {
+            root,
+            buffers: Vec::new(),
+            source: None,
+            base_dir: base_dir.map(Path::to_path_buf),
+            buffer_files: Vec::new(),
+        };
+        asset.check_version()?;
+        asset.load_buffers(bin)?;
+        Ok(asset)
+    }
+
+    /// The JSON document's root object.
+    pub fn json(&self) -> &Map<String, Value> {
+        &self.root
+    }
+
+    /// The path the asset was opened from, if any.
+    pub fn source(&self) -> Option<&Path> {
+        self.source.as_deref()
+    }
+
+    fn check_version(&self) -> Result<()> {
+        let version = self
+            .root
+            .get("asset")
+            .and_then(|a| a.get("version"))
+            .and_then(Value::as_str)
+            .ok_or_else(|| Error::invalid("asset.version", "missing; not a glTF 2.0 document"))?;
+        if !version.starts_with("2.") {
+            return Err(Error::new(ErrorKind::Unsupported(format!("glTF version {version:?} (only 2.x)"))).at("asset.version"));
+        }
+        Ok(())
+    }
+
+    fn load_buffers(&mut self, mut bin: Option<&[u8]>) -> Result<()> {
+        let buffers = array(&self.root, "buffers")?;
+        let base_dir = self.base_dir.as_deref();
+        let mut files = Vec::new();
+        let mut loaded = Vec::with_capacity(buffers.len());
+        for (i, buffer) in buffers.iter().enumerate() {
+            let path = format!("buffers[{i}]");
+            let byte_length = req_u64(buffer, "byteLength", &path)?;
+            let data = match buffer.get("uri") {
+                None => match (i, bin.take()) {
+                    (0, Some(b)) => b.to_vec(),
+                    _ => return Err(Error::invalid(path, "has no uri and there is no GLB binary chunk for it")),
+                },
+                Some(Value::String(uri)) => {
+                    let (data, file) = load_uri(uri, base_dir, &format!("{path}.uri"))?;
+                    files.extend(file);
+                    data
+                }
+                Some(_) => return Err(Error::invalid(format!("{path}.uri"), "must be a string")),
+            };
+            if (data.len() as u64) < byte_length {
+                return Err(Error::invalid(
+                    format!("{path}.byteLength"),
+                    format!("is {byte_length} but the buffer holds only {} bytes", data.len()),
+                ));
+            }
+            let mut data = data;
+            data.truncate(byte_length as usize);
+            loaded.push(data);
+        }
+        self.buffers = loaded;
+        self.buffer_files = files;
+        Ok(())
+    }
+
+    /// Decodes accessor `index` into f64 scalars, `count × components`.
+    ///
+    /// Handles every component type, normalised integers (divided as the
+    /// glTF specification says, e.g. `max(c/32767, −1)`), byte strides, and
+    /// sparse substitution with or without a base bufferView. `user` is the
+    /// JSON path that refers to the accessor; it is named in errors.
+    pub fn read_accessor(&self, index: usize, user: &str) -> Result<AccessorData> {
+        let accessors = array(&self.root, "accessors")?;
+        let path = format!("accessors[{index}]");
+        let acc = accessors
+            .get(index)
+            .ok_or_else(|| Error::invalid(user, format!("accessor index {index} out of range ({} accessors)", accessors.len())))?;
+        let ctx = |e: Error| {
+            let msg = format!("{} (read for {user})", e.kind);
+            Error { kind: ErrorKind::Invalid(msg), ..e }
+        };
+        self.decode_accessor(acc, &path).map_err(ctx)
+    }
+
+    fn decode_accessor(&self, acc: &Value, path: &str) -> Result<AccessorData> {
+        let component = ComponentType::from_code(req_u64(acc, "componentType", path)?)
+            .ok_or_else(|| Error::invalid(format!("{path}.componentType"), "is not a glTF component type"))?;
+        let type_name = acc
+            .get("type")
+            .and_then(Value::as_str)
+            .ok_or_else(|| Error::invalid(format!("{path}.type"), "missing or not a string"))?;
+        let components = match type_name {
+            "SCALAR" => 1,
+            "VEC2" => 2,
+            "VEC3" => 3,
+            "VEC4" => 4,
+            "MAT2" | "MAT3" | "MAT4" => {
+                return Err(Error::new(ErrorKind::Unsupported(format!("{type_name} accessor in animation data"))).at(format!("{path}.type")));
+            }
+            other => return Err(Error::invalid(format!("{path}.type"), format!("unknown accessor type {other:?}"))),
+        };
+        let count = req_u64(acc, "count", path)?;
+        if count == 0 {
+            return Err(Error::invalid(format!("{path}.count"), "must be at least 1"));
+        }
+        let normalized = acc.get("normalized").and_then(Value::as_bool).unwrap_or(false);
+        let elem_size = components as u64 * component.size();
+        let mut values = match opt_index(acc, "bufferView", path)? {
+            Some(view) => {
+                let offset = opt_u64(acc, "byteOffset", path)?.unwrap_or(0);
+                let (bytes, stride) = self.view_bytes(view)?;
+                let stride = stride.unwrap_or(elem_size);
+                let needed = offset
+                    .checked_add(stride.checked_mul(count - 1).unwrap_or(u64::MAX))
+                    .and_then(|n| n.checked_add(elem_size))
+                    .unwrap_or(u64::MAX);
+                if needed > bytes.len() as u64 {
+                    return Err(Error::invalid(
+                        path,
+                        format!("{count} elements at offset {offset} need {needed} bytes but bufferViews[{view}] has {}", bytes.len()),
+                    ));
+                }
+                let mut out = Vec::with_capacity(count as usize * components);
+                for e in 0..count as usize {
+                    let start = offset as usize + e * stride as usize;
+                    for c in 0..components {
+                        let at = start + c * component.size() as usize;
+                        out.push(component.decode(&bytes[at..], normalized));
+                    }
+                }
+                out
+            }
+            None => {
+                if count > MAX_UNBACKED_ELEMENTS {
+                    return Err(Error::invalid(
+                        format!("{path}.count"),
+                        format!("{count} elements with no bufferView exceeds the limit of {MAX_UNBACKED_ELEMENTS}"),
+                    ));
+                }
+                vec![0.0; count as usize * components]
+            }
+        };
+        if let Some(sparse) = acc.get("sparse") {
+            self.apply_sparse(sparse, &format!("{path}.sparse"), count, components, component, normalized, &mut values)?;
+        }
+        Ok(AccessorData {
+            count: count as usize,
+            components,
+            component_type: component,
+            normalized,
+            values,
+        })
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn apply_sparse(
+        &self,
+        sparse: &Value,
+        path: &str,
+        count: u64,
+        components: usize,
+        component: ComponentType,
+        normalized: bool,
+        values: &mut [f64],
+    ) -> Result<()> {
+        let n = req_u64(sparse, "count", path)?;
+        if n == 0 || n > count {
+            return Err(Error::invalid(format!("{path}.count"), format!("{n} is not between 1 and the accessor count {count}")));
+        }
+        let ipath = format!("{path}.indices");
+        let indices = sparse.get("indices").ok_or_else(|| Error::invalid(&ipath, "missing"))?;
+        let itype = ComponentType::from_code(req_u64(indices, "componentType", &ipath)?)
+            .filter(|t| matches!(t, ComponentType::U8 | ComponentType::U16 | ComponentType::U32))
+            .ok_or_else(|| Error::invalid(format!("{ipath}.componentType"), "must be UNSIGNED_BYTE, UNSIGNED_SHORT or UNSIGNED_INT"))?;
+        let ibytes = self.sparse_bytes(indices, &ipath, n * itype.size())?;
+        let vpath = format!("{path}.values");
+        let vals = sparse.get("values").ok_or_else(|| Error::invalid(&vpath, "missing"))?;
+        let elem = components as u64 * component.size();
+        let vbytes = self.sparse_bytes(vals, &vpath, n * elem)?;
+        let mut previous: Option<u64> = None;
+        for k in 0..n as usize {
+            let index = itype.decode(&ibytes[k * itype.size() as usize..], false) as u64;
+            if index >= count || previous.is_some_and(|p| index <= p) {
+                return Err(Error::invalid(&ipath, format!("index {index} at position {k} is out of range or not increasing")));
+            }
+            previous = Some(index);
+            for c in 0..components {
+                let at = k * elem as usize + c * component.size() as usize;
+                values[index as usize * components + c] = component.decode(&vbytes[at..], normalized);
+            }
+        }
+        Ok(())
+    }
+
+    fn sparse_bytes(&self, part: &Value, path: &str, len: u64) -> Result<&[u8]> {
+        let view = opt_index(part, "bufferView", path)?.ok_or_else(|| Error::invalid(format!("{path}.bufferView"), "missing"))?;
+        let offset = opt_u64(part, "byteOffset", path)?.unwrap_or(0);
+        let (bytes, _) = self.view_bytes(view)?;
+        let end = offset.checked_add(len).unwrap_or(u64::MAX);
+        if end > bytes.len() as u64 {
+            return Err(Error::invalid(path, format!("needs {end} bytes but bufferViews[{view}] has {}", bytes.len())));
+        }
+        Ok(&bytes[offset as usize..end as usize])
+    }
+
+    /// The bytes of bufferView `view` and its stride.
+    fn view_bytes(&self, view: usize) -> Result<(&[u8], Option<u64>)> {
+        let views = array(&self.root, "bufferViews")?;
+        let path = format!("bufferViews[{view}]");
+        let v = views
+            .get(view)
+            .ok_or_else(|| Error::invalid(&path, format!("index out of range ({} bufferViews)", views.len())))?;
+        let buffer = opt_index(v, "buffer", &path)?.ok_or_else(|| Error::invalid(format!("{path}.buffer"), "missing"))?;
+        let data = self
+            .buffers
+            .get(buffer)
+            .ok_or_else(|| Error::invalid(format!("{path}.buffer"), format!("index {buffer} out of range ({} buffers)", self.buffers.len())))?;
+        let offset = opt_u64(v, "byteOffset", &path)?.unwrap_or(0);
+        let length = req_u64(v, "byteLength", &path)?;
+        let end = offset.checked_add(length).unwrap_or(u64::MAX);
+        if end > data.len() as u64 {
+            return Err(Error::invalid(
+                &path,
+                format!("bytes {offset}..{end} lie outside buffers[{buffer}] ({} bytes)", data.len()),
+            ));
+        }
+        let stride = opt_u64(v, "byteStride", &path)?;
+        if let Some(s) = stride
+            && !(4..=252).contains(&s)
+        {
+            return Err(Error::invalid(format!("{path}.byteStride"), format!("{s} is not between 4 and 252")));
+        }
+        Ok((&data[offset as usize..end as usize], stride))
+    }
+}
+
+/// Decoded accessor contents.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AccessorData {
+    /// Number of elements.
+    pub count: usize,
+    /// Scalars per element.
+    pub components: usize,
+    /// The stored component type.
+    pub component_type: ComponentType,
+    /// Whether integers were normalised.
+    pub normalized: bool,
+    /// `count × components` scalars.
+    pub values: Vec<f64>,
+}
+
+/// glTF accessor component types.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ComponentType {
+    /// BYTE (5120).
+    I8,
+    /// UNSIGNED_BYTE (5121).
+    U8,
+    /// SHORT (5122).
+    I16,
+    /// UNSIGNED_SHORT (5123).
+    U16,
+    /// UNSIGNED_INT (5125).
+    U32,
+    /// FLOAT (5126).
+    F32,
+}
+
+impl ComponentType {
+    fn from_code(code: u64) -> Option<ComponentType> {
+        Some(match code {
+            5120 => ComponentType::I8,
+            5121 => ComponentType::U8,
+            5122 => ComponentType::I16,
+            5123 => ComponentType::U16,
+            5125 => ComponentType::U32,
+            5126 => ComponentType::F32,
+            _ => return None,
+        })
+    }
+
+    fn size(self) -> u64 {
+        match self {
+            ComponentType::I8 | ComponentType::U8 => 1,
+            ComponentType::I16 | ComponentType::U16 => 2,
+            ComponentType::U32 | ComponentType::F32 => 4,
+        }
+    }
+
+    /// Decodes one little-endian component from the start of `b`.
+    fn decode(self, b: &[u8], normalized: bool) -> f64 {
+        match self {
+            ComponentType::I8 => {
+                let v = b[0] as i8 as f64;
+                if normalized { (v / 127.0).max(-1.0) } else { v }
+            }
+            ComponentType::U8 => {
+                let v = b[0] as f64;
+                if normalized { v / 255.0 } else { v }
+            }
+            ComponentType::I16 => {
+                let v = i16::from_le_bytes([b[0], b[1]]) as f64;
+                if normalized { (v / 32767.0).max(-1.0) } else { v }
+            }
+            ComponentType::U16 => {
+                let v = u16::from_le_bytes([b[0], b[1]]) as f64;
+                if normalized { v / 65535.0 } else { v }
+            }
+            ComponentType::U32 => u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64,
+            ComponentType::F32 => f32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64,
+        }
+    }
+}
+
+/// Loads a buffer URI: a base64 `data:` URI, or a file relative to `base_dir`.
+fn load_uri(uri: &str, base_dir: Option<&Path>, path: &str) -> Result<(Vec<u8>, Option<PathBuf>)> {
+    if let Some(rest) = uri.strip_prefix("data:") {
+        let (_, payload) = rest
+            .split_once(";base64,")
+            .ok_or_else(|| Error::new(ErrorKind::Unsupported("data: URI that is not base64".into())).at(path))?;
+        let data = base64::engine::general_purpose::STANDARD
+            .decode(payload.trim_end())
+            .map_err(|e| Error::invalid(path, format!("bad base64 in data: URI: {e}")))?;
+        return Ok((data, None));
+    }
+    let file = resolve_relative_uri(uri, base_dir)
+        .ok_or_else(|| Error::new(ErrorKind::Unsupported(format!("buffer URI {uri:?} is not a relative file reference"))).at(path))?;
+    let data = std::fs::read(&file)
+        .map_err(|e| Error::invalid(path, format!("cannot read buffer file {}: {e}", file.display())))?;
+    Ok((data, Some(file)))
+}
+
+
+/// Splits a file into its JSON text and, for GLB, the binary chunk.
+fn split_container(bytes: &[u8]) -> Result<(&[u8], Option<&[u8]>)> {
+    if bytes.starts_with(b"glTF") {
+        if bytes.len() < 20 {
+            return Err(ErrorKind::Glb(format!("file is {} bytes, shorter than a GLB header", bytes.len())).into());
+        }
+        let declared = u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize;
+        if declared < 20 || declared > bytes.len() {
+            return Err(ErrorKind::Glb(format!("header declares {declared} bytes but the file has {} (truncated?)", bytes.len())).into());
+        }
+        let glb = gltf::binary::Glb::from_slice(&bytes[..declared]).map_err(|e| ErrorKind::Glb(e.to_string()))?;
+        // `from_slice` borrows both chunks from `bytes`.
+        let (Cow::Borrowed(json), bin) = (glb.json, glb.bin) else {
+            return Err(ErrorKind::Glb("unexpected copy of the JSON chunk".into()).into());
+        };
+        let bin = match bin {
+            Some(Cow::Borrowed(b)) => Some(b),
+            Some(Cow::Owned(_)) => return Err(ErrorKind::Glb("unexpected copy of the BIN chunk".into()).into()),
+            None => None,
+        };
+        return Ok((json, bin));
+    }
+    let first = bytes.iter().find(|b| !b.is_ascii_whitespace());
+    if first != Some(&b'{') {
+        return Err(ErrorKind::NotGltf("neither glTF JSON nor a binary glTF (GLB) file".into()).into());
+    }
+    Ok((bytes, None))
+}
+
+fn parse_json(json: &[u8]) -> Result<Map<String, Value>> {
+    match serde_json::from_slice::<Value>(json) {
+        Ok(Value::Object(map)) => Ok(map),
+        Ok(_) => Err(ErrorKind::NotGltf("the JSON document is not an object".into()).into()),
+        Err(e) => Err(ErrorKind::Json(e.to_string()).into()),
+    }
+}
+
+/// Resolves a relative URI reference against `base`: `None` for absolute
+/// URIs (with a scheme) and when there is no base directory.
+pub(crate) fn resolve_relative_uri(uri: &str, base: Option<&Path>) -> Option<PathBuf> {
+    if uri.contains(':') && uri.split(':').next().is_some_and(|s| s.chars().all(|c| c.is_ascii_alphanumeric() || "+-.".contains(c))) {
+        return None;
+    }
+    if uri.starts_with('/') {
+        return None;
+    }
+    let decoded = percent_encoding::percent_decode_str(uri).decode_utf8().ok()?;
+    Some(base?.join(decoded.as_ref()))
+}
+
+/// The array at `root[key]`; an absent member is an empty array.
+pub(crate) fn array<'a>(root: &'a Map<String, Value>, key: &str) -> Result<&'a [Value]> {
+    match root.get(key) {
+        None => Ok(&[]),
+        Some(Value::Array(a)) => Ok(a),
+        Some(_) => Err(Error::invalid(key, "must be an array")),
+    }
+}
+
+pub(crate) fn opt_u64(obj: &Value, key: &str, path: &str) -> Result<Option<u64>> {
+    match obj.get(key) {
+        None => Ok(None),
+        Some(v) => v
+            .as_u64()
+            .map(Some)
+            .ok_or_else(|| Error::invalid(format!("{path}.{key}"), "must be a non-negative integer")),
+    }
+}
+
+pub(crate) fn req_u64(obj: &Value, key: &str, path: &str) -> Result<u64> {
+    opt_u64(obj, key, path)?.ok_or_else(|| Error::invalid(format!("{path}.{key}"), "missing"))
+}
+
+pub(crate) fn opt_index(obj: &Value, key: &str, path: &str) -> Result<Option<usize>> {
+    Ok(opt_u64(obj, key, path)?.map(|v| usize::try_from(v).unwrap_or(usize::MAX)))
+}

@@ -1,0 +1,551 @@
+//! Assembling the resampled document and writing `.glb` or `.gltf` + `.bin`.
+
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+use serde_json::{Map, Value, json};
+
+use super::AnimationSummary;
+use super::read::{Asset, resolve_relative_uri};
+use crate::error::{Error, ErrorKind, Result};
+use crate::track::Property;
+
+/// The output container, chosen by the output file's extension.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OutputFormat {
+    /// Binary glTF: JSON and one binary chunk in one file.
+    Glb,
+    /// JSON `.gltf` plus one `.bin` file beside it, named after it.
+    Gltf,
+}
+
+impl OutputFormat {
+    /// `.glb` or `.gltf` (any letter case); `None` for anything else.
+    pub fn from_path(path: &Path) -> Option<OutputFormat> {
+        let ext = path.extension()?.to_str()?.to_ascii_lowercase();
+        match ext.as_str() {
+            "glb" => Some(OutputFormat::Glb),
+            "gltf" => Some(OutputFormat::Gltf),
+            _ => None,
+        }
+    }
+}
+
+/// A new accessor: its JSON (without `bufferView`) and where its bytes lie in
+/// the new-data block.
+struct NewAccessor {
+    json: Value,
+    offset: usize,
+    len: usize,
+}
+
+/// Collects dense data while animations are resampled, then builds the
+/// output document in [`Builder::finish`].
+pub(crate) struct Builder<'a> {
+    asset: &'a Asset,
+    accessors: Vec<NewAccessor>,
+    data: Vec<u8>,
+    /// (animation, sampler, new time accessor, new output accessor)
+    replaced: Vec<(usize, usize, usize, usize)>,
+}
+
+impl<'a> Builder<'a> {
+    pub(crate) fn new(asset: &'a Asset) -> Builder<'a> {
+        Builder {
+            asset,
+            accessors: Vec::new(),
+            data: Vec::new(),
+            replaced: Vec::new(),
+        }
+    }
+
+    fn push(&mut self, json: Value, scalars: impl Iterator<Item = f32>) -> usize {
+        let offset = self.data.len();
+        for v in scalars {
+            self.data.extend_from_slice(&v.to_le_bytes());
+        }
+        self.accessors.push(NewAccessor {
+            json,
+            offset,
+            len: self.data.len() - offset,
+        });
+        self.accessors.len() - 1
+    }
+
+    /// A FLOAT SCALAR time accessor with `min` and `max`; returns its handle.
+    pub(crate) fn push_times(&mut self, times: &[f32]) -> usize {
+        let json = json!({
+            "componentType": 5126,
+            "count": times.len(),
+            "type": "SCALAR",
+            "min": [times[0]],
+            "max": [times[times.len() - 1]],
+        });
+        self.push(json, times.iter().copied())
+    }
+
+    /// A float32 output accessor for `property`; returns its handle.
+    pub(crate) fn push_values(&mut self, property: Property, width: usize, values: &[f64]) -> usize {
+        let (ty, count) = match property {
+            Property::Translation | Property::Scale => ("VEC3", values.len() / 3),
+            Property::Rotation => ("VEC4", values.len() / 4),
+            Property::Weights => ("SCALAR", values.len()),
+        };
+        let _ = width;
+        let json = json!({ "componentType": 5126, "count": count, "type": ty });
+        self.push(json, values.iter().map(|&v| v as f32))
+    }
+
+    /// Points sampler `s` of animation `a` at the new accessors.
+    pub(crate) fn replace_sampler(&mut self, a: usize, s: usize, input: usize, output: usize) {
+        self.replaced.push((a, s, input, output));
+    }
+
+    pub(crate) fn finish(self, summaries: Vec<AnimationSummary>) -> Result<Resampled> {
+        let asset = self.asset;
+        let mut root: Map<String, Value> = Map::new();
+        for (k, v) in &asset.root {
+            if k != "buffers" {
+                root.insert(k.clone(), v.clone());
+            }
+        }
+        let old_accessors = take_array(&mut root, "accessors");
+        let n_old = old_accessors.len();
+
+        // Old accessors the replaced samplers used: candidates for removal.
+        let mut candidates = vec![false; n_old];
+        let animations = root.get_mut("animations").and_then(Value::as_array_mut);
+        if let Some(animations) = animations {
+            for &(a, s, input, output) in &self.replaced {
+                let sampler = &mut animations[a]["samplers"][s];
+                for key in ["input", "output"] {
+                    if let Some(i) = sampler.get(key).and_then(Value::as_u64)
+                        && (i as usize) < n_old
+                    {
+                        candidates[i as usize] = true;
+                    }
+                }
+                let obj = sampler.as_object_mut().expect("sampler was read as an object");
+                obj.insert("input".into(), json!(n_old + input));
+                obj.insert("output".into(), json!(n_old + output));
+                obj.insert("interpolation".into(), json!("LINEAR"));
+            }
+        }
+
+        // Which accessors are still referenced after the replacement.
+        let total = n_old + self.accessors.len();
+        let mut used = vec![false; total];
+        visit_accessor_refs(&mut root, &mut |v| {
+            if let Some(i) = v.as_u64().filter(|&i| (i as usize) < total) {
+                used[i as usize] = true;
+            }
+        });
+        let removed: Vec<bool> = (0..n_old).map(|i| candidates[i] && !used[i]).collect();
+        let mut remap = vec![usize::MAX; total];
+        let mut next = 0;
+        for (i, slot) in remap.iter_mut().enumerate() {
+            if i >= n_old || !removed[i] {
+                *slot = next;
+                next += 1;
+            }
+        }
+        visit_accessor_refs(&mut root, &mut |v| {
+            if let Some(i) = v.as_u64().filter(|&i| (i as usize) < total) {
+                *v = json!(remap[i as usize]);
+            }
+        });
+
+        // Buffer views only the removed accessors used go too.
+        let mut view_candidates = Vec::new();
+        let mut accessors = Vec::with_capacity(next);
+        for (i, acc) in old_accessors.into_iter().enumerate() {
+            if removed[i] {
+                let mut acc = acc;
+                visit_accessor_view_refs(&mut acc, &mut |v| view_candidates.extend(v.as_u64()));
+            } else {
+                accessors.push(acc);
+            }
+        }
+        let first_new = accessors.len();
+        accessors.extend(self.accessors.iter().map(|a| a.json.clone()));
+        root.insert("accessors".into(), Value::Array(accessors));
+
+        let old_views = take_array(&mut root, "bufferViews");
+        let n_views = old_views.len();
+        let mut view_used = vec![false; n_views];
+        visit_view_refs(&mut root, &mut |v| {
+            if let Some(i) = v.as_u64().filter(|&i| (i as usize) < n_views) {
+                view_used[i as usize] = true;
+            }
+        });
+        let mut view_removed = vec![false; n_views];
+        for i in view_candidates {
+            if (i as usize) < n_views && !view_used[i as usize] {
+                view_removed[i as usize] = true;
+            }
+        }
+
+        // Pack every kept view, then the new data, into one buffer.
+        let mut bin: Vec<u8> = Vec::new();
+        let mut views = Vec::with_capacity(n_views + self.accessors.len());
+        let mut view_remap = vec![usize::MAX; n_views];
+        for (i, mut view) in old_views.into_iter().enumerate() {
+            if view_removed[i] {
+                continue;
+            }
+            let path = format!("bufferViews[{i}]");
+            let bytes = view_slice(asset, &view, &path)?;
+            pad4(&mut bin);
+            let offset = bin.len();
+            bin.extend_from_slice(bytes);
+            let obj = view.as_object_mut().ok_or_else(|| Error::invalid(&path, "must be an object"))?;
+            obj.insert("buffer".into(), json!(0));
+            obj.insert("byteOffset".into(), json!(offset));
+            view_remap[i] = views.len();
+            views.push(view);
+        }
+        visit_view_refs(&mut root, &mut |v| {
+            if let Some(i) = v.as_u64().filter(|&i| (i as usize) < n_views) {
+                *v = json!(view_remap[i as usize]);
+            }
+        });
+        pad4(&mut bin);
+        let data_start = bin.len();
+        bin.extend_from_slice(&self.data);
+        let accessors = root["accessors"].as_array_mut().expect("inserted above");
+        for (k, new) in self.accessors.iter().enumerate() {
+            let view = views.len();
+            views.push(json!({ "buffer": 0, "byteOffset": data_start + new.offset, "byteLength": new.len }));
+            accessors[first_new + k]
+                .as_object_mut()
+                .expect("built as an object")
+                .insert("bufferView".into(), json!(view));
+        }
+        pad4(&mut bin);
+
+        put_array(&mut root, "accessors", "bufferViews", views);
+        if !bin.is_empty() {
+            let mut buffer = match array_first(&asset.root, "buffers") {
+                Some(Value::Object(b)) => b.clone(),
+                _ => Map::new(),
+            };
+            buffer.remove("uri");
+            buffer.insert("byteLength".into(), json!(bin.len()));
+            insert_after(&mut root, "bufferViews", "buffers", Value::Array(vec![Value::Object(buffer)]));
+        }
+        if root.get("accessors").and_then(Value::as_array).is_some_and(Vec::is_empty) && !asset.root.contains_key("accessors") {
+            root.remove("accessors");
+        }
+
+        let mut inputs: Vec<PathBuf> = asset.buffer_files.clone();
+        inputs.extend(asset.source.clone());
+        Ok(Resampled {
+            root,
+            bin,
+            base_dir: asset.base_dir.clone(),
+            inputs,
+            summaries,
+        })
+    }
+}
+
+fn pad4(bin: &mut Vec<u8>) {
+    bin.resize(bin.len().next_multiple_of(4), 0);
+}
+
+fn view_slice<'b>(asset: &'b Asset, view: &Value, path: &str) -> Result<&'b [u8]> {
+    let buffer = view.get("buffer").and_then(Value::as_u64).ok_or_else(|| Error::invalid(format!("{path}.buffer"), "missing"))?;
+    let data = asset
+        .buffers
+        .get(buffer as usize)
+        .ok_or_else(|| Error::invalid(format!("{path}.buffer"), format!("index {buffer} out of range")))?;
+    let offset = view.get("byteOffset").and_then(Value::as_u64).unwrap_or(0);
+    let len = view.get("byteLength").and_then(Value::as_u64).ok_or_else(|| Error::invalid(format!("{path}.byteLength"), "missing"))?;
+    let end = offset.checked_add(len).filter(|&e| e <= data.len() as u64).ok_or_else(|| {
+        Error::invalid(path, format!("bytes {offset}..{} lie outside buffers[{buffer}] ({} bytes)", offset.saturating_add(len), data.len()))
+    })?;
+    Ok(&data[offset as usize..end as usize])
+}
+
+fn take_array(root: &mut Map<String, Value>, key: &str) -> Vec<Value> {
+    match root.get_mut(key) {
+        Some(Value::Array(a)) => std::mem::take(a),
+        _ => Vec::new(),
+    }
+}
+
+fn array_first<'b>(root: &'b Map<String, Value>, key: &str) -> Option<&'b Value> {
+    root.get(key)?.as_array()?.first()
+}
+
+/// Puts `key: items` back where it was, or after `after`, or at the end;
+/// an empty array that was not in the input is left out.
+fn put_array(root: &mut Map<String, Value>, after: &str, key: &str, items: Vec<Value>) {
+    if root.contains_key(key) {
+        if items.is_empty() {
+            root.shift_remove(key);
+        } else {
+            root.insert(key.into(), Value::Array(items));
+        }
+    } else if !items.is_empty() {
+        insert_after(root, after, key, Value::Array(items));
+    }
+}
+
+fn insert_after(root: &mut Map<String, Value>, after: &str, key: &str, value: Value) {
+    let at = root.keys().position(|k| k == after).map(|i| i + 1).unwrap_or(root.len());
+    root.shift_insert(at, key.into(), value);
+}
+
+fn each_mut<'v>(v: Option<&'v mut Value>) -> impl Iterator<Item = &'v mut Value> {
+    v.and_then(Value::as_array_mut).into_iter().flatten()
+}
+
+fn each_member<'v>(v: Option<&'v mut Value>) -> impl Iterator<Item = &'v mut Value> {
+    v.and_then(Value::as_object_mut).into_iter().flat_map(|m| m.values_mut())
+}
+
+/// Calls `f` on every accessor index in the document: mesh attributes,
+/// indices and morph targets, skins, animation samplers and
+/// `EXT_mesh_gpu_instancing` attributes.
+fn visit_accessor_refs(root: &mut Map<String, Value>, f: &mut dyn FnMut(&mut Value)) {
+    for mesh in each_mut(root.get_mut("meshes")) {
+        for prim in each_mut(mesh.get_mut("primitives")) {
+            each_member(prim.get_mut("attributes")).for_each(&mut *f);
+            if let Some(v) = prim.get_mut("indices") {
+                f(v);
+            }
+            for target in each_mut(prim.get_mut("targets")) {
+                each_member(Some(target)).for_each(&mut *f);
+            }
+        }
+    }
+    for skin in each_mut(root.get_mut("skins")) {
+        if let Some(v) = skin.get_mut("inverseBindMatrices") {
+            f(v);
+        }
+    }
+    for anim in each_mut(root.get_mut("animations")) {
+        for sampler in each_mut(anim.get_mut("samplers")) {
+            for key in ["input", "output"] {
+                if let Some(v) = sampler.get_mut(key) {
+                    f(v);
+                }
+            }
+        }
+    }
+    for node in each_mut(root.get_mut("nodes")) {
+        let inst = node.pointer_mut("/extensions/EXT_mesh_gpu_instancing/attributes");
+        each_member(inst).for_each(&mut *f);
+    }
+}
+
+/// Calls `f` on the buffer view indices of one accessor (its own and its
+/// sparse parts').
+fn visit_accessor_view_refs(acc: &mut Value, f: &mut dyn FnMut(&mut Value)) {
+    for p in ["/bufferView", "/sparse/indices/bufferView", "/sparse/values/bufferView"] {
+        if let Some(v) = acc.pointer_mut(p) {
+            f(v);
+        }
+    }
+}
+
+/// Calls `f` on every buffer view index: accessors, images and
+/// `KHR_draco_mesh_compression` primitives.
+fn visit_view_refs(root: &mut Map<String, Value>, f: &mut dyn FnMut(&mut Value)) {
+    for acc in each_mut(root.get_mut("accessors")) {
+        visit_accessor_view_refs(acc, f);
+    }
+    for image in each_mut(root.get_mut("images")) {
+        if let Some(v) = image.get_mut("bufferView") {
+            f(v);
+        }
+    }
+    for mesh in each_mut(root.get_mut("meshes")) {
+        for prim in each_mut(mesh.get_mut("primitives")) {
+            if let Some(v) = prim.pointer_mut("/extensions/KHR_draco_mesh_compression/bufferView") {
+                f(v);
+            }
+        }
+    }
+}
+
+/// A resampled asset, ready to be written.
+#[derive(Debug, Clone)]
+pub struct Resampled {
+    root: Map<String, Value>,
+    bin: Vec<u8>,
+    base_dir: Option<PathBuf>,
+    /// Files the input consists of; the output must not overwrite them.
+    inputs: Vec<PathBuf>,
+    summaries: Vec<AnimationSummary>,
+}
+
+impl Resampled {
+    /// The output document (image URIs still relative to the input).
+    pub fn json(&self) -> &Map<String, Value> {
+        &self.root
+    }
+
+    /// The packed binary buffer.
+    pub fn bin(&self) -> &[u8] {
+        &self.bin
+    }
+
+    /// What happened to each animation, in document order.
+    pub fn summaries(&self) -> &[AnimationSummary] {
+        &self.summaries
+    }
+
+    /// The document with relative image URIs rewritten so they resolve from
+    /// `out_dir`, and buffer 0 pointing at `bin_uri` (or at the GLB chunk).
+    fn document_for(&self, out_dir: &Path, bin_uri: Option<&str>) -> Result<Map<String, Value>> {
+        let mut root = self.root.clone();
+        if let Some(base) = &self.base_dir {
+            let from = absolute(base)?;
+            let to = absolute(out_dir)?;
+            if from != to {
+                for image in each_mut(root.get_mut("images")) {
+                    let Some(uri) = image.get("uri").and_then(Value::as_str) else { continue };
+                    let Some(file) = resolve_relative_uri(uri, Some(&from)) else { continue };
+                    let rel = pathdiff::diff_paths(&file, &to).unwrap_or(file);
+                    let new = encode_uri_path(&rel);
+                    image["uri"] = json!(new);
+                }
+            }
+        }
+        if let (Some(uri), Some(Value::Array(buffers))) = (bin_uri, root.get_mut("buffers")) {
+            let buffer = buffers[0].as_object_mut().expect("built as an object");
+            let len = buffer.shift_remove("byteLength").unwrap_or(json!(0));
+            buffer.insert("uri".into(), json!(uri));
+            buffer.insert("byteLength".into(), len);
+        }
+        Ok(root)
+    }
+
+    /// The asset as a binary glTF. Relative image URIs resolve from `out_dir`.
+    pub fn to_glb(&self, out_dir: &Path) -> Result<Vec<u8>> {
+        let root = self.document_for(out_dir, None)?;
+        let json = serde_json::to_vec(&root).map_err(|e| ErrorKind::Json(e.to_string()))?;
+        let glb = gltf::binary::Glb {
+            header: gltf::binary::Header {
+                magic: *b"glTF",
+                version: 2,
+                length: 0,
+            },
+            json: json.into(),
+            bin: (!self.bin.is_empty()).then(|| self.bin.as_slice().into()),
+        };
+        glb.to_vec().map_err(|e| ErrorKind::Glb(e.to_string()).into())
+    }
+
+    /// Writes the asset to `path`: a `.glb`, or a `.gltf` plus `<stem>.bin`
+    /// beside it. Files are written to temporaries in the same folder and
+    /// renamed into place, so an error leaves no partial output; the input's
+    /// own files are never overwritten. Errors name the file.
+    pub fn write(&self, path: &Path) -> Result<()> {
+        let in_file = |e: Error| e.in_file(path);
+        let format = OutputFormat::from_path(path).ok_or_else(|| {
+            in_file(Error::new(ErrorKind::Usage("output file name must end in .glb or .gltf".into())))
+        })?;
+        let dir = match path.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p,
+            _ => Path::new("."),
+        };
+        if !dir.is_dir() {
+            return Err(in_file(Error::new(ErrorKind::Usage(format!("output folder {} does not exist", dir.display())))));
+        }
+        match format {
+            OutputFormat::Glb => {
+                self.refuse_overwrite(path)?;
+                let bytes = self.to_glb(dir).map_err(in_file)?;
+                let tmp = write_temp(dir, &bytes).map_err(in_file)?;
+                tmp.persist(path).map_err(|e| in_file(Error::new(ErrorKind::Io(e.error))))?;
+            }
+            OutputFormat::Gltf => {
+                let bin_path = path.with_extension("bin");
+                let bin_name = bin_path.file_name().and_then(|n| n.to_str()).ok_or_else(|| {
+                    in_file(Error::new(ErrorKind::Usage("output file name must be valid UTF-8".into())))
+                })?;
+                self.refuse_overwrite(path)?;
+                let bin_uri = (!self.bin.is_empty()).then(|| encode_uri_path(Path::new(bin_name)));
+                if bin_uri.is_some() {
+                    self.refuse_overwrite(&bin_path)?;
+                }
+                let root = self.document_for(dir, bin_uri.as_deref()).map_err(in_file)?;
+                let mut json = serde_json::to_vec_pretty(&root).map_err(|e| in_file(ErrorKind::Json(e.to_string()).into()))?;
+                json.push(b'\n');
+                let json_tmp = write_temp(dir, &json).map_err(in_file)?;
+                if bin_uri.is_some() {
+                    let bin_tmp = write_temp(dir, &self.bin).map_err(|e| e.in_file(&bin_path))?;
+                    bin_tmp.persist(&bin_path).map_err(|e| Error::new(ErrorKind::Io(e.error)).in_file(&bin_path))?;
+                }
+                json_tmp.persist(path).map_err(|e| in_file(Error::new(ErrorKind::Io(e.error))))?;
+            }
+        }
+        Ok(())
+    }
+
+    fn refuse_overwrite(&self, out: &Path) -> Result<()> {
+        let target = absolute(out).map_err(|e| e.in_file(out))?;
+        for input in &self.inputs {
+            if absolute(input).is_ok_and(|i| i == target) {
+                return Err(Error::new(ErrorKind::Usage(format!(
+                    "refusing to overwrite {}, which is part of the input",
+                    input.display()
+                )))
+                .in_file(out));
+            }
+        }
+        Ok(())
+    }
+}
+
+fn write_temp(dir: &Path, bytes: &[u8]) -> Result<tempfile::NamedTempFile> {
+    let mut tmp = tempfile::Builder::new().prefix(".keyslerp-").suffix(".tmp").tempfile_in(dir)?;
+    tmp.write_all(bytes)?;
+    tmp.as_file().sync_all()?;
+    Ok(tmp)
+}
+
+/// `path` made absolute and canonical as far as it exists (a file that does
+/// not exist yet is joined to its canonical folder).
+fn absolute(path: &Path) -> Result<PathBuf> {
+    if let Ok(p) = path.canonicalize() {
+        return Ok(p);
+    }
+    let name = path.file_name().map(PathBuf::from).unwrap_or_default();
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    Ok(dir.canonicalize()?.join(name))
+}
+
+/// A relative path as a URI reference: `/` separators, percent-encoding
+/// for characters URIs reserve.
+fn encode_uri_path(path: &Path) -> String {
+    const SET: &percent_encoding::AsciiSet = &percent_encoding::CONTROLS
+        .add(b' ')
+        .add(b'"')
+        .add(b'#')
+        .add(b'%')
+        .add(b'<')
+        .add(b'>')
+        .add(b'?')
+        .add(b'[')
+        .add(b']')
+        .add(b'\\')
+        .add(b'^')
+        .add(b'`')
+        .add(b'{')
+        .add(b'|')
+        .add(b'}');
+    path.components()
+        .map(|c| {
+            let s = c.as_os_str().to_string_lossy();
+            percent_encoding::utf8_percent_encode(&s, SET).to_string()
+        })
+        .collect::<Vec<_>>()
+        .join("/")
+}

@@ -1,0 +1,34 @@
+//! keyslerp: dense resampling of glTF 2.0 animations by slerp.
+//!
+//! Reads a glTF asset, evaluates every animation channel at the frames of a
+//! chosen rate exactly as the glTF specification says a player must (slerp
+//! for linear rotations, the Hermite spline for cubic ones, lerp for the
+//! rest), and writes a new asset whose channels carry those frames:
+//! float32, unit length, sign-continuous, on one shared time accessor per
+//! animation that keeps each clip's exact start and end. Everything else in
+//! the file is left as it was.
+//!
+//! ```no_run
+//! use keyslerp::{Asset, ResampleOptions, resample};
+//!
+//! let asset = Asset::open("walk.gltf")?;
+//! let options = ResampleOptions { rate: "30000/1001".parse().unwrap(), ..Default::default() };
+//! resample(&asset, &options)?.write("walk-dense.glb".as_ref())?;
+//! # Ok::<(), keyslerp::Error>(())
+//! ```
+//!
+//! Layout: [`math`] knows quaternions and nothing else; [`track`] evaluates
+//! format-independent keyframe tracks; [`resample`](mod@resample) holds frame
+//! rates and the time grid; [`gltf_io`] is the only module that knows glTF.
+#![warn(missing_docs, clippy::print_stdout, clippy::print_stderr)]
+
+pub mod error;
+pub mod gltf_io;
+pub mod math;
+pub mod resample;
+pub mod track;
+
+pub use error::{Error, ErrorKind, Result};
+pub use gltf_io::{AnimationSummary, Asset, OutputFormat, ResampleOptions, Resampled, resample};
+pub use resample::FrameRate;
+pub use track::{Interpolation, Property, Space, Track};

@@ -1,0 +1,151 @@
+//! The slerp coefficient kernel `b(t; c)`.
+//!
+//! Every slerp in this crate, Euclidean or Minkowski, is a combination of its
+//! two end keys with weights `a(t) = b(1 − t; c)` and `b(t) = b(t; c)`, where
+//! `c` is the "cosine" between the keys:
+//!
+//! | case       | condition    | `b(t; c)`                                  |
+//! |------------|--------------|--------------------------------------------|
+//! | elliptic   | −1 < c < 1   | sin(tθ)/sin θ with cos θ = c, θ ∈ (0, π)   |
+//! | parabolic  | c = 1        | t                                          |
+//! | hyperbolic | c > 1        | sinh(tφ)/sinh φ with cosh φ = c, φ > 0     |
+//!
+//! The three cases are one real-analytic function of `c` on (−1, ∞),
+//! `b(t; c) = t · ₂F₁(1 − t, 1 + t; 3/2; (1 − c)/2)`, so the kernel has no
+//! case boundary: near `c = 1` it sums the hypergeometric series (no 0/0),
+//! for large `c` it computes acosh without cancellation and sinh ratios
+//! without overflow. Euclidean slerp uses it with `c = cos Ω ∈ [0, 1]`.
+
+/// Below this |1 − c| the kernel sums the hypergeometric series.
+const SERIES_SWITCH: f64 = 1e-2;
+
+/// The slerp coefficient `b(t; c)`.
+///
+/// Exact at the ends: `b(0; c) = 0` and `b(1; c) = 1` for every `c`.
+/// Accuracy is a few ulps for `c ∈ (−1 + 1e−3, 1e6]`; as `c → −1` the problem
+/// itself is ill-conditioned (the weights grow like 1/sin θ).
+///
+/// # Domain
+///
+/// `c` must be finite and greater than −1. For `c ≤ −1` no arc joins the keys;
+/// the kernel returns NaN there, and callers reject such segments before
+/// evaluating (see [`crate::math::MathError::NoGeodesic`]).
+pub fn coefficient(t: f64, c: f64) -> f64 {
+    if t == 0.0 {
+        return 0.0;
+    }
+    if t == 1.0 {
+        return 1.0;
+    }
+    let s = 1.0 - c;
+    if s.abs() < SERIES_SWITCH {
+        // t · ₂F₁(1 − t, 1 + t; 3/2; z), z = s/2, |z| < 5e−3: 12 terms are
+        // far more than the 7 needed for full f64 precision.
+        let z = 0.5 * s;
+        let mut term = 1.0;
+        let mut sum = 1.0;
+        for k in 1..=12 {
+            let k = k as f64;
+            term *= (k * k - t * t) / ((k + 0.5) * k) * z;
+            sum += term;
+        }
+        return t * sum;
+    }
+    if c < 1.0 {
+        if c <= -1.0 {
+            return f64::NAN;
+        }
+        // Elliptic: sin θ = √((1 − c)(1 + c)) without cancellation near c = 1.
+        let sin_theta = (s * (1.0 + c)).sqrt();
+        let theta = sin_theta.atan2(c);
+        return (t * theta).sin() / sin_theta;
+    }
+    // Hyperbolic: φ = acosh c, by log1p near 1 and ln(2c) where c² would
+    // overflow; sinh(tφ)/sinh φ = e^{(t−1)φ} (1 − e^{−2tφ}) / (1 − e^{−2φ}).
+    let phi = if c > 1e8 {
+        c.ln() + std::f64::consts::LN_2
+    } else {
+        let cm1 = c - 1.0;
+        (cm1 + (cm1 * (c + 1.0)).sqrt()).ln_1p()
+    };
+    ((t - 1.0) * phi).exp() * (-2.0 * t * phi).exp_m1() / (-2.0 * phi).exp_m1()
+}
+
+/// Both weights `(a(t), b(t)) = (b(1 − t; c), b(t; c))` of a slerp.
+pub fn weights(t: f64, c: f64) -> (f64, f64) {
+    (coefficient(1.0 - t, c), coefficient(t, c))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn close(a: f64, b: f64, tol: f64) -> bool {
+        (a - b).abs() <= tol * (1.0 + b.abs())
+    }
+
+    #[test]
+    fn endpoints_are_exact_in_every_case() {
+        for c in [-0.999, -0.5, 0.0, 0.5, 0.995, 1.0, 1.005, 2.0, 1e7, 1e12, 1e300] {
+            assert_eq!(coefficient(0.0, c), 0.0, "c = {c}");
+            assert_eq!(coefficient(1.0, c), 1.0, "c = {c}");
+        }
+    }
+
+    #[test]
+    fn matches_closed_forms_away_from_the_switch() {
+        for &t in &[0.1, 0.25, 0.5, 0.9] {
+            for &theta in &[0.3f64, 1.0, 2.0, 3.0] {
+                let want = (t * theta).sin() / theta.sin();
+                assert!(close(coefficient(t, theta.cos()), want, 1e-14));
+            }
+            for &phi in &[0.3f64, 1.0, 5.0, 20.0] {
+                let want = (t * phi).sinh() / phi.sinh();
+                assert!(close(coefficient(t, phi.cosh()), want, 1e-13));
+            }
+        }
+    }
+
+    #[test]
+    fn series_agrees_with_closed_forms_at_the_switch() {
+        // On both sides of |1 − c| = 1e−2 the series and the closed forms
+        // compute the same function.
+        for &t in &[0.1, 0.5, 0.77] {
+            for &c in &[1.0 - 0.99e-2, 1.0 - 1.01e-2, 1.0 + 0.99e-2, 1.0 + 1.01e-2] {
+                let want = if c < 1.0 {
+                    let th = c.acos();
+                    (t * th).sin() / th.sin()
+                } else {
+                    let ph = c.acosh();
+                    (t * ph).sinh() / ph.sinh()
+                };
+                assert!(close(coefficient(t, c), want, 1e-13), "t={t} c={c}");
+            }
+        }
+    }
+
+    #[test]
+    fn parabolic_limit_is_linear() {
+        for &t in &[0.0, 0.2, 0.5, 0.8, 1.0] {
+            assert_eq!(coefficient(t, 1.0), t);
+            // |b − t| ≈ |1 − c| t (1 − t²)/3 near c = 1.
+            let d = 1e-9;
+            let dev = coefficient(t, 1.0 - d) - t;
+            assert!((dev - d * t * (1.0 - t * t) / 3.0).abs() < 1e-15);
+        }
+    }
+
+    #[test]
+    fn no_overflow_for_huge_c() {
+        for &t in &[0.0, 0.3, 0.5, 0.99, 1.0] {
+            let b = coefficient(t, 1e300);
+            assert!(b.is_finite() && (0.0..=1.0).contains(&b), "t={t}: {b}");
+        }
+    }
+
+    #[test]
+    fn outside_the_domain_is_nan() {
+        assert!(coefficient(0.5, -1.0).is_nan());
+        assert!(coefficient(0.5, -3.0).is_nan());
+    }
+}

@@ -1,0 +1,261 @@
+//! Euclidean quaternion slerp on the unit 3-sphere.
+//!
+//! `slerp(p, q; t) = p (p⁻¹ q)^t` along the shorter great arc: when
+//! `p · q < 0` the second key is replaced by `−q` (the same rotation). The
+//! result is computed as `a(t) p + b(t) q` with the kernel of
+//! [`super::kernel`], then renormalised, so there is no 0/0 for nearly
+//! identical keys and no special "lerp when close" branch.
+
+use glam::DQuat;
+
+use super::MathError;
+use super::kernel;
+
+/// Normalises `q` in the Euclidean norm.
+///
+/// Fails with [`MathError::NotARotation`] when the length is zero, subnormal
+/// or not finite.
+pub fn normalize(q: DQuat) -> Result<DQuat, MathError> {
+    let len = q.length();
+    if !len.is_finite() || len < f64::MIN_POSITIVE {
+        return Err(MathError::NotARotation);
+    }
+    Ok(q / len)
+}
+
+/// The representative of `q` (of `q` and `−q`) whose dot product with
+/// `reference` is non-negative.
+pub fn align_sign(reference: DQuat, q: DQuat) -> DQuat {
+    if reference.dot(q) < 0.0 { -q } else { q }
+}
+
+/// The rotation angle in radians, in [0, π], between the rotations `a` and
+/// `b` (unit quaternions, either sign).
+///
+/// Computed as `2·atan2(|a − b'|, |a + b'|)` with `b'` the representative of
+/// `b` closer to `a`, which is accurate for tiny angles, unlike `acos(dot)`.
+pub fn angle_between(a: DQuat, b: DQuat) -> f64 {
+    let b = align_sign(a, b);
+    2.0 * (a - b).length().atan2((a + b).length())
+}
+
+/// One slerp segment between two keys: the keys plus the cosine of the pair.
+///
+/// `eval(t)` is `normalize(s0·b(1 − t; c)·p + s1·b(t; c)·q)`. For Euclidean
+/// slerp the scales `s0`, `s1` are 1 and `c = p · q`; other spaces (for
+/// example Minkowski slerp) reuse the same evaluation with their own cosine
+/// and scales, since their paths lie on the same great arc with different
+/// timing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Segment {
+    /// First key, unit length.
+    pub p: DQuat,
+    /// Second key, unit length, possibly negated relative to the input.
+    pub q: DQuat,
+    /// The cosine the kernel is evaluated with.
+    pub c: f64,
+    /// Scale of the weight on `p`.
+    pub s0: f64,
+    /// Scale of the weight on `q`.
+    pub s1: f64,
+}
+
+impl Segment {
+    /// The Euclidean slerp segment from `p` to `q` along the shorter arc.
+    ///
+    /// Both keys are normalised first. When `p · q < 0`, `q` is replaced by
+    /// `−q`; when `p · q = 0` exactly (keys 180° apart as rotations) the input
+    /// sign is kept, so the direction is the one the file states. Identical
+    /// keys give a constant segment.
+    ///
+    /// Fails only when a key has zero or non-finite length.
+    pub fn euclidean(p: DQuat, q: DQuat) -> Result<Segment, MathError> {
+        let p = normalize(p)?;
+        let q = align_sign(p, normalize(q)?);
+        // Rounding can push the dot product of unit vectors past 1.
+        let c = p.dot(q).min(1.0);
+        Ok(Segment {
+            p,
+            q,
+            c,
+            s0: 1.0,
+            s1: 1.0,
+        })
+    }
+
+    /// The point at parameter `t ∈ [0, 1]`, unit length. Exact keys at
+    /// `t = 0` and `t = 1`; `t` outside [0, 1] is clamped.
+    pub fn eval(&self, t: f64) -> DQuat {
+        if t <= 0.0 {
+            return self.p;
+        }
+        if t >= 1.0 {
+            return self.q;
+        }
+        let (a, b) = kernel::weights(t, self.c);
+        let x = self.p * (self.s0 * a) + self.q * (self.s1 * b);
+        // a, b ≥ 0 and p, q lie within 90° of each other, so |x| ≥ a minimum
+        // bounded away from 0: the division is safe.
+        x / x.length()
+    }
+}
+
+/// Euclidean slerp from `p` to `q` along the shorter arc (see
+/// [`Segment::euclidean`]).
+pub fn slerp(p: DQuat, q: DQuat, t: f64) -> Result<DQuat, MathError> {
+    Ok(Segment::euclidean(p, q)?.eval(t))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::DVec3;
+    use proptest::prelude::*;
+
+    fn axis_angle(axis: DVec3, deg: f64) -> DQuat {
+        DQuat::from_axis_angle(axis.normalize(), deg.to_radians())
+    }
+
+    /// `a (a⁻¹ b)^t` through the axis–angle form: an independent route.
+    fn slerp_by_power(a: DQuat, b: DQuat, t: f64) -> DQuat {
+        let b = if a.dot(b) < 0.0 { -b } else { b };
+        let r = a.conjugate() * b;
+        let (axis, angle) = r.to_axis_angle();
+        a * DQuat::from_axis_angle(axis, angle * t)
+    }
+
+    fn same_rotation(a: DQuat, b: DQuat, tol: f64) -> bool {
+        angle_between(a, b) <= tol
+    }
+
+    fn unit_quat() -> impl Strategy<Value = DQuat> {
+        (
+            -1.0f64..1.0,
+            -1.0f64..1.0,
+            -1.0f64..1.0,
+            -1.0f64..1.0,
+        )
+            .prop_filter_map("non-degenerate", |(x, y, z, w)| {
+                let q = DQuat::from_xyzw(x, y, z, w);
+                (q.length() > 0.1).then(|| q.normalize())
+            })
+    }
+
+    #[test]
+    fn endpoints_are_the_keys() {
+        let p = axis_angle(DVec3::new(1.0, 2.0, 3.0), 40.0);
+        let q = axis_angle(DVec3::new(-1.0, 0.5, 2.0), 130.0);
+        let s = Segment::euclidean(p, q).unwrap();
+        assert_eq!(s.eval(0.0), p);
+        assert_eq!(s.eval(1.0), q);
+    }
+
+    #[test]
+    fn shortest_arc_negates_the_second_key() {
+        let p = axis_angle(DVec3::Y, 10.0);
+        let q = -axis_angle(DVec3::Y, 50.0);
+        let mid = slerp(p, q, 0.5).unwrap();
+        assert!(same_rotation(mid, axis_angle(DVec3::Y, 30.0), 1e-14));
+        let s = Segment::euclidean(p, q).unwrap();
+        assert_eq!(s.q, -q);
+    }
+
+    #[test]
+    fn keys_180_degrees_apart_follow_the_stored_sign() {
+        // AnimatedCube's case: rotations 180° apart have dot product 0.
+        let p = DQuat::IDENTITY;
+        let q = DQuat::from_xyzw(0.0, 1.0, 0.0, 0.0); // 180° about +y
+        for &t in &[0.25, 0.5, 0.75] {
+            let got = slerp(p, q, t).unwrap();
+            let want = axis_angle(DVec3::Y, 180.0 * t);
+            assert!(same_rotation(got, want, 1e-14), "t={t}");
+        }
+        let flipped = slerp(p, -q, 0.5).unwrap();
+        assert!(same_rotation(flipped, axis_angle(DVec3::Y, -90.0), 1e-14));
+    }
+
+    #[test]
+    fn nearly_identical_keys() {
+        let p = axis_angle(DVec3::X, 20.0);
+        let q = axis_angle(DVec3::X, 20.0 + 1e-7);
+        for &t in &[0.0, 0.3, 0.5, 1.0] {
+            let got = slerp(p, q, t).unwrap();
+            let want = axis_angle(DVec3::X, 20.0 + 1e-7 * t);
+            assert!((got - want).length() < 1e-15, "t={t}");
+            assert!((got.length() - 1.0).abs() < 1e-15);
+        }
+        let s = Segment::euclidean(p, p).unwrap();
+        assert_eq!(s.eval(0.4), s.eval(0.4));
+        assert!((s.eval(0.4) - p).length() < 1e-15);
+    }
+
+    #[test]
+    fn zero_and_nan_keys_are_errors() {
+        let p = DQuat::IDENTITY;
+        assert_eq!(
+            Segment::euclidean(p, DQuat::from_xyzw(0.0, 0.0, 0.0, 0.0)),
+            Err(MathError::NotARotation)
+        );
+        assert_eq!(
+            Segment::euclidean(DQuat::from_xyzw(f64::NAN, 0.0, 0.0, 1.0), p),
+            Err(MathError::NotARotation)
+        );
+    }
+
+    #[test]
+    fn angle_between_is_accurate_for_tiny_angles() {
+        let a = axis_angle(DVec3::Z, 5.0);
+        for &d in &[1e-2f64, 1e-4, 1e-6, 1e-8] {
+            let b = a * DQuat::from_axis_angle(DVec3::Z, d);
+            let got = angle_between(a, b);
+            assert!(((got - d) / d).abs() < 1e-7, "d={d}: {got}");
+            assert!(((angle_between(a, -b) - d) / d).abs() < 1e-7);
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn agrees_with_the_power_form(p in unit_quat(), q in unit_quat(), t in 0.0f64..=1.0) {
+            prop_assume!(p.dot(q).abs() > 1e-3);
+            let got = slerp(p, q, t).unwrap();
+            let want = slerp_by_power(p, q, t);
+            prop_assert!((got - want).length() < 1e-12, "{got:?} vs {want:?}");
+        }
+
+        #[test]
+        fn unit_norm(p in unit_quat(), q in unit_quat(), t in 0.0f64..=1.0) {
+            let got = slerp(p, q, t).unwrap();
+            prop_assert!((got.length() - 1.0).abs() < 1e-15);
+        }
+
+        #[test]
+        fn constant_angular_speed(p in unit_quat(), q in unit_quat(), t in 0.0f64..=1.0) {
+            // The angle from p grows linearly: angle(p, γ(t)) = t · angle(p, q).
+            let total = angle_between(p, q);
+            let got = angle_between(p, slerp(p, q, t).unwrap());
+            prop_assert!((got - t * total).abs() < 1e-12);
+        }
+
+        #[test]
+        fn shortest_arc_never_exceeds_180_degrees(p in unit_quat(), q in unit_quat()) {
+            let s = Segment::euclidean(p, q).unwrap();
+            prop_assert!(s.c >= 0.0);
+            prop_assert!(angle_between(p, q) <= std::f64::consts::PI + 1e-15);
+        }
+
+        #[test]
+        fn subdivision_stable(p in unit_quat(), q in unit_quat(), s in 0.0f64..=1.0, t in 0.0f64..=1.0) {
+            let mid = slerp(p, q, s).unwrap();
+            let a = slerp(p, mid, t).unwrap();
+            let b = slerp(p, q, s * t).unwrap();
+            prop_assert!(same_rotation(a, b, 1e-12));
+        }
+
+        #[test]
+        fn reversal(p in unit_quat(), q in unit_quat(), t in 0.0f64..=1.0) {
+            let a = slerp(p, q, t).unwrap();
+            let b = slerp(q, p, 1.0 - t).unwrap();
+            prop_assert!(same_rotation(a, b, 1e-12));
+        }
+    }
+}

@@ -1,0 +1,217 @@
+//! Frame rates and the output time grid.
+//!
+//! A frame rate is an exact rational `num/den` frames per second, so NTSC
+//! rates such as 30000/1001 land on the same frames a DCC tool uses.
+
+use std::fmt;
+use std::str::FromStr;
+
+/// Highest accepted frame rate, frames per second.
+pub const MAX_FPS: f64 = 10_000.0;
+
+/// Grid times closer than this to a clip's first or last key time are
+/// replaced by that key time, seconds.
+pub const SNAP_TOLERANCE: f64 = 1e-6;
+
+/// An exact frame rate in frames per second.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FrameRate {
+    num: u64,
+    den: u64,
+}
+
+/// Why a frame rate was rejected.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum FrameRateError {
+    /// Not an integer, decimal or ratio of integers.
+    #[error("expected a number such as 30, 29.97 or 30000/1001")]
+    Syntax,
+    /// Zero, or past [`MAX_FPS`].
+    #[error("frame rate must be greater than 0 and at most 10000")]
+    OutOfRange,
+}
+
+impl FrameRate {
+    /// The rate `num/den`; fails for a zero denominator, a zero rate or one
+    /// above [`MAX_FPS`].
+    pub fn new(num: u64, den: u64) -> Result<FrameRate, FrameRateError> {
+        if den == 0 || num == 0 || num as f64 / den as f64 > MAX_FPS {
+            return Err(FrameRateError::OutOfRange);
+        }
+        let g = gcd(num, den);
+        Ok(FrameRate {
+            num: num / g,
+            den: den / g,
+        })
+    }
+
+    /// Frames per second as f64.
+    pub fn fps(self) -> f64 {
+        self.num as f64 / self.den as f64
+    }
+
+    /// Numerator and denominator, in lowest terms.
+    pub fn ratio(self) -> (u64, u64) {
+        (self.num, self.den)
+    }
+
+    /// The time of frame `k`, `k·den/num` seconds.
+    pub fn frame_time(self, k: i64) -> f64 {
+        k as f64 * self.den as f64 / self.num as f64
+    }
+}
+
+impl Default for FrameRate {
+    fn default() -> Self {
+        FrameRate { num: 30, den: 1 }
+    }
+}
+
+impl fmt::Display for FrameRate {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.den == 1 {
+            write!(f, "{}", self.num)
+        } else {
+            write!(f, "{}/{}", self.num, self.den)
+        }
+    }
+}
+
+fn gcd(mut a: u64, mut b: u64) -> u64 {
+    while b != 0 {
+        (a, b) = (b, a % b);
+    }
+    a
+}
+
+/// Parses `60`, `29.97` (exactly 2997/100) or `30000/1001`.
+impl FromStr for FrameRate {
+    type Err = FrameRateError;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let s = s.trim();
+        let (num, den) = match s.split_once('/') {
+            Some((n, d)) => (parse_decimal(n)?, parse_decimal(d)?),
+            None => (parse_decimal(s)?, (1, 1)),
+        };
+        // (n0/n1) / (d0/d1) = n0·d1 / (n1·d0)
+        let n = num.0.checked_mul(den.1).ok_or(FrameRateError::OutOfRange)?;
+        let d = num.1.checked_mul(den.0).ok_or(FrameRateError::OutOfRange)?;
+        FrameRate::new(n, d)
+    }
+}
+
+/// A non-negative decimal as an exact fraction (numerator, denominator).
+fn parse_decimal(s: &str) -> Result<(u64, u64), FrameRateError> {
+    let (int, frac) = s.split_once('.').unwrap_or((s, ""));
+    if int.is_empty() && frac.is_empty()
+        || !int.bytes().all(|b| b.is_ascii_digit())
+        || !frac.bytes().all(|b| b.is_ascii_digit())
+    {
+        return Err(FrameRateError::Syntax);
+    }
+    let digits = format!("{int}{frac}");
+    let digits = digits.trim_start_matches('0');
+    if digits.len() > 15 || frac.len() > 12 {
+        return Err(FrameRateError::OutOfRange);
+    }
+    let num = if digits.is_empty() { 0 } else { digits.parse().map_err(|_| FrameRateError::Syntax)? };
+    Ok((num, 10u64.pow(frac.len() as u32)))
+}
+
+/// The output times for a clip whose keys span `[start, end]`.
+///
+/// Every frame time `k/rate` in `[start, end]`, plus `start` and `end`
+/// themselves. A frame time within [`SNAP_TOLERANCE`] of `start` or `end` is
+/// replaced by it, so the clip keeps its exact first and last time and all
+/// interior frames lie on the absolute frame grid.
+///
+/// Times are returned as they will be stored, float32, strictly increasing:
+/// frames that float32 cannot tell apart from their predecessor are dropped
+/// (only possible for clips far from t = 0 at very high rates).
+///
+/// `start` and `end` must be finite with `start <= end`.
+pub fn time_grid(start: f64, end: f64, rate: FrameRate) -> Vec<f32> {
+    let fps = rate.fps();
+    let first = ((start - SNAP_TOLERANCE) * fps).ceil() as i64;
+    let last = ((end + SNAP_TOLERANCE) * fps).floor() as i64;
+    let mut grid: Vec<f32> = Vec::with_capacity((last - first).max(0) as usize + 2);
+    let push = |t: f64, grid: &mut Vec<f32>| {
+        let t = t as f32;
+        if grid.last().is_none_or(|&l| t > l) {
+            grid.push(t);
+        }
+    };
+    push(start, &mut grid);
+    for k in first..=last {
+        let t = rate.frame_time(k);
+        if t - start > SNAP_TOLERANCE && end - t > SNAP_TOLERANCE {
+            push(t, &mut grid);
+        }
+    }
+    let end32 = end as f32;
+    if grid.last().is_some_and(|&l| l >= end32) && grid.len() > 1 {
+        grid.pop();
+    }
+    push(end, &mut grid);
+    grid
+}
+
+/// Number of frames [`time_grid`] returns, computed without allocating, for
+/// refusing absurd clips before any work.
+pub fn frame_count_bound(start: f64, end: f64, rate: FrameRate) -> f64 {
+    (end - start) * rate.fps() + 3.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_rates() {
+        assert_eq!("30".parse::<FrameRate>().unwrap().ratio(), (30, 1));
+        assert_eq!("29.97".parse::<FrameRate>().unwrap().ratio(), (2997, 100));
+        assert_eq!("30000/1001".parse::<FrameRate>().unwrap().ratio(), (30000, 1001));
+        assert_eq!("23.976".parse::<FrameRate>().unwrap().ratio(), (2997, 125));
+        assert_eq!("10000".parse::<FrameRate>().unwrap().ratio(), (10000, 1));
+        assert_eq!("0.5".parse::<FrameRate>().unwrap().ratio(), (1, 2));
+        for bad in ["", "abc", "-30", "1e3", "30/", "/2", "nan", "inf", ".", "3..0"] {
+            assert_eq!(bad.parse::<FrameRate>(), Err(FrameRateError::Syntax), "{bad:?}");
+        }
+        for bad in ["0", "0.0", "10000.5", "20000", "1/0", "99999999999999999999"] {
+            assert_eq!(bad.parse::<FrameRate>(), Err(FrameRateError::OutOfRange), "{bad:?}");
+        }
+    }
+
+    #[test]
+    fn grid_keeps_start_and_end_and_lands_on_frames() {
+        let rate = FrameRate::new(10, 1).unwrap();
+        let g = time_grid(0.25, 0.62, rate);
+        assert_eq!(g, vec![0.25f32, 0.3, 0.4, 0.5, 0.6, 0.62]);
+        // On-grid ends are not duplicated.
+        assert_eq!(time_grid(0.0, 0.3, rate), vec![0.0f32, 0.1, 0.2, 0.3]);
+        // Near-grid ends snap to the key time.
+        let g = time_grid(0.0, 0.3000004, rate);
+        assert_eq!(g, vec![0.0f32, 0.1, 0.2, 0.3000004]);
+        // A single key time gives one frame.
+        assert_eq!(time_grid(1.234, 1.234, rate), vec![1.234f32]);
+    }
+
+    #[test]
+    fn ntsc_grid_is_exact() {
+        let rate: FrameRate = "30000/1001".parse().unwrap();
+        let g = time_grid(0.0, 1.0, rate);
+        assert_eq!(g.len(), 31); // frames 0..=29 plus the end at 1.0 s
+        assert_eq!(g[29], (29.0 * 1001.0 / 30000.0) as f32);
+        assert_eq!(*g.last().unwrap(), 1.0);
+    }
+
+    #[test]
+    fn grid_is_strictly_increasing_far_from_zero() {
+        let rate = FrameRate::new(10000, 1).unwrap();
+        let g = time_grid(100000.0, 100000.01, rate);
+        assert!(g.windows(2).all(|w| w[0] < w[1]));
+        assert_eq!(g[0], 100000.0);
+        assert_eq!(*g.last().unwrap(), 100000.01f64 as f32);
+    }
+}

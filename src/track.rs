@@ -1,0 +1,403 @@
+//! Keyframe tracks, independent of any file format, and their evaluation.
+//!
+//! A [`Track`] is one sampler's keys: strictly increasing times and the
+//! values at those times, in the layout glTF uses (one value per key, or an
+//! in-tangent / value / out-tangent triplet per key for cubic splines).
+//! [`Track::new`] validates everything evaluation relies on, so evaluation
+//! itself cannot fail.
+
+use glam::DQuat;
+
+use crate::math::{self, Segment};
+
+/// How a track interpolates between its keys.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Interpolation {
+    /// Linear: slerp for rotations, lerp otherwise.
+    Linear,
+    /// The previous key's value until the next key.
+    Step,
+    /// Cubic Hermite spline with explicit tangents.
+    CubicSpline,
+}
+
+/// What a track animates; decides the value width and how to interpolate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Property {
+    /// 3-vectors, interpolated linearly.
+    Translation,
+    /// Unit quaternions (x, y, z, w), interpolated by slerp.
+    Rotation,
+    /// 3-vectors, interpolated linearly.
+    Scale,
+    /// One weight per morph target, interpolated linearly.
+    Weights,
+}
+
+/// The interpolation space for linear rotation segments.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
+pub enum Space {
+    /// Classic quaternion slerp on the unit 3-sphere, shorter arc.
+    #[default]
+    Euclidean,
+}
+
+/// A problem with a track's keys that makes it impossible to evaluate.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum TrackError {
+    /// The track has no keys.
+    #[error("sampler has no keys")]
+    Empty,
+    /// A key time is NaN or infinite.
+    #[error("key time {index} is not finite")]
+    NonFiniteTime {
+        /// Index of the key.
+        index: usize,
+    },
+    /// Key times must strictly increase.
+    #[error("key times are not strictly increasing: key {index} at {time} s follows {previous} s")]
+    NotIncreasing {
+        /// Index of the offending key.
+        index: usize,
+        /// Its time.
+        time: f64,
+        /// The previous key's time.
+        previous: f64,
+    },
+    /// The number of values does not match the number of keys.
+    #[error("{values} output values for {keys} keys; expected {expected}")]
+    CountMismatch {
+        /// Number of key times.
+        keys: usize,
+        /// Number of scalar values present.
+        values: usize,
+        /// Number of scalar values expected.
+        expected: usize,
+    },
+    /// A value is NaN or infinite.
+    #[error("output value of key {key} is not finite")]
+    NonFiniteValue {
+        /// Index of the key.
+        key: usize,
+    },
+    /// A rotation key has zero length.
+    #[error("rotation of key {key} has zero length")]
+    ZeroRotation {
+        /// Index of the key.
+        key: usize,
+    },
+    /// A cubic rotation evaluates to a zero quaternion.
+    #[error("cubic spline rotation has zero length at t = {time} s")]
+    DegenerateSpline {
+        /// Time of the degenerate sample.
+        time: f64,
+    },
+}
+
+/// One sampler's keys, validated.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Track {
+    property: Property,
+    interpolation: Interpolation,
+    width: usize,
+    times: Vec<f64>,
+    values: Vec<f64>,
+}
+
+impl Track {
+    /// Validates and builds a track.
+    ///
+    /// `width` is the number of scalars per value: 3 for translation and
+    /// scale, 4 for rotation, the number of morph targets for weights.
+    /// `values` holds `width` scalars per key, or `3·width` per key for
+    /// [`Interpolation::CubicSpline`] (in-tangent, value, out-tangent).
+    ///
+    /// Checks: at least one key, finite and strictly increasing times, the
+    /// value count, finite values, and non-zero rotation values. Rotation
+    /// values are normalised; cubic tangents are kept as given.
+    pub fn new(
+        property: Property,
+        interpolation: Interpolation,
+        width: usize,
+        times: Vec<f64>,
+        mut values: Vec<f64>,
+    ) -> Result<Track, TrackError> {
+        validate_times(&times)?;
+        let per_key = width * if interpolation == Interpolation::CubicSpline { 3 } else { 1 };
+        let expected = times.len() * per_key;
+        if width == 0 || values.len() != expected {
+            return Err(TrackError::CountMismatch {
+                keys: times.len(),
+                values: values.len(),
+                expected,
+            });
+        }
+        if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+            return Err(TrackError::NonFiniteValue { key: i / per_key });
+        }
+        let track_width = width;
+        let mut track = Track {
+            property,
+            interpolation,
+            width: track_width,
+            times,
+            values: Vec::new(),
+        };
+        if property == Property::Rotation {
+            let offset = if interpolation == Interpolation::CubicSpline { 4 } else { 0 };
+            for (key, chunk) in values.chunks_exact_mut(per_key).enumerate() {
+                let v = &mut chunk[offset..offset + 4];
+                let q = DQuat::from_xyzw(v[0], v[1], v[2], v[3]);
+                let q = math::quat::normalize(q).map_err(|_| TrackError::ZeroRotation { key })?;
+                v.copy_from_slice(&q.to_array());
+            }
+        }
+        track.values = values;
+        Ok(track)
+    }
+
+    /// What the track animates.
+    pub fn property(&self) -> Property {
+        self.property
+    }
+
+    /// How the track interpolates.
+    pub fn interpolation(&self) -> Interpolation {
+        self.interpolation
+    }
+
+    /// Scalars per value.
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Key times in seconds, strictly increasing.
+    pub fn times(&self) -> &[f64] {
+        &self.times
+    }
+
+    /// The value of key `i` (for cubic splines the value, not a tangent).
+    pub fn value(&self, i: usize) -> &[f64] {
+        let w = self.width;
+        match self.interpolation {
+            Interpolation::CubicSpline => &self.values[(3 * i + 1) * w..(3 * i + 2) * w],
+            _ => &self.values[i * w..(i + 1) * w],
+        }
+    }
+
+    fn in_tangent(&self, i: usize) -> &[f64] {
+        let w = self.width;
+        &self.values[3 * i * w..(3 * i + 1) * w]
+    }
+
+    fn out_tangent(&self, i: usize) -> &[f64] {
+        let w = self.width;
+        &self.values[(3 * i + 2) * w..(3 * i + 3) * w]
+    }
+
+    fn rotation(&self, i: usize) -> DQuat {
+        let v = self.value(i);
+        DQuat::from_xyzw(v[0], v[1], v[2], v[3])
+    }
+
+    /// Samples the track at `times` (non-decreasing), appending `width`
+    /// scalars per time to `out`, as the glTF 2.0 specification says a
+    /// player must show them: the first value before the first key, the
+    /// last after the last key, and between keys slerp (rotations in
+    /// `space`), lerp, the previous key (STEP) or the Hermite spline
+    /// (CUBICSPLINE, rotations renormalised).
+    ///
+    /// Fails only for a cubic rotation whose spline passes through zero.
+    pub fn sample_into(&self, times: &[f64], space: Space, out: &mut Vec<f64>) -> Result<(), TrackError> {
+        out.reserve(times.len() * self.width);
+        let keys = &self.times;
+        let last = keys.len() - 1;
+        // Segment cursor: keys[seg] <= t < keys[seg + 1] while inside.
+        let mut seg = 0usize;
+        let mut cached: Option<(usize, Segment)> = None;
+        for &t in times {
+            if t <= keys[0] {
+                out.extend_from_slice(self.value(0));
+                continue;
+            }
+            if t >= keys[last] {
+                out.extend_from_slice(self.value(last));
+                continue;
+            }
+            while keys[seg + 1] <= t {
+                seg += 1;
+            }
+            let (t0, t1) = (keys[seg], keys[seg + 1]);
+            let dt = t1 - t0;
+            let u = ((t - t0) / dt).clamp(0.0, 1.0);
+            match (self.interpolation, self.property) {
+                (Interpolation::Step, _) => out.extend_from_slice(self.value(seg)),
+                (Interpolation::Linear, Property::Rotation) => {
+                    let segment = match cached {
+                        Some((i, s)) if i == seg => s,
+                        _ => {
+                            let s = match space {
+                                Space::Euclidean => Segment::euclidean(self.rotation(seg), self.rotation(seg + 1)),
+                            }
+                            .expect("rotation keys are validated as non-zero and finite");
+                            cached = Some((seg, s));
+                            s
+                        }
+                    };
+                    out.extend_from_slice(&segment.eval(u).to_array());
+                }
+                (Interpolation::Linear, _) => {
+                    let (a, b) = (self.value(seg), self.value(seg + 1));
+                    out.extend(a.iter().zip(b).map(|(&a, &b)| a + (b - a) * u));
+                }
+                (Interpolation::CubicSpline, property) => {
+                    let u2 = u * u;
+                    let u3 = u2 * u;
+                    let h00 = 2.0 * u3 - 3.0 * u2 + 1.0;
+                    let h10 = dt * (u3 - 2.0 * u2 + u);
+                    let h01 = -2.0 * u3 + 3.0 * u2;
+                    let h11 = dt * (u3 - u2);
+                    let start = out.len();
+                    let (v0, b0) = (self.value(seg), self.out_tangent(seg));
+                    let (v1, a1) = (self.value(seg + 1), self.in_tangent(seg + 1));
+                    out.extend(
+                        (0..self.width).map(|k| h00 * v0[k] + h10 * b0[k] + h01 * v1[k] + h11 * a1[k]),
+                    );
+                    if property == Property::Rotation {
+                        let v = &mut out[start..start + 4];
+                        let q = DQuat::from_xyzw(v[0], v[1], v[2], v[3]);
+                        let q = math::quat::normalize(q).map_err(|_| TrackError::DegenerateSpline { time: t })?;
+                        v.copy_from_slice(&q.to_array());
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Checks that key times are non-empty, finite and strictly increasing.
+pub fn validate_times(times: &[f64]) -> Result<(), TrackError> {
+    if times.is_empty() {
+        return Err(TrackError::Empty);
+    }
+    for (index, &time) in times.iter().enumerate() {
+        if !time.is_finite() {
+            return Err(TrackError::NonFiniteTime { index });
+        }
+        if index > 0 && time <= times[index - 1] {
+            return Err(TrackError::NotIncreasing {
+                index,
+                time,
+                previous: times[index - 1],
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Makes a sequence of quaternions (x, y, z, w per 4 scalars) sign-continuous
+/// in place: every quaternion ends up with a non-negative dot product with
+/// its predecessor. Returns the number of places where the input had a sign
+/// discontinuity (a negative dot product between neighbours); each one flips
+/// the sign of everything after it.
+pub fn make_sign_continuous(quats: &mut [f64]) -> usize {
+    let mut discontinuities = 0;
+    let mut negate = false;
+    let mut prev = [0.0; 4];
+    for (i, q) in quats.chunks_exact_mut(4).enumerate() {
+        let raw = [q[0], q[1], q[2], q[3]];
+        if i > 0 && raw.iter().zip(&prev).map(|(a, b)| a * b).sum::<f64>() < 0.0 {
+            negate = !negate;
+            discontinuities += 1;
+        }
+        if negate {
+            q.iter_mut().for_each(|c| *c = -*c);
+        }
+        prev = raw;
+    }
+    discontinuities
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn track(property: Property, interpolation: Interpolation, width: usize, times: &[f64], values: &[f64]) -> Track {
+        Track::new(property, interpolation, width, times.to_vec(), values.to_vec()).unwrap()
+    }
+
+    #[test]
+    fn rejects_bad_times() {
+        let e = Track::new(Property::Scale, Interpolation::Linear, 1, vec![0.0, 0.0], vec![1.0, 2.0]);
+        assert!(matches!(e, Err(TrackError::NotIncreasing { index: 1, .. })));
+        let e = Track::new(Property::Scale, Interpolation::Linear, 1, vec![0.0, f64::NAN], vec![1.0, 2.0]);
+        assert_eq!(e, Err(TrackError::NonFiniteTime { index: 1 }));
+        let e = Track::new(Property::Scale, Interpolation::Linear, 1, vec![], vec![]);
+        assert_eq!(e, Err(TrackError::Empty));
+    }
+
+    #[test]
+    fn rejects_bad_values() {
+        let e = Track::new(Property::Scale, Interpolation::CubicSpline, 3, vec![0.0], vec![0.0; 3]);
+        assert!(matches!(e, Err(TrackError::CountMismatch { expected: 9, .. })));
+        let e = Track::new(Property::Rotation, Interpolation::Linear, 4, vec![0.0], vec![0.0; 4]);
+        assert_eq!(e, Err(TrackError::ZeroRotation { key: 0 }));
+        let e = Track::new(Property::Scale, Interpolation::Linear, 1, vec![0.0, 1.0], vec![1.0, f64::INFINITY]);
+        assert_eq!(e, Err(TrackError::NonFiniteValue { key: 1 }));
+    }
+
+    #[test]
+    fn clamps_outside_the_keys_and_lerps_between() {
+        let tr = track(Property::Translation, Interpolation::Linear, 1, &[1.0, 3.0], &[10.0, 20.0]);
+        let mut out = Vec::new();
+        tr.sample_into(&[0.0, 1.0, 1.5, 2.0, 3.0, 4.0], Space::Euclidean, &mut out).unwrap();
+        assert_eq!(out, vec![10.0, 10.0, 12.5, 15.0, 20.0, 20.0]);
+    }
+
+    #[test]
+    fn step_holds_the_previous_key() {
+        let tr = track(Property::Scale, Interpolation::Step, 1, &[0.0, 1.0, 2.0], &[1.0, 2.0, 3.0]);
+        let mut out = Vec::new();
+        tr.sample_into(&[0.0, 0.999, 1.0, 1.5, 2.0], Space::Euclidean, &mut out).unwrap();
+        assert_eq!(out, vec![1.0, 1.0, 2.0, 2.0, 3.0]);
+    }
+
+    #[test]
+    fn cubic_is_the_hermite_spline() {
+        // p(u) on one interval of length 2 with values 0, 1 and tangents
+        // 0.5 (out of key 0) and −1 (into key 1), per unit time.
+        let tr = track(
+            Property::Translation,
+            Interpolation::CubicSpline,
+            1,
+            &[0.0, 2.0],
+            &[9.0, 0.0, 0.5, -1.0, 1.0, 9.0],
+        );
+        let mut out = Vec::new();
+        tr.sample_into(&[0.5, 1.0], Space::Euclidean, &mut out).unwrap();
+        let p = |u: f64| {
+            (2.0 * u * u * u - 3.0 * u * u + 1.0) * 0.0
+                + 2.0 * (u * u * u - 2.0 * u * u + u) * 0.5
+                + (-2.0 * u * u * u + 3.0 * u * u) * 1.0
+                + 2.0 * (u * u * u - u * u) * -1.0
+        };
+        assert!((out[0] - p(0.25)).abs() < 1e-15);
+        assert!((out[1] - p(0.5)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn rotation_keys_are_normalised() {
+        let tr = track(Property::Rotation, Interpolation::Linear, 4, &[0.0], &[0.0, 0.0, 0.0, 2.0]);
+        assert_eq!(tr.value(0), &[0.0, 0.0, 0.0, 1.0]);
+    }
+
+    #[test]
+    fn sign_continuity_counts_flips() {
+        let mut q = vec![0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 1.0];
+        assert_eq!(make_sign_continuous(&mut q), 2);
+        assert_eq!(q, [0.0, 0.0, 0.0, 1.0].repeat(4));
+    }
+}
