@@ -111,17 +111,16 @@ impl<'a> Builder<'a> {
         }
         let old_accessors = take_array(&mut root, "accessors");
         let n_old = old_accessors.len();
+        let n_new = self.accessors.len();
 
-        // Old accessors the replaced samplers used: candidates for removal.
+        // Point the replaced samplers at placeholder indices n_old + k for
+        // now, remembering the old accessors they used.
         let mut candidates = vec![false; n_old];
-        let animations = root.get_mut("animations").and_then(Value::as_array_mut);
-        if let Some(animations) = animations {
+        if let Some(animations) = root.get_mut("animations").and_then(Value::as_array_mut) {
             for &(a, s, input, output) in &self.replaced {
                 let sampler = &mut animations[a]["samplers"][s];
                 for key in ["input", "output"] {
-                    if let Some(i) = sampler.get(key).and_then(Value::as_u64)
-                        && (i as usize) < n_old
-                    {
+                    if let Some(i) = sampler.get(key).and_then(Value::as_u64).filter(|&i| (i as usize) < n_old) {
                         candidates[i as usize] = true;
                     }
                 }
@@ -132,109 +131,116 @@ impl<'a> Builder<'a> {
             }
         }
 
-        // Which accessors are still referenced after the replacement.
-        let total = n_old + self.accessors.len();
-        let mut used = vec![false; total];
+        // Old accessors nothing references any more are removed; new ones
+        // take their slots, so other accessors keep their indices.
+        let mut used = vec![false; n_old];
         visit_accessor_refs(&mut root, &mut |v| {
-            if let Some(i) = v.as_u64().filter(|&i| (i as usize) < total) {
+            if let Some(i) = v.as_u64().filter(|&i| (i as usize) < n_old) {
                 used[i as usize] = true;
             }
         });
         let removed: Vec<bool> = (0..n_old).map(|i| candidates[i] && !used[i]).collect();
-        let mut remap = vec![usize::MAX; total];
-        let mut next = 0;
-        for (i, slot) in remap.iter_mut().enumerate() {
-            if i >= n_old || !removed[i] {
-                *slot = next;
-                next += 1;
-            }
-        }
+        let slots = SlotPlan::new(&removed, n_new);
         visit_accessor_refs(&mut root, &mut |v| {
-            if let Some(i) = v.as_u64().filter(|&i| (i as usize) < total) {
-                *v = json!(remap[i as usize]);
+            if let Some(i) = v.as_u64().map(|i| i as usize) {
+                let to = if i < n_old { slots.old[i] } else { slots.new.get(i - n_old).copied() };
+                if let Some(to) = to {
+                    *v = json!(to);
+                }
             }
         });
-
-        // Buffer views only the removed accessors used go too.
         let mut view_candidates = Vec::new();
-        let mut accessors = Vec::with_capacity(next);
-        for (i, acc) in old_accessors.into_iter().enumerate() {
-            if removed[i] {
-                let mut acc = acc;
-                visit_accessor_view_refs(&mut acc, &mut |v| view_candidates.extend(v.as_u64()));
-            } else {
-                accessors.push(acc);
+        let mut accessors: Vec<Option<Value>> = vec![None; slots.len];
+        for (i, mut acc) in old_accessors.into_iter().enumerate() {
+            match slots.old[i] {
+                Some(to) => accessors[to] = Some(acc),
+                None => visit_accessor_view_refs(&mut acc, &mut |v| view_candidates.extend(v.as_u64())),
             }
         }
-        let first_new = accessors.len();
-        accessors.extend(self.accessors.iter().map(|a| a.json.clone()));
-        root.insert("accessors".into(), Value::Array(accessors));
 
+        // Buffer views only the removed accessors used go too, and the new
+        // accessors' views take their slots.
         let old_views = take_array(&mut root, "bufferViews");
         let n_views = old_views.len();
         let mut view_used = vec![false; n_views];
-        visit_view_refs(&mut root, &mut |v| {
+        let mut mark = |v: &mut Value| {
             if let Some(i) = v.as_u64().filter(|&i| (i as usize) < n_views) {
                 view_used[i as usize] = true;
             }
-        });
+        };
+        for acc in accessors.iter_mut().flatten() {
+            visit_accessor_view_refs(acc, &mut mark);
+        }
+        visit_view_refs(&mut root, &mut mark);
         let mut view_removed = vec![false; n_views];
         for i in view_candidates {
             if (i as usize) < n_views && !view_used[i as usize] {
                 view_removed[i as usize] = true;
             }
         }
-
-        // Pack every kept view, then the new data, into one buffer.
-        let mut bin: Vec<u8> = Vec::new();
-        let mut views = Vec::with_capacity(n_views + self.accessors.len());
-        let mut view_remap = vec![usize::MAX; n_views];
-        for (i, mut view) in old_views.into_iter().enumerate() {
-            if view_removed[i] {
-                continue;
+        let view_slots = SlotPlan::new(&view_removed, n_new);
+        let mut remap_view = |v: &mut Value| {
+            if let Some(to) = v.as_u64().and_then(|i| view_slots.old.get(i as usize).copied().flatten()) {
+                *v = json!(to);
             }
-            let path = format!("bufferViews[{i}]");
-            let bytes = view_slice(asset, &view, &path)?;
+        };
+        for acc in accessors.iter_mut().flatten() {
+            visit_accessor_view_refs(acc, &mut remap_view);
+        }
+        visit_view_refs(&mut root, &mut remap_view);
+        for (k, new) in self.accessors.iter().enumerate() {
+            let mut acc = new.json.clone();
+            acc.as_object_mut().expect("built as an object").shift_insert(0, "bufferView".into(), json!(view_slots.new[k]));
+            accessors[slots.new[k]] = Some(acc);
+        }
+
+        // Pack every view, in index order, into one buffer.
+        enum Source<'v> {
+            Old(usize, Value),
+            New(&'v NewAccessor),
+        }
+        let mut sources: Vec<Option<Source>> = (0..view_slots.len).map(|_| None).collect();
+        for (i, view) in old_views.into_iter().enumerate() {
+            if let Some(to) = view_slots.old[i] {
+                sources[to] = Some(Source::Old(i, view));
+            }
+        }
+        for (k, new) in self.accessors.iter().enumerate() {
+            sources[view_slots.new[k]] = Some(Source::New(new));
+        }
+        let mut bin: Vec<u8> = Vec::new();
+        let mut views = Vec::with_capacity(view_slots.len);
+        for source in sources.into_iter().flatten() {
             pad4(&mut bin);
             let offset = bin.len();
-            bin.extend_from_slice(bytes);
-            let obj = view.as_object_mut().ok_or_else(|| Error::invalid(&path, "must be an object"))?;
-            obj.insert("buffer".into(), json!(0));
-            obj.insert("byteOffset".into(), json!(offset));
-            view_remap[i] = views.len();
-            views.push(view);
-        }
-        visit_view_refs(&mut root, &mut |v| {
-            if let Some(i) = v.as_u64().filter(|&i| (i as usize) < n_views) {
-                *v = json!(view_remap[i as usize]);
+            match source {
+                Source::Old(i, mut view) => {
+                    let path = format!("bufferViews[{i}]");
+                    bin.extend_from_slice(view_slice(asset, &view, &path)?);
+                    let obj = view.as_object_mut().ok_or_else(|| Error::invalid(&path, "must be an object"))?;
+                    obj.insert("buffer".into(), json!(0));
+                    obj.insert("byteOffset".into(), json!(offset));
+                    views.push(view);
+                }
+                Source::New(new) => {
+                    bin.extend_from_slice(&self.data[new.offset..new.offset + new.len]);
+                    views.push(json!({ "buffer": 0, "byteOffset": offset, "byteLength": new.len }));
+                }
             }
-        });
-        pad4(&mut bin);
-        let data_start = bin.len();
-        bin.extend_from_slice(&self.data);
-        let accessors = root["accessors"].as_array_mut().expect("inserted above");
-        for (k, new) in self.accessors.iter().enumerate() {
-            let view = views.len();
-            views.push(json!({ "buffer": 0, "byteOffset": data_start + new.offset, "byteLength": new.len }));
-            accessors[first_new + k]
-                .as_object_mut()
-                .expect("built as an object")
-                .insert("bufferView".into(), json!(view));
         }
         pad4(&mut bin);
 
+        let accessors: Vec<Value> = accessors.into_iter().flatten().collect();
+        put_array(&mut root, "asset", "accessors", accessors);
         put_array(&mut root, "accessors", "bufferViews", views);
         if !bin.is_empty() {
             let mut buffer = match array_first(&asset.root, "buffers") {
                 Some(Value::Object(b)) => b.clone(),
                 _ => Map::new(),
             };
-            buffer.remove("uri");
+            buffer.shift_remove("uri");
             buffer.insert("byteLength".into(), json!(bin.len()));
-            insert_after(&mut root, "bufferViews", "buffers", Value::Array(vec![Value::Object(buffer)]));
-        }
-        if root.get("accessors").and_then(Value::as_array).is_some_and(Vec::is_empty) && !asset.root.contains_key("accessors") {
-            root.remove("accessors");
+            insert_at_original(&mut root, &asset.root, "buffers", "bufferViews", Value::Array(vec![Value::Object(buffer)]));
         }
 
         let mut inputs: Vec<PathBuf> = asset.buffer_files.clone();
@@ -247,6 +253,46 @@ impl<'a> Builder<'a> {
             summaries,
         })
     }
+}
+
+/// Where old and new entries of an array go when some old entries are
+/// removed and new ones added: new entries fill the removed slots first (so
+/// the other entries keep their indices), extra new entries are appended,
+/// and removed slots left over are closed up.
+struct SlotPlan {
+    /// New index of each old entry; `None` when removed.
+    old: Vec<Option<usize>>,
+    /// Index of each new entry.
+    new: Vec<usize>,
+    /// Length of the resulting array.
+    len: usize,
+}
+
+impl SlotPlan {
+    fn new(removed: &[bool], n_new: usize) -> SlotPlan {
+        let holes: Vec<usize> = (0..removed.len()).filter(|&i| removed[i]).collect();
+        let n_old = removed.len();
+        let mut new: Vec<usize> = holes.iter().copied().take(n_new).collect();
+        new.extend((0..n_new.saturating_sub(holes.len())).map(|k| n_old + k));
+        // Slots still empty after filling: close them up.
+        let leftover = &holes[holes.len().min(n_new)..];
+        let shift = |i: usize| i - leftover.partition_point(|&h| h < i);
+        let old = (0..n_old).map(|i| (!removed[i]).then(|| shift(i))).collect();
+        let new = new.into_iter().map(shift).collect();
+        SlotPlan {
+            old,
+            new,
+            len: n_old + n_new - holes.len(),
+        }
+    }
+}
+
+/// Inserts `key` where it stood in `original`'s member order (after the
+/// member that preceded it there), or after `fallback`, or at the end.
+fn insert_at_original(root: &mut Map<String, Value>, original: &Map<String, Value>, key: &str, fallback: &str, value: Value) {
+    let before = original.keys().take_while(|k| *k != key).last().filter(|_| original.contains_key(key));
+    let anchor = before.map(String::as_str).filter(|b| root.contains_key(*b)).unwrap_or(fallback);
+    insert_after(root, anchor, key, value);
 }
 
 fn pad4(bin: &mut Vec<u8>) {
@@ -548,4 +594,27 @@ fn encode_uri_path(path: &Path) -> String {
         })
         .collect::<Vec<_>>()
         .join("/")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn new_entries_fill_removed_slots_first() {
+        // 5 old entries, 1 and 3 removed, 1 new: it takes slot 1, slot 3 closes up.
+        let p = SlotPlan::new(&[false, true, false, true, false], 1);
+        assert_eq!(p.old, vec![Some(0), None, Some(2), None, Some(3)]);
+        assert_eq!(p.new, vec![1]);
+        assert_eq!(p.len, 4);
+        // More new entries than holes: the rest are appended.
+        let p = SlotPlan::new(&[true, false], 3);
+        assert_eq!(p.old, vec![None, Some(1)]);
+        assert_eq!(p.new, vec![0, 2, 3]);
+        assert_eq!(p.len, 4);
+        // Nothing removed, nothing added.
+        let p = SlotPlan::new(&[false, false], 0);
+        assert_eq!(p.old, vec![Some(0), Some(1)]);
+        assert_eq!(p.len, 2);
+    }
 }

@@ -110,8 +110,8 @@ mod tests {
     fn series_agrees_with_closed_forms_at_the_switch() {
         // On both sides of |1 − c| = 1e−2 the series and the closed forms
         // compute the same function.
-        for &t in &[0.1, 0.5, 0.77] {
-            for &c in &[1.0 - 0.99e-2, 1.0 - 1.01e-2, 1.0 + 0.99e-2, 1.0 + 1.01e-2] {
+        for &t in &[0.1f64, 0.5, 0.77] {
+            for &c in &[1.0f64 - 0.99e-2, 1.0 - 1.01e-2, 1.0 + 0.99e-2, 1.0 + 1.01e-2] {
                 let want = if c < 1.0 {
                     let th = c.acos();
                     (t * th).sin() / th.sin()

@@ -32,11 +32,13 @@ pub fn align_sign(reference: DQuat, q: DQuat) -> DQuat {
 /// The rotation angle in radians, in [0, π], between the rotations `a` and
 /// `b` (unit quaternions, either sign).
 ///
-/// Computed as `2·atan2(|a − b'|, |a + b'|)` with `b'` the representative of
-/// `b` closer to `a`, which is accurate for tiny angles, unlike `acos(dot)`.
+/// The quaternions lie `θ/2` apart on the 3-sphere, so the chords are
+/// `|a − b'| = 2 sin(θ/4)` and `|a + b'| = 2 cos(θ/4)` with `b'` the
+/// representative of `b` closer to `a`; `θ = 4·atan2(|a − b'|, |a + b'|)` is
+/// accurate for tiny angles, unlike `2·acos(a · b)`.
 pub fn angle_between(a: DQuat, b: DQuat) -> f64 {
     let b = align_sign(a, b);
-    2.0 * (a - b).length().atan2((a + b).length())
+    4.0 * (a - b).length().atan2((a + b).length())
 }
 
 /// One slerp segment between two keys: the keys plus the cosine of the pair.
@@ -240,7 +242,7 @@ mod tests {
         fn shortest_arc_never_exceeds_180_degrees(p in unit_quat(), q in unit_quat()) {
             let s = Segment::euclidean(p, q).unwrap();
             prop_assert!(s.c >= 0.0);
-            prop_assert!(angle_between(p, q) <= std::f64::consts::PI + 1e-15);
+            prop_assert!(angle_between(p, q) <= std::f64::consts::PI + 1e-14);
         }
 
         #[test]

@@ -1,0 +1,227 @@
+//! Shared test helpers: locating the shared assets, running the CLI, and an
+//! evaluation of glTF animations that is independent of the crate under
+//! test (the gltf crate's readers, glam's axis–angle quaternion powers and
+//! the specification's Hermite formula written out again).
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use glam::DQuat;
+use gltf::animation::{Interpolation, Property, util::ReadOutputs};
+use serde_json::Value;
+
+/// `../shared/assets`, or `None` outside CI when it is absent. Under
+/// `CI=true` a missing folder is a failure, never a skip.
+pub fn shared_assets() -> Option<PathBuf> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/assets");
+    if dir.is_dir() {
+        return Some(dir);
+    }
+    if std::env::var("CI").is_ok_and(|v| v == "true") {
+        panic!("{} is missing; CI needs the shared sample assets", dir.display());
+    }
+    eprintln!("note: {} not found; asset tests skipped outside CI", dir.display());
+    None
+}
+
+/// Every .gltf and .glb below `dir`, sorted.
+pub fn gltf_files(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for entry in std::fs::read_dir(&d).unwrap() {
+            let p = entry.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if matches!(p.extension().and_then(|e| e.to_str()), Some("gltf" | "glb")) {
+                out.push(p);
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+/// A unique, readable name for an asset file: its folder and stem.
+pub fn asset_name(file: &Path) -> String {
+    let folder = file.parent().and_then(|p| p.file_name()).unwrap().to_string_lossy();
+    let stem = file.file_stem().unwrap().to_string_lossy();
+    format!("{folder}-{stem}")
+}
+
+pub fn keyslerp() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_keyslerp"))
+}
+
+/// The JSON document of a .gltf or .glb file.
+pub fn read_json(file: &Path) -> Value {
+    let bytes = std::fs::read(file).unwrap();
+    if bytes.starts_with(b"glTF") {
+        let glb = gltf::binary::Glb::from_slice(&bytes).unwrap();
+        serde_json::from_slice(&glb.json).unwrap()
+    } else {
+        serde_json::from_slice(&bytes).unwrap()
+    }
+}
+
+/// A document and its buffers, through the gltf crate.
+pub struct Loaded {
+    pub doc: gltf::Document,
+    pub buffers: Vec<gltf::buffer::Data>,
+}
+
+pub fn load(file: &Path) -> Loaded {
+    let bytes = std::fs::read(file).unwrap();
+    let gltf = gltf::Gltf::from_slice_without_validation(&bytes).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
+    let buffers = gltf::import_buffers(&gltf.document, file.parent(), gltf.blob.clone()).unwrap();
+    Loaded {
+        doc: gltf.document,
+        buffers,
+    }
+}
+
+/// One channel as the gltf crate reads it.
+#[derive(Debug, Clone)]
+pub struct RefChannel {
+    pub node: usize,
+    pub property: Property,
+    pub interpolation: Interpolation,
+    pub sampler: usize,
+    pub times: Vec<f64>,
+    /// Output elements, each `width` scalars (tangent triplets for cubic).
+    pub values: Vec<f64>,
+    pub width: usize,
+}
+
+impl Loaded {
+    pub fn channels(&self, animation: usize) -> Vec<RefChannel> {
+        let anim = self.doc.animations().nth(animation).unwrap();
+        anim.channels()
+            .map(|ch| {
+                let reader = ch.reader(|b| Some(&self.buffers[b.index()]));
+                let times: Vec<f64> = reader.read_inputs().unwrap().map(f64::from).collect();
+                let values: Vec<f64> = match reader.read_outputs().unwrap() {
+                    ReadOutputs::Translations(it) => it.flatten().map(f64::from).collect(),
+                    ReadOutputs::Scales(it) => it.flatten().map(f64::from).collect(),
+                    ReadOutputs::Rotations(r) => r.into_f32().flatten().map(f64::from).collect(),
+                    ReadOutputs::MorphTargetWeights(w) => w.into_f32().map(f64::from).collect(),
+                };
+                let interpolation = ch.sampler().interpolation();
+                let per_key = if interpolation == Interpolation::CubicSpline { 3 } else { 1 };
+                let width = values.len() / (times.len() * per_key);
+                RefChannel {
+                    node: ch.target().node().index(),
+                    property: ch.target().property(),
+                    interpolation,
+                    sampler: ch.sampler().index(),
+                    times,
+                    values,
+                    width,
+                }
+            })
+            .collect()
+    }
+
+    pub fn animation_count(&self) -> usize {
+        self.doc.animations().count()
+    }
+}
+
+fn quat(v: &[f64]) -> DQuat {
+    DQuat::from_xyzw(v[0], v[1], v[2], v[3])
+}
+
+impl RefChannel {
+    fn element(&self, i: usize) -> &[f64] {
+        &self.values[i * self.width..(i + 1) * self.width]
+    }
+
+    /// Value of key `k` (the middle of the triplet for cubic splines).
+    pub fn key(&self, k: usize) -> &[f64] {
+        match self.interpolation {
+            Interpolation::CubicSpline => self.element(3 * k + 1),
+            _ => self.element(k),
+        }
+    }
+
+    /// What the glTF 2.0 specification says a player shows at time `t`.
+    pub fn evaluate(&self, t: f64) -> Vec<f64> {
+        let n = self.times.len();
+        let rotation = self.property == Property::Rotation;
+        let norm = |v: Vec<f64>| -> Vec<f64> {
+            if rotation {
+                let q = quat(&v).normalize();
+                q.to_array().to_vec()
+            } else {
+                v
+            }
+        };
+        if t <= self.times[0] {
+            return norm(self.key(0).to_vec());
+        }
+        if t >= self.times[n - 1] {
+            return norm(self.key(n - 1).to_vec());
+        }
+        let i = self.times.partition_point(|&k| k <= t) - 1;
+        let (t0, t1) = (self.times[i], self.times[i + 1]);
+        let u = (t - t0) / (t1 - t0);
+        match self.interpolation {
+            Interpolation::Step => norm(self.key(i).to_vec()),
+            Interpolation::Linear if rotation => {
+                // a (a⁻¹ b)^u along the shorter arc, through axis and angle.
+                let a = quat(self.key(i)).normalize();
+                let mut b = quat(self.key(i + 1)).normalize();
+                if a.dot(b) < 0.0 {
+                    b = -b;
+                }
+                let (axis, angle) = (a.conjugate() * b).to_axis_angle();
+                (a * DQuat::from_axis_angle(axis, angle * u)).to_array().to_vec()
+            }
+            Interpolation::Linear => {
+                let (a, b) = (self.key(i), self.key(i + 1));
+                a.iter().zip(b).map(|(a, b)| a * (1.0 - u) + b * u).collect()
+            }
+            Interpolation::CubicSpline => {
+                let td = t1 - t0;
+                let (u2, u3) = (u * u, u * u * u);
+                let v0 = self.element(3 * i + 1);
+                let b0 = self.element(3 * i + 2);
+                let a1 = self.element(3 * (i + 1));
+                let v1 = self.element(3 * (i + 1) + 1);
+                let v: Vec<f64> = (0..self.width)
+                    .map(|k| {
+                        (2.0 * u3 - 3.0 * u2 + 1.0) * v0[k]
+                            + td * (u3 - 2.0 * u2 + u) * b0[k]
+                            + (-2.0 * u3 + 3.0 * u2) * v1[k]
+                            + td * (u3 - u2) * a1[k]
+                    })
+                    .collect();
+                norm(v)
+            }
+        }
+    }
+}
+
+/// The output frame times for a clip spanning [t0, t1] at `fps`, written out
+/// from the documented rule: every k/fps in [t0, t1], plus t0 and t1, with
+/// grid times within 1e-6 s of an end merged into it.
+pub fn expected_grid(t0: f64, t1: f64, num: f64, den: f64) -> Vec<f64> {
+    let fps = num / den;
+    let mut out = vec![t0];
+    let mut k = (t0 * fps).floor() as i64 - 1;
+    loop {
+        let g = k as f64 * den / num;
+        if g >= t1 - 1e-6 {
+            break;
+        }
+        if g > t0 + 1e-6 {
+            out.push(g);
+        }
+        k += 1;
+    }
+    if t1 > t0 {
+        out.push(t1);
+    }
+    out
+}
