@@ -8,6 +8,8 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use glam::DQuat;
+use std::collections::BTreeSet;
+
 use gltf::animation::{Interpolation, Property, util::ReadOutputs};
 use serde_json::Value;
 
@@ -224,4 +226,76 @@ pub fn expected_grid(t0: f64, t1: f64, num: f64, den: f64) -> Vec<f64> {
         out.push(t1);
     }
     out
+}
+
+fn align(reference: &[f64], q: &[f64]) -> DQuat {
+    let q = DQuat::from_xyzw(q[0], q[1], q[2], q[3]);
+    let r = DQuat::from_xyzw(reference[0], reference[1], reference[2], reference[3]);
+    if r.dot(q) < 0.0 { -q } else { q }
+}
+
+/// Checks every frame of `output_file` (resampled from `input_file` at
+/// `rate` = (num, den) fps) against the independent evaluation: the time
+/// grid, values, unit norm and sign continuity of rotations, STEP channels
+/// kept, one shared time accessor per animation. Returns the number of
+/// frames checked.
+pub fn check_frames(input_file: &Path, output_file: &Path, rate: (f64, f64)) -> usize {
+    let mut checked_frames = 0;
+    let ctx = output_file.display().to_string();
+    let input = load(&input_file);
+    let output = load(&output_file);
+    let out_json = read_json(&output_file);
+    assert_eq!(input.animation_count(), output.animation_count(), "{ctx}");
+    for a in 0..input.animation_count() {
+        let ins = input.channels(a);
+        let outs = output.channels(a);
+        assert_eq!(ins.len(), outs.len(), "{ctx}: animations[{a}] channel count");
+        let t0 = ins.iter().map(|c| c.times[0]).fold(f64::INFINITY, f64::min);
+        let t1 = ins.iter().map(|c| *c.times.last().unwrap()).fold(f64::NEG_INFINITY, f64::max);
+        let grid = expected_grid(t0, t1, rate.0, rate.1);
+        let mut shared_inputs = BTreeSet::new();
+        for (c, (ic, oc)) in ins.iter().zip(&outs).enumerate() {
+            let at = format!("{ctx}: animations[{a}].channels[{c}]");
+            assert_eq!((ic.node, ic.property), (oc.node, oc.property), "{at}");
+            if ic.interpolation == Interpolation::Step {
+                // STEP channels keep their keys: every switch at its own time.
+                assert_eq!(oc.interpolation, Interpolation::Step, "{at}");
+                assert_eq!(oc.times, ic.times, "{at}");
+                assert_eq!(oc.values, ic.values, "{at}");
+                continue;
+            }
+            assert_eq!(oc.interpolation, Interpolation::Linear, "{at}");
+            shared_inputs.insert(out_json["animations"][a]["samplers"][oc.sampler]["input"].as_u64().unwrap());
+            assert_eq!(oc.times.len(), grid.len(), "{at}: frame count");
+            assert_eq!(oc.times[0], t0, "{at}: first frame is the clip start");
+            assert_eq!(*oc.times.last().unwrap(), t1, "{at}: last frame is the clip end");
+            for (i, (&got, &want)) in oc.times.iter().zip(&grid).enumerate() {
+                assert!((got - want).abs() <= 1e-6, "{at}: frame {i} at {got}, expected {want}");
+            }
+            for (i, &t) in oc.times.iter().enumerate() {
+                let want = ic.evaluate(t);
+                let got = oc.key(i);
+                assert_eq!(got.len(), want.len(), "{at}: width");
+                if ic.property == Property::Rotation {
+                    let q = DQuat::from_xyzw(got[0], got[1], got[2], got[3]);
+                    assert!((q.length() - 1.0).abs() <= 1e-6, "{at}: frame {i} has norm {}", q.length());
+                    if i > 0 {
+                        let prev = DQuat::from_slice(oc.key(i - 1));
+                        assert!(prev.dot(q) >= 0.0, "{at}: sign flip between frames {} and {i}", i - 1);
+                    }
+                    let w = align(got, &want);
+                    let err = (w - q).length();
+                    assert!(err <= 2e-6, "{at}: frame {i} (t = {t}): {got:?} vs {want:?}");
+                } else {
+                    for (g, w) in got.iter().zip(&want) {
+                        assert!((g - w).abs() <= 1e-5 * w.abs().max(1.0), "{at}: frame {i} (t = {t}): {got:?} vs {want:?}");
+                    }
+                }
+                checked_frames += 1;
+            }
+        }
+        assert!(shared_inputs.len() <= 1, "{ctx}: animations[{a}] resampled channels must share one time accessor");
+    }
+
+    checked_frames
 }
