@@ -40,7 +40,10 @@ impl Doc {
         self.bin.resize(self.bin.len().next_multiple_of(4), 0);
         let offset = self.bin.len();
         self.bin.extend_from_slice(bytes);
-        self.push("bufferViews", json!({ "buffer": 0, "byteOffset": offset, "byteLength": bytes.len() }))
+        self.push(
+            "bufferViews",
+            json!({ "buffer": 0, "byteOffset": offset, "byteLength": bytes.len() }),
+        )
     }
 
     fn floats(&mut self, data: &[f32], ty: &str, with_bounds: bool) -> usize {
@@ -49,8 +52,18 @@ impl Doc {
         let n = components(ty);
         let mut acc = json!({ "bufferView": view, "componentType": 5126, "count": data.len() / n, "type": ty });
         if with_bounds {
-            let min: Vec<f32> = (0..n).map(|c| data.iter().skip(c).step_by(n).copied().fold(f32::INFINITY, f32::min)).collect();
-            let max: Vec<f32> = (0..n).map(|c| data.iter().skip(c).step_by(n).copied().fold(f32::NEG_INFINITY, f32::max)).collect();
+            let min: Vec<f32> = (0..n)
+                .map(|c| data.iter().skip(c).step_by(n).copied().fold(f32::INFINITY, f32::min))
+                .collect();
+            let max: Vec<f32> = (0..n)
+                .map(|c| {
+                    data.iter()
+                        .skip(c)
+                        .step_by(n)
+                        .copied()
+                        .fold(f32::NEG_INFINITY, f32::max)
+                })
+                .collect();
             acc["min"] = json!(min);
             acc["max"] = json!(max);
         }
@@ -60,7 +73,10 @@ impl Doc {
     /// SHORT normalized (KHR_mesh_quantization), rounded as glTF's
     /// `round(f · 32767)`.
     fn shorts(&mut self, data: &[f64], ty: &str) -> usize {
-        let bytes: Vec<u8> = data.iter().flat_map(|v| ((v * 32767.0).round() as i16).to_le_bytes()).collect();
+        let bytes: Vec<u8> = data
+            .iter()
+            .flat_map(|v| ((v * 32767.0).round() as i16).to_le_bytes())
+            .collect();
         let view = self.view(&bytes);
         let n = components(ty);
         self.push("accessors", json!({ "bufferView": view, "componentType": 5122, "normalized": true, "count": data.len() / n, "type": ty }))
@@ -90,7 +106,10 @@ impl Doc {
         let samplers = a["samplers"].as_array_mut().unwrap();
         samplers.push(json!({ "input": input, "interpolation": interp, "output": output }));
         let s = samplers.len() - 1;
-        a["channels"].as_array_mut().unwrap().push(json!({ "sampler": s, "target": { "node": node, "path": path } }));
+        a["channels"]
+            .as_array_mut()
+            .unwrap()
+            .push(json!({ "sampler": s, "target": { "node": node, "path": path } }));
     }
 
     fn animation(&mut self, name: &str) -> usize {
@@ -122,7 +141,11 @@ impl Doc {
         self.finish_buffer(None);
         let json = serde_json::to_vec(&self.root).unwrap();
         let glb = gltf::binary::Glb {
-            header: gltf::binary::Header { magic: *b"glTF", version: 2, length: 0 },
+            header: gltf::binary::Header {
+                magic: *b"glTF",
+                version: 2,
+                length: 0,
+            },
             json: json.into(),
             bin: Some(self.bin.into()),
         };
@@ -206,9 +229,15 @@ fn step_and_cubic(dir: &Path) {
     let (q0, q1, q2) = (rot(z, 0.0), rot(z, 120.0), rot(z, 200.0));
     let tangent = |q: [f64; 4], s: f64| [q[0] * s, q[1] * s, q[2] * s, q[3] * s - 0.2 * s];
     let cubic = [
-        [0.0; 4], q0, tangent(q1, 0.8),
-        tangent(q1, -0.5), q1, tangent(q2, 0.6),
-        tangent(q0, 0.3), q2, [0.0; 4],
+        [0.0; 4],
+        q0,
+        tangent(q1, 0.8),
+        tangent(q1, -0.5),
+        q1,
+        tangent(q2, 0.6),
+        tangent(q0, 0.3),
+        q2,
+        [0.0; 4],
     ];
     let r_times = doc.floats(&[0.1, 0.8, 1.6], "SCALAR", true);
     let r_values = doc.floats(&f32s(&cubic), "VEC4", false);
@@ -244,7 +273,10 @@ fn quantized_sparse(dir: &Path) {
     let t_times = doc.floats(&[0.0, 0.5, 1.0, 1.5, 2.0], "SCALAR", true);
     let base = doc.floats(&[0.0; 15], "VEC3", false);
     let idx_view = doc.view(&[1u8, 3u8]);
-    let val: Vec<u8> = [0.0f32, 1.0, 0.0, 0.0, -1.0, 2.0].iter().flat_map(|v| v.to_le_bytes()).collect();
+    let val: Vec<u8> = [0.0f32, 1.0, 0.0, 0.0, -1.0, 2.0]
+        .iter()
+        .flat_map(|v| v.to_le_bytes())
+        .collect();
     let val_view = doc.view(&val);
     doc.root["accessors"][base]["sparse"] = json!({
         "count": 2,
@@ -274,7 +306,9 @@ fn pointer_and_extras(dir: &Path) {
     doc.root["extras"] = json!({ "pipeline": { "stage": "rig", "revision": 7 } });
     doc.root["extensions"] = json!({ "EXT_keyslerp_sample": { "note": "unknown to every tool" } });
     doc.root["asset"]["extras"] = json!({ "source": "make_samples" });
-    let a = doc.node(json!({ "name": "Driven", "extras": { "tag": "a" }, "extensions": { "EXT_keyslerp_sample": { "id": 1 } } }));
+    let a = doc.node(
+        json!({ "name": "Driven", "extras": { "tag": "a" }, "extensions": { "EXT_keyslerp_sample": { "id": 1 } } }),
+    );
     let b = doc.node(json!({ "name": "Pointed", "rotation": [0.0, 0.0, 0.0, 1.0] }));
     let anim = doc.animation("Mixed");
     let times = doc.floats(&[0.0, 0.5, 1.25], "SCALAR", true);
@@ -289,7 +323,10 @@ fn pointer_and_extras(dir: &Path) {
     ad["channels"][0]["extras"] = json!({ "channel": "kept" });
     ad["channels"][0]["extensions"] = json!({ "EXT_keyslerp_sample": { "channel": true } });
     // A KHR_animation_pointer channel: no target.node, carried over as is.
-    ad["samplers"].as_array_mut().unwrap().push(json!({ "input": times, "output": p_keys }));
+    ad["samplers"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!({ "input": times, "output": p_keys }));
     ad["channels"].as_array_mut().unwrap().push(json!({
         "sampler": 1,
         "target": { "path": "pointer", "extensions": { "KHR_animation_pointer": { "pointer": format!("/nodes/{b}/rotation") } } },
@@ -308,6 +345,9 @@ pub fn write_samples(dir: &Path) {
 
 #[allow(dead_code)]
 fn main() {
-    let dir: PathBuf = std::env::args_os().nth(1).map(PathBuf::from).unwrap_or_else(|| "samples".into());
+    let dir: PathBuf = std::env::args_os()
+        .nth(1)
+        .map(PathBuf::from)
+        .unwrap_or_else(|| "samples".into());
     write_samples(&dir);
 }

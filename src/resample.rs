@@ -115,7 +115,11 @@ fn parse_decimal(s: &str) -> Result<(u64, u64), FrameRateError> {
     if digits.len() > 15 || frac.len() > 12 {
         return Err(FrameRateError::OutOfRange);
     }
-    let num = if digits.is_empty() { 0 } else { digits.parse().map_err(|_| FrameRateError::Syntax)? };
+    let num = if digits.is_empty() {
+        0
+    } else {
+        digits.parse().map_err(|_| FrameRateError::Syntax)?
+    };
     Ok((num, 10u64.pow(frac.len() as u32)))
 }
 

@@ -125,7 +125,12 @@ impl Track {
         mut values: Vec<f64>,
     ) -> Result<Track, TrackError> {
         validate_times(&times)?;
-        let per_key = width * if interpolation == Interpolation::CubicSpline { 3 } else { 1 };
+        let per_key = width
+            * if interpolation == Interpolation::CubicSpline {
+                3
+            } else {
+                1
+            };
         let expected = times.len() * per_key;
         if width == 0 || values.len() != expected {
             return Err(TrackError::CountMismatch {
@@ -146,7 +151,11 @@ impl Track {
             values: Vec::new(),
         };
         if property == Property::Rotation {
-            let offset = if interpolation == Interpolation::CubicSpline { 4 } else { 0 };
+            let offset = if interpolation == Interpolation::CubicSpline {
+                4
+            } else {
+                0
+            };
             for (key, chunk) in values.chunks_exact_mut(per_key).enumerate() {
                 let v = &mut chunk[offset..offset + 4];
                 let q = DQuat::from_xyzw(v[0], v[1], v[2], v[3]);
@@ -262,9 +271,7 @@ impl Track {
                     let start = out.len();
                     let (v0, b0) = (self.value(seg), self.out_tangent(seg));
                     let (v1, a1) = (self.value(seg + 1), self.in_tangent(seg + 1));
-                    out.extend(
-                        (0..self.width).map(|k| h00 * v0[k] + h10 * b0[k] + h01 * v1[k] + h11 * a1[k]),
-                    );
+                    out.extend((0..self.width).map(|k| h00 * v0[k] + h10 * b0[k] + h01 * v1[k] + h11 * a1[k]));
                     if property == Property::Rotation {
                         let v = &mut out[start..start + 4];
                         let q = DQuat::from_xyzw(v[0], v[1], v[2], v[3]);
@@ -331,9 +338,21 @@ mod tests {
 
     #[test]
     fn rejects_bad_times() {
-        let e = Track::new(Property::Scale, Interpolation::Linear, 1, vec![0.0, 0.0], vec![1.0, 2.0]);
+        let e = Track::new(
+            Property::Scale,
+            Interpolation::Linear,
+            1,
+            vec![0.0, 0.0],
+            vec![1.0, 2.0],
+        );
         assert!(matches!(e, Err(TrackError::NotIncreasing { index: 1, .. })));
-        let e = Track::new(Property::Scale, Interpolation::Linear, 1, vec![0.0, f64::NAN], vec![1.0, 2.0]);
+        let e = Track::new(
+            Property::Scale,
+            Interpolation::Linear,
+            1,
+            vec![0.0, f64::NAN],
+            vec![1.0, 2.0],
+        );
         assert_eq!(e, Err(TrackError::NonFiniteTime { index: 1 }));
         let e = Track::new(Property::Scale, Interpolation::Linear, 1, vec![], vec![]);
         assert_eq!(e, Err(TrackError::Empty));
@@ -345,23 +364,43 @@ mod tests {
         assert!(matches!(e, Err(TrackError::CountMismatch { expected: 9, .. })));
         let e = Track::new(Property::Rotation, Interpolation::Linear, 4, vec![0.0], vec![0.0; 4]);
         assert_eq!(e, Err(TrackError::ZeroRotation { key: 0 }));
-        let e = Track::new(Property::Scale, Interpolation::Linear, 1, vec![0.0, 1.0], vec![1.0, f64::INFINITY]);
+        let e = Track::new(
+            Property::Scale,
+            Interpolation::Linear,
+            1,
+            vec![0.0, 1.0],
+            vec![1.0, f64::INFINITY],
+        );
         assert_eq!(e, Err(TrackError::NonFiniteValue { key: 1 }));
     }
 
     #[test]
     fn clamps_outside_the_keys_and_lerps_between() {
-        let tr = track(Property::Translation, Interpolation::Linear, 1, &[1.0, 3.0], &[10.0, 20.0]);
+        let tr = track(
+            Property::Translation,
+            Interpolation::Linear,
+            1,
+            &[1.0, 3.0],
+            &[10.0, 20.0],
+        );
         let mut out = Vec::new();
-        tr.sample_into(&[0.0, 1.0, 1.5, 2.0, 3.0, 4.0], Space::Euclidean, &mut out).unwrap();
+        tr.sample_into(&[0.0, 1.0, 1.5, 2.0, 3.0, 4.0], Space::Euclidean, &mut out)
+            .unwrap();
         assert_eq!(out, vec![10.0, 10.0, 12.5, 15.0, 20.0, 20.0]);
     }
 
     #[test]
     fn step_holds_the_previous_key() {
-        let tr = track(Property::Scale, Interpolation::Step, 1, &[0.0, 1.0, 2.0], &[1.0, 2.0, 3.0]);
+        let tr = track(
+            Property::Scale,
+            Interpolation::Step,
+            1,
+            &[0.0, 1.0, 2.0],
+            &[1.0, 2.0, 3.0],
+        );
         let mut out = Vec::new();
-        tr.sample_into(&[0.0, 0.999, 1.0, 1.5, 2.0], Space::Euclidean, &mut out).unwrap();
+        tr.sample_into(&[0.0, 0.999, 1.0, 1.5, 2.0], Space::Euclidean, &mut out)
+            .unwrap();
         assert_eq!(out, vec![1.0, 1.0, 2.0, 2.0, 3.0]);
     }
 
@@ -382,7 +421,7 @@ mod tests {
             (2.0 * u * u * u - 3.0 * u * u + 1.0) * 0.0
                 + 2.0 * (u * u * u - 2.0 * u * u + u) * 0.5
                 + (-2.0 * u * u * u + 3.0 * u * u) * 1.0
-                + 2.0 * (u * u * u - u * u) * -1.0
+                - 2.0 * (u * u * u - u * u)
         };
         assert!((out[0] - p(0.25)).abs() < 1e-15);
         assert!((out[1] - p(0.5)).abs() < 1e-15);
@@ -390,13 +429,21 @@ mod tests {
 
     #[test]
     fn rotation_keys_are_normalised() {
-        let tr = track(Property::Rotation, Interpolation::Linear, 4, &[0.0], &[0.0, 0.0, 0.0, 2.0]);
+        let tr = track(
+            Property::Rotation,
+            Interpolation::Linear,
+            4,
+            &[0.0],
+            &[0.0, 0.0, 0.0, 2.0],
+        );
         assert_eq!(tr.value(0), &[0.0, 0.0, 0.0, 1.0]);
     }
 
     #[test]
     fn sign_continuity_counts_flips() {
-        let mut q = vec![0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 1.0];
+        let mut q = vec![
+            0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 1.0,
+        ];
         assert_eq!(make_sign_continuous(&mut q), 2);
         assert_eq!(q, [0.0, 0.0, 0.0, 1.0].repeat(4));
     }

@@ -17,7 +17,14 @@ fn sample(name: &str) -> PathBuf {
 }
 
 fn resample(input: &Path, output: &Path, fps: &str) {
-    let out = keyslerp().arg("resample").arg(input).arg("-o").arg(output).args(["--fps", fps]).output().unwrap();
+    let out = keyslerp()
+        .arg("resample")
+        .arg(input)
+        .arg("-o")
+        .arg(output)
+        .args(["--fps", fps])
+        .output()
+        .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
 }
 
@@ -25,13 +32,20 @@ fn resample(input: &Path, output: &Path, fps: &str) {
 fn samples_are_what_make_samples_writes() {
     let dir = tempfile::tempdir().unwrap();
     make_samples::write_samples(dir.path());
-    let mut names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+    let mut names: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
     names.sort();
     assert_eq!(names.len(), 5);
     for name in names {
         let fresh = std::fs::read(dir.path().join(&name)).unwrap();
         let committed = std::fs::read(sample(name.to_str().unwrap())).unwrap();
-        assert!(fresh == committed, "samples/{} is stale: run cargo run --example make_samples", name.to_string_lossy());
+        assert!(
+            fresh == committed,
+            "samples/{} is stale: run cargo run --example make_samples",
+            name.to_string_lossy()
+        );
     }
 }
 
@@ -40,7 +54,12 @@ fn samples_resample_to_the_specified_frames() {
     let dir = tempfile::tempdir().unwrap();
     let mut frames = 0;
     for name in ["sign-flips.gltf", "step-and-cubic.glb", "quantized-sparse.glb"] {
-        for (fps, rate, ext) in [("30", (30.0, 1.0), "glb"), ("24", (24.0, 1.0), "gltf"), ("29.97", (2997.0, 100.0), "glb"), ("1000", (1000.0, 1.0), "glb")] {
+        for (fps, rate, ext) in [
+            ("30", (30.0, 1.0), "glb"),
+            ("24", (24.0, 1.0), "gltf"),
+            ("29.97", (2997.0, 100.0), "glb"),
+            ("1000", (1000.0, 1.0), "glb"),
+        ] {
             let out = dir.path().join(format!("{name}-{fps}.{ext}"));
             resample(&sample(name), &out, fps);
             frames += check_frames(&sample(name), &out, rate);
@@ -51,7 +70,11 @@ fn samples_resample_to_the_specified_frames() {
 
 fn rotation_frames(file: &Path) -> Vec<DQuat> {
     let loaded = load(file);
-    let ch = loaded.channels(0).into_iter().find(|c| c.property == gltf::animation::Property::Rotation).unwrap();
+    let ch = loaded
+        .channels(0)
+        .into_iter()
+        .find(|c| c.property == gltf::animation::Property::Rotation)
+        .unwrap();
     (0..ch.times.len()).map(|i| DQuat::from_slice(ch.key(i))).collect()
 }
 
@@ -108,12 +131,15 @@ fn floats(json: &Value, bin: &[u8], accessor: usize) -> Vec<f32> {
     let acc = &json["accessors"][accessor];
     let view = &json["bufferViews"][acc["bufferView"].as_u64().unwrap() as usize];
     let start = (view["byteOffset"].as_u64().unwrap_or(0) + acc["byteOffset"].as_u64().unwrap_or(0)) as usize;
-    let n = acc["count"].as_u64().unwrap() as usize * match acc["type"].as_str().unwrap() {
-        "SCALAR" => 1,
-        "VEC3" => 3,
-        _ => 4,
-    };
-    (0..n).map(|i| f32::from_le_bytes(bin[start + 4 * i..start + 4 * i + 4].try_into().unwrap())).collect()
+    let n = acc["count"].as_u64().unwrap() as usize
+        * match acc["type"].as_str().unwrap() {
+            "SCALAR" => 1,
+            "VEC3" => 3,
+            _ => 4,
+        };
+    (0..n)
+        .map(|i| f32::from_le_bytes(bin[start + 4 * i..start + 4 * i + 4].try_into().unwrap()))
+        .collect()
 }
 
 #[test]
@@ -136,7 +162,9 @@ fn pointer_channels_extras_and_unknown_extensions_survive() {
     let input_bin = {
         let uri = a["buffers"][0]["uri"].as_str().unwrap();
         use base64::Engine as _;
-        base64::engine::general_purpose::STANDARD.decode(uri.split_once(",").unwrap().1).unwrap()
+        base64::engine::general_purpose::STANDARD
+            .decode(uri.split_once(",").unwrap().1)
+            .unwrap()
     };
     let output_bin = std::fs::read(dir.path().join("out.bin")).unwrap();
     assert_eq!(b["buffers"][0]["uri"], "out.bin");
@@ -144,7 +172,11 @@ fn pointer_channels_extras_and_unknown_extensions_survive() {
     assert!(qs.get("interpolation").is_none());
     for key in ["input", "output"] {
         let (i, j) = (ps[key].as_u64().unwrap() as usize, qs[key].as_u64().unwrap() as usize);
-        assert_eq!(floats(&a, &input_bin, i), floats(&b, &output_bin, j), "pointer sampler {key}");
+        assert_eq!(
+            floats(&a, &input_bin, i),
+            floats(&b, &output_bin, j),
+            "pointer sampler {key}"
+        );
     }
     // The node channel is dense: 0 to 1.25 s at 30 fps is 38 frames plus the end.
     let times = floats(&b, &output_bin, ba["samplers"][0]["input"].as_u64().unwrap() as usize);

@@ -97,7 +97,10 @@ pub fn resample(asset: &Asset, options: &ResampleOptions) -> Result<Resampled> {
             let ipath = format!("{spath}.input");
             let times = asset.read_accessor(input, &ipath)?;
             if times.component_type != ComponentType::F32 || times.components != 1 {
-                return Err(Error::invalid(&ipath, format!("accessors[{input}] must be a FLOAT SCALAR accessor of key times")));
+                return Err(Error::invalid(
+                    &ipath,
+                    format!("accessors[{input}] must be a FLOAT SCALAR accessor of key times"),
+                ));
             }
             let times = times.values;
             validate_times(&times).map_err(|e| track_error(e, &spath))?;
@@ -119,7 +122,9 @@ pub fn resample(asset: &Asset, options: &ResampleOptions) -> Result<Resampled> {
                 Plan::Keep => summary.kept_channels += 1,
             }
         }
-        let resampled: Vec<usize> = (0..plans.len()).filter(|&s| matches!(plans[s], Plan::Resample { .. })).collect();
+        let resampled: Vec<usize> = (0..plans.len())
+            .filter(|&s| matches!(plans[s], Plan::Resample { .. }))
+            .collect();
         if let (Some((t0, t1)), false) = (span, resampled.is_empty()) {
             let widths: usize = resampled
                 .iter()
@@ -142,7 +147,9 @@ pub fn resample(asset: &Asset, options: &ResampleOptions) -> Result<Resampled> {
             let time_accessor = builder.push_times(&grid);
             summary.frames = grid.len();
             for &s in &resampled {
-                let Plan::Resample { property, track } = &plans[s] else { continue };
+                let Plan::Resample { property, track } = &plans[s] else {
+                    continue;
+                };
                 values.clear();
                 track
                     .sample_into(&frames_f64, options.space, &mut values)
@@ -162,8 +169,10 @@ pub fn resample(asset: &Asset, options: &ResampleOptions) -> Result<Resampled> {
 fn reject_unsupported(root: &Map<String, Value>) -> Result<()> {
     for (i, ext) in array(root, "extensionsUsed")?.iter().enumerate() {
         if let Some(name @ ("EXT_meshopt_compression" | "KHR_meshopt_compression")) = ext.as_str() {
-            return Err(Error::new(ErrorKind::Unsupported(format!("{name} (compressed buffer views would not survive repacking)")))
-                .at(format!("extensionsUsed[{i}]")));
+            return Err(Error::new(ErrorKind::Unsupported(format!(
+                "{name} (compressed buffer views would not survive repacking)"
+            )))
+            .at(format!("extensionsUsed[{i}]")));
         }
     }
     Ok(())
@@ -192,7 +201,10 @@ fn interpolation(sampler: &Value, spath: &str) -> Result<Interpolation> {
             "LINEAR" => Ok(Interpolation::Linear),
             "STEP" => Ok(Interpolation::Step),
             "CUBICSPLINE" => Ok(Interpolation::CubicSpline),
-            other => Err(Error::invalid(format!("{spath}.interpolation"), format!("unknown interpolation {other:?}"))),
+            other => Err(Error::invalid(
+                format!("{spath}.interpolation"),
+                format!("unknown interpolation {other:?}"),
+            )),
         },
         Some(_) => Err(Error::invalid(format!("{spath}.interpolation"), "must be a string")),
     }
@@ -206,14 +218,22 @@ fn sampler_usage(samplers: usize, channels: &[Value], apath: &str, nodes: usize)
         let cpath = format!("{apath}.channels[{c}]");
         let s = channel_sampler(channel, apath, c)?;
         if s >= samplers {
-            return Err(Error::invalid(format!("{cpath}.sampler"), format!("index {s} out of range ({samplers} samplers)")));
+            return Err(Error::invalid(
+                format!("{cpath}.sampler"),
+                format!("index {s} out of range ({samplers} samplers)"),
+            ));
         }
-        let target = channel.get("target").ok_or_else(|| Error::invalid(format!("{cpath}.target"), "missing"))?;
+        let target = channel
+            .get("target")
+            .ok_or_else(|| Error::invalid(format!("{cpath}.target"), "missing"))?;
         let node = opt_index(target, "node", &format!("{cpath}.target"))?;
         if let Some(n) = node
             && n >= nodes
         {
-            return Err(Error::invalid(format!("{cpath}.target.node"), format!("index {n} out of range ({nodes} nodes)")));
+            return Err(Error::invalid(
+                format!("{cpath}.target.node"),
+                format!("index {n} out of range ({nodes} nodes)"),
+            ));
         }
         let property = match (node, target.get("path").and_then(Value::as_str)) {
             (Some(_), Some("translation")) => Some(Property::Translation),
@@ -250,7 +270,10 @@ fn read_track(
         Property::Weights => ("SCALAR", 1),
     };
     if data.components != want {
-        return Err(Error::invalid(&opath, format!("accessors[{output}] must be of type {want_type} for {property:?} channels")));
+        return Err(Error::invalid(
+            &opath,
+            format!("accessors[{output}] must be of type {want_type} for {property:?} channels"),
+        ));
     }
     let per_key = if interp == Interpolation::CubicSpline { 3 } else { 1 };
     let keys = times.len();
@@ -259,7 +282,10 @@ fn read_track(
             if data.count % (keys * per_key) != 0 {
                 return Err(Error::invalid(
                     &opath,
-                    format!("accessors[{output}] has {} values, not a multiple of {} keys × {per_key}", data.count, keys),
+                    format!(
+                        "accessors[{output}] has {} values, not a multiple of {} keys × {per_key}",
+                        data.count, keys
+                    ),
                 ));
             }
             let targets = data.count / (keys * per_key);
@@ -270,7 +296,11 @@ fn read_track(
             if data.count != keys * per_key {
                 return Err(Error::invalid(
                     &opath,
-                    format!("accessors[{output}] has {} elements but the sampler has {keys} keys; expected {}", data.count, keys * per_key),
+                    format!(
+                        "accessors[{output}] has {} elements but the sampler has {keys} keys; expected {}",
+                        data.count,
+                        keys * per_key
+                    ),
                 ));
             }
             want
@@ -281,20 +311,42 @@ fn read_track(
 
 /// For weights: the number of values per key must match the morph target
 /// count of the animated node's mesh, when it has one.
-fn check_morph_targets(root: &Map<String, Value>, anim: &Value, sampler: usize, targets: usize, opath: &str) -> Result<()> {
+fn check_morph_targets(
+    root: &Map<String, Value>,
+    anim: &Value,
+    sampler: usize,
+    targets: usize,
+    opath: &str,
+) -> Result<()> {
     let nodes = root.get("nodes").and_then(Value::as_array);
     let meshes = root.get("meshes").and_then(Value::as_array);
-    let channels = anim.get("channels").and_then(Value::as_array).map(Vec::as_slice).unwrap_or(&[]);
-    for channel in channels.iter().filter(|c| c.get("sampler").and_then(Value::as_u64) == Some(sampler as u64)) {
+    let channels = anim
+        .get("channels")
+        .and_then(Value::as_array)
+        .map(Vec::as_slice)
+        .unwrap_or(&[]);
+    for channel in channels
+        .iter()
+        .filter(|c| c.get("sampler").and_then(Value::as_u64) == Some(sampler as u64))
+    {
         let mesh_targets = channel
             .pointer("/target/node")
             .and_then(Value::as_u64)
             .and_then(|n| nodes?.get(n as usize)?.get("mesh")?.as_u64())
-            .and_then(|m| meshes?.get(m as usize)?.pointer("/primitives/0/targets")?.as_array().map(Vec::len));
+            .and_then(|m| {
+                meshes?
+                    .get(m as usize)?
+                    .pointer("/primitives/0/targets")?
+                    .as_array()
+                    .map(Vec::len)
+            });
         if let Some(n) = mesh_targets
             && n != targets
         {
-            return Err(Error::invalid(opath, format!("{targets} weights per key but the node's mesh has {n} morph targets")));
+            return Err(Error::invalid(
+                opath,
+                format!("{targets} weights per key but the node's mesh has {n} morph targets"),
+            ));
         }
     }
     Ok(())

@@ -36,7 +36,9 @@ impl Asset {
     pub fn open(path: impl AsRef<Path>) -> Result<Asset> {
         let path = path.as_ref();
         let bytes = std::fs::read(path).map_err(|e| Error::new(ErrorKind::Io(e)).in_file(path))?;
-        let base = path.parent().map(|p| if p.as_os_str().is_empty() { Path::new(".") } else { p });
+        let base = path
+            .parent()
+            .map(|p| if p.as_os_str().is_empty() { Path::new(".") } else { p });
         let mut asset = Asset::from_slice(&bytes, base).map_err(|e| e.in_file(path))?;
         asset.source = Some(path.to_path_buf());
         Ok(asset)
@@ -77,7 +79,9 @@ impl Asset {
             .and_then(Value::as_str)
             .ok_or_else(|| Error::invalid("asset.version", "missing; not a glTF 2.0 document"))?;
         if !version.starts_with("2.") {
-            return Err(Error::new(ErrorKind::Unsupported(format!("glTF version {version:?} (only 2.x)"))).at("asset.version"));
+            return Err(
+                Error::new(ErrorKind::Unsupported(format!("glTF version {version:?} (only 2.x)"))).at("asset.version"),
+            );
         }
         Ok(())
     }
@@ -93,7 +97,12 @@ impl Asset {
             let data = match buffer.get("uri") {
                 None => match (i, bin.take()) {
                     (0, Some(b)) => b.to_vec(),
-                    _ => return Err(Error::invalid(path, "has no uri and there is no GLB binary chunk for it")),
+                    _ => {
+                        return Err(Error::invalid(
+                            path,
+                            "has no uri and there is no GLB binary chunk for it",
+                        ));
+                    }
                 },
                 Some(Value::String(uri)) => {
                     let (data, file) = load_uri(uri, base_dir, &format!("{path}.uri"))?;
@@ -126,12 +135,18 @@ impl Asset {
     pub fn read_accessor(&self, index: usize, user: &str) -> Result<AccessorData> {
         let accessors = array(&self.root, "accessors")?;
         let path = format!("accessors[{index}]");
-        let acc = accessors
-            .get(index)
-            .ok_or_else(|| Error::invalid(user, format!("accessor index {index} out of range ({} accessors)", accessors.len())))?;
+        let acc = accessors.get(index).ok_or_else(|| {
+            Error::invalid(
+                user,
+                format!("accessor index {index} out of range ({} accessors)", accessors.len()),
+            )
+        })?;
         let ctx = |e: Error| {
             let msg = format!("{} (read for {user})", e.kind);
-            Error { kind: ErrorKind::Invalid(msg), ..e }
+            Error {
+                kind: ErrorKind::Invalid(msg),
+                ..e
+            }
         };
         self.decode_accessor(acc, &path).map_err(ctx)
     }
@@ -149,9 +164,17 @@ impl Asset {
             "VEC3" => 3,
             "VEC4" => 4,
             "MAT2" | "MAT3" | "MAT4" => {
-                return Err(Error::new(ErrorKind::Unsupported(format!("{type_name} accessor in animation data"))).at(format!("{path}.type")));
+                return Err(Error::new(ErrorKind::Unsupported(format!(
+                    "{type_name} accessor in animation data"
+                )))
+                .at(format!("{path}.type")));
             }
-            other => return Err(Error::invalid(format!("{path}.type"), format!("unknown accessor type {other:?}"))),
+            other => {
+                return Err(Error::invalid(
+                    format!("{path}.type"),
+                    format!("unknown accessor type {other:?}"),
+                ));
+            }
         };
         let count = req_u64(acc, "count", path)?;
         if count == 0 {
@@ -165,13 +188,16 @@ impl Asset {
                 let (bytes, stride) = self.view_bytes(view)?;
                 let stride = stride.unwrap_or(elem_size);
                 let needed = offset
-                    .checked_add(stride.checked_mul(count - 1).unwrap_or(u64::MAX))
+                    .checked_add(stride.saturating_mul(count - 1))
                     .and_then(|n| n.checked_add(elem_size))
                     .unwrap_or(u64::MAX);
                 if needed > bytes.len() as u64 {
                     return Err(Error::invalid(
                         path,
-                        format!("{count} elements at offset {offset} need {needed} bytes but bufferViews[{view}] has {}", bytes.len()),
+                        format!(
+                            "{count} elements at offset {offset} need {needed} bytes but bufferViews[{view}] has {}",
+                            bytes.len()
+                        ),
                     ));
                 }
                 let mut out = Vec::with_capacity(count as usize * components);
@@ -195,7 +221,15 @@ impl Asset {
             }
         };
         if let Some(sparse) = acc.get("sparse") {
-            self.apply_sparse(sparse, &format!("{path}.sparse"), count, components, component, normalized, &mut values)?;
+            self.apply_sparse(
+                sparse,
+                &format!("{path}.sparse"),
+                count,
+                components,
+                component,
+                normalized,
+                &mut values,
+            )?;
         }
         Ok(AccessorData {
             count: count as usize,
@@ -219,13 +253,21 @@ impl Asset {
     ) -> Result<()> {
         let n = req_u64(sparse, "count", path)?;
         if n == 0 || n > count {
-            return Err(Error::invalid(format!("{path}.count"), format!("{n} is not between 1 and the accessor count {count}")));
+            return Err(Error::invalid(
+                format!("{path}.count"),
+                format!("{n} is not between 1 and the accessor count {count}"),
+            ));
         }
         let ipath = format!("{path}.indices");
         let indices = sparse.get("indices").ok_or_else(|| Error::invalid(&ipath, "missing"))?;
         let itype = ComponentType::from_code(req_u64(indices, "componentType", &ipath)?)
             .filter(|t| matches!(t, ComponentType::U8 | ComponentType::U16 | ComponentType::U32))
-            .ok_or_else(|| Error::invalid(format!("{ipath}.componentType"), "must be UNSIGNED_BYTE, UNSIGNED_SHORT or UNSIGNED_INT"))?;
+            .ok_or_else(|| {
+                Error::invalid(
+                    format!("{ipath}.componentType"),
+                    "must be UNSIGNED_BYTE, UNSIGNED_SHORT or UNSIGNED_INT",
+                )
+            })?;
         let ibytes = self.sparse_bytes(indices, &ipath, n * itype.size())?;
         let vpath = format!("{path}.values");
         let vals = sparse.get("values").ok_or_else(|| Error::invalid(&vpath, "missing"))?;
@@ -235,7 +277,10 @@ impl Asset {
         for k in 0..n as usize {
             let index = itype.decode(&ibytes[k * itype.size() as usize..], false) as u64;
             if index >= count || previous.is_some_and(|p| index <= p) {
-                return Err(Error::invalid(&ipath, format!("index {index} at position {k} is out of range or not increasing")));
+                return Err(Error::invalid(
+                    &ipath,
+                    format!("index {index} at position {k} is out of range or not increasing"),
+                ));
             }
             previous = Some(index);
             for c in 0..components {
@@ -247,12 +292,16 @@ impl Asset {
     }
 
     fn sparse_bytes(&self, part: &Value, path: &str, len: u64) -> Result<&[u8]> {
-        let view = opt_index(part, "bufferView", path)?.ok_or_else(|| Error::invalid(format!("{path}.bufferView"), "missing"))?;
+        let view = opt_index(part, "bufferView", path)?
+            .ok_or_else(|| Error::invalid(format!("{path}.bufferView"), "missing"))?;
         let offset = opt_u64(part, "byteOffset", path)?.unwrap_or(0);
         let (bytes, _) = self.view_bytes(view)?;
-        let end = offset.checked_add(len).unwrap_or(u64::MAX);
+        let end = offset.saturating_add(len);
         if end > bytes.len() as u64 {
-            return Err(Error::invalid(path, format!("needs {end} bytes but bufferViews[{view}] has {}", bytes.len())));
+            return Err(Error::invalid(
+                path,
+                format!("needs {end} bytes but bufferViews[{view}] has {}", bytes.len()),
+            ));
         }
         Ok(&bytes[offset as usize..end as usize])
     }
@@ -264,25 +313,34 @@ impl Asset {
         let v = views
             .get(view)
             .ok_or_else(|| Error::invalid(&path, format!("index out of range ({} bufferViews)", views.len())))?;
-        let buffer = opt_index(v, "buffer", &path)?.ok_or_else(|| Error::invalid(format!("{path}.buffer"), "missing"))?;
-        let data = self
-            .buffers
-            .get(buffer)
-            .ok_or_else(|| Error::invalid(format!("{path}.buffer"), format!("index {buffer} out of range ({} buffers)", self.buffers.len())))?;
+        let buffer =
+            opt_index(v, "buffer", &path)?.ok_or_else(|| Error::invalid(format!("{path}.buffer"), "missing"))?;
+        let data = self.buffers.get(buffer).ok_or_else(|| {
+            Error::invalid(
+                format!("{path}.buffer"),
+                format!("index {buffer} out of range ({} buffers)", self.buffers.len()),
+            )
+        })?;
         let offset = opt_u64(v, "byteOffset", &path)?.unwrap_or(0);
         let length = req_u64(v, "byteLength", &path)?;
-        let end = offset.checked_add(length).unwrap_or(u64::MAX);
+        let end = offset.saturating_add(length);
         if end > data.len() as u64 {
             return Err(Error::invalid(
                 &path,
-                format!("bytes {offset}..{end} lie outside buffers[{buffer}] ({} bytes)", data.len()),
+                format!(
+                    "bytes {offset}..{end} lie outside buffers[{buffer}] ({} bytes)",
+                    data.len()
+                ),
             ));
         }
         let stride = opt_u64(v, "byteStride", &path)?;
         if let Some(s) = stride
             && !(4..=252).contains(&s)
         {
-            return Err(Error::invalid(format!("{path}.byteStride"), format!("{s} is not between 4 and 252")));
+            return Err(Error::invalid(
+                format!("{path}.byteStride"),
+                format!("{s} is not between 4 and 252"),
+            ));
         }
         Ok((&data[offset as usize..end as usize], stride))
     }
@@ -377,13 +435,16 @@ fn load_uri(uri: &str, base_dir: Option<&Path>, path: &str) -> Result<(Vec<u8>, 
             .map_err(|e| Error::invalid(path, format!("bad base64 in data: URI: {e}")))?;
         return Ok((data, None));
     }
-    let file = resolve_relative_uri(uri, base_dir)
-        .ok_or_else(|| Error::new(ErrorKind::Unsupported(format!("buffer URI {uri:?} is not a relative file reference"))).at(path))?;
+    let file = resolve_relative_uri(uri, base_dir).ok_or_else(|| {
+        Error::new(ErrorKind::Unsupported(format!(
+            "buffer URI {uri:?} is not a relative file reference"
+        )))
+        .at(path)
+    })?;
     let data = std::fs::read(&file)
         .map_err(|e| Error::invalid(path, format!("cannot read buffer file {}: {e}", file.display())))?;
     Ok((data, Some(file)))
 }
-
 
 /// Splits a file into its JSON text and, for GLB, the binary chunk.
 fn split_container(bytes: &[u8]) -> Result<(&[u8], Option<&[u8]>)> {
@@ -393,7 +454,11 @@ fn split_container(bytes: &[u8]) -> Result<(&[u8], Option<&[u8]>)> {
         }
         let declared = u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize;
         if declared < 20 || declared > bytes.len() {
-            return Err(ErrorKind::Glb(format!("header declares {declared} bytes but the file has {} (truncated?)", bytes.len())).into());
+            return Err(ErrorKind::Glb(format!(
+                "header declares {declared} bytes but the file has {} (truncated?)",
+                bytes.len()
+            ))
+            .into());
         }
         let glb = gltf::binary::Glb::from_slice(&bytes[..declared]).map_err(|e| ErrorKind::Glb(e.to_string()))?;
         // `from_slice` borrows both chunks from `bytes`.
@@ -425,7 +490,12 @@ fn parse_json(json: &[u8]) -> Result<Map<String, Value>> {
 /// Resolves a relative URI reference against `base`: `None` for absolute
 /// URIs (with a scheme) and when there is no base directory.
 pub(crate) fn resolve_relative_uri(uri: &str, base: Option<&Path>) -> Option<PathBuf> {
-    if uri.contains(':') && uri.split(':').next().is_some_and(|s| s.chars().all(|c| c.is_ascii_alphanumeric() || "+-.".contains(c))) {
+    if uri.contains(':')
+        && uri
+            .split(':')
+            .next()
+            .is_some_and(|s| s.chars().all(|c| c.is_ascii_alphanumeric() || "+-.".contains(c)))
+    {
         return None;
     }
     if uri.starts_with('/') {

@@ -120,7 +120,11 @@ impl<'a> Builder<'a> {
             for &(a, s, input, output) in &self.replaced {
                 let sampler = &mut animations[a]["samplers"][s];
                 for key in ["input", "output"] {
-                    if let Some(i) = sampler.get(key).and_then(Value::as_u64).filter(|&i| (i as usize) < n_old) {
+                    if let Some(i) = sampler
+                        .get(key)
+                        .and_then(Value::as_u64)
+                        .filter(|&i| (i as usize) < n_old)
+                    {
                         candidates[i as usize] = true;
                     }
                 }
@@ -143,7 +147,11 @@ impl<'a> Builder<'a> {
         let slots = SlotPlan::new(&removed, n_new);
         visit_accessor_refs(&mut root, &mut |v| {
             if let Some(i) = v.as_u64().map(|i| i as usize) {
-                let to = if i < n_old { slots.old[i] } else { slots.new.get(i - n_old).copied() };
+                let to = if i < n_old {
+                    slots.old[i]
+                } else {
+                    slots.new.get(i - n_old).copied()
+                };
                 if let Some(to) = to {
                     *v = json!(to);
                 }
@@ -180,7 +188,10 @@ impl<'a> Builder<'a> {
         }
         let view_slots = SlotPlan::new(&view_removed, n_new);
         let mut remap_view = |v: &mut Value| {
-            if let Some(to) = v.as_u64().and_then(|i| view_slots.old.get(i as usize).copied().flatten()) {
+            if let Some(to) = v
+                .as_u64()
+                .and_then(|i| view_slots.old.get(i as usize).copied().flatten())
+            {
                 *v = json!(to);
             }
         };
@@ -190,7 +201,11 @@ impl<'a> Builder<'a> {
         visit_view_refs(&mut root, &mut remap_view);
         for (k, new) in self.accessors.iter().enumerate() {
             let mut acc = new.json.clone();
-            acc.as_object_mut().expect("built as an object").shift_insert(0, "bufferView".into(), json!(view_slots.new[k]));
+            acc.as_object_mut().expect("built as an object").shift_insert(
+                0,
+                "bufferView".into(),
+                json!(view_slots.new[k]),
+            );
             accessors[slots.new[k]] = Some(acc);
         }
 
@@ -217,7 +232,9 @@ impl<'a> Builder<'a> {
                 Source::Old(i, mut view) => {
                     let path = format!("bufferViews[{i}]");
                     bin.extend_from_slice(view_slice(asset, &view, &path)?);
-                    let obj = view.as_object_mut().ok_or_else(|| Error::invalid(&path, "must be an object"))?;
+                    let obj = view
+                        .as_object_mut()
+                        .ok_or_else(|| Error::invalid(&path, "must be an object"))?;
                     obj.insert("buffer".into(), json!(0));
                     obj.insert("byteOffset".into(), json!(offset));
                     views.push(view);
@@ -240,7 +257,13 @@ impl<'a> Builder<'a> {
             };
             buffer.shift_remove("uri");
             buffer.insert("byteLength".into(), json!(bin.len()));
-            insert_at_original(&mut root, &asset.root, "buffers", "bufferViews", Value::Array(vec![Value::Object(buffer)]));
+            insert_at_original(
+                &mut root,
+                &asset.root,
+                "buffers",
+                "bufferViews",
+                Value::Array(vec![Value::Object(buffer)]),
+            );
         }
 
         let mut inputs: Vec<PathBuf> = asset.buffer_files.clone();
@@ -289,9 +312,22 @@ impl SlotPlan {
 
 /// Inserts `key` where it stood in `original`'s member order (after the
 /// member that preceded it there), or after `fallback`, or at the end.
-fn insert_at_original(root: &mut Map<String, Value>, original: &Map<String, Value>, key: &str, fallback: &str, value: Value) {
-    let before = original.keys().take_while(|k| *k != key).last().filter(|_| original.contains_key(key));
-    let anchor = before.map(String::as_str).filter(|b| root.contains_key(*b)).unwrap_or(fallback);
+fn insert_at_original(
+    root: &mut Map<String, Value>,
+    original: &Map<String, Value>,
+    key: &str,
+    fallback: &str,
+    value: Value,
+) {
+    let before = original
+        .keys()
+        .take_while(|k| *k != key)
+        .last()
+        .filter(|_| original.contains_key(key));
+    let anchor = before
+        .map(String::as_str)
+        .filter(|b| root.contains_key(*b))
+        .unwrap_or(fallback);
     insert_after(root, anchor, key, value);
 }
 
@@ -300,16 +336,32 @@ fn pad4(bin: &mut Vec<u8>) {
 }
 
 fn view_slice<'b>(asset: &'b Asset, view: &Value, path: &str) -> Result<&'b [u8]> {
-    let buffer = view.get("buffer").and_then(Value::as_u64).ok_or_else(|| Error::invalid(format!("{path}.buffer"), "missing"))?;
+    let buffer = view
+        .get("buffer")
+        .and_then(Value::as_u64)
+        .ok_or_else(|| Error::invalid(format!("{path}.buffer"), "missing"))?;
     let data = asset
         .buffers
         .get(buffer as usize)
         .ok_or_else(|| Error::invalid(format!("{path}.buffer"), format!("index {buffer} out of range")))?;
     let offset = view.get("byteOffset").and_then(Value::as_u64).unwrap_or(0);
-    let len = view.get("byteLength").and_then(Value::as_u64).ok_or_else(|| Error::invalid(format!("{path}.byteLength"), "missing"))?;
-    let end = offset.checked_add(len).filter(|&e| e <= data.len() as u64).ok_or_else(|| {
-        Error::invalid(path, format!("bytes {offset}..{} lie outside buffers[{buffer}] ({} bytes)", offset.saturating_add(len), data.len()))
-    })?;
+    let len = view
+        .get("byteLength")
+        .and_then(Value::as_u64)
+        .ok_or_else(|| Error::invalid(format!("{path}.byteLength"), "missing"))?;
+    let end = offset
+        .checked_add(len)
+        .filter(|&e| e <= data.len() as u64)
+        .ok_or_else(|| {
+            Error::invalid(
+                path,
+                format!(
+                    "bytes {offset}..{} lie outside buffers[{buffer}] ({} bytes)",
+                    offset.saturating_add(len),
+                    data.len()
+                ),
+            )
+        })?;
     Ok(&data[offset as usize..end as usize])
 }
 
@@ -339,16 +391,22 @@ fn put_array(root: &mut Map<String, Value>, after: &str, key: &str, items: Vec<V
 }
 
 fn insert_after(root: &mut Map<String, Value>, after: &str, key: &str, value: Value) {
-    let at = root.keys().position(|k| k == after).map(|i| i + 1).unwrap_or(root.len());
+    let at = root
+        .keys()
+        .position(|k| k == after)
+        .map(|i| i + 1)
+        .unwrap_or(root.len());
     root.shift_insert(at, key.into(), value);
 }
 
-fn each_mut<'v>(v: Option<&'v mut Value>) -> impl Iterator<Item = &'v mut Value> {
+fn each_mut(v: Option<&mut Value>) -> impl Iterator<Item = &mut Value> {
     v.and_then(Value::as_array_mut).into_iter().flatten()
 }
 
-fn each_member<'v>(v: Option<&'v mut Value>) -> impl Iterator<Item = &'v mut Value> {
-    v.and_then(Value::as_object_mut).into_iter().flat_map(|m| m.values_mut())
+fn each_member(v: Option<&mut Value>) -> impl Iterator<Item = &mut Value> {
+    v.and_then(Value::as_object_mut)
+        .into_iter()
+        .flat_map(|m| m.values_mut())
 }
 
 /// Calls `f` on every accessor index in the document: mesh attributes,
@@ -452,8 +510,12 @@ impl Resampled {
             let to = absolute(out_dir)?;
             if from != to {
                 for image in each_mut(root.get_mut("images")) {
-                    let Some(uri) = image.get("uri").and_then(Value::as_str) else { continue };
-                    let Some(file) = resolve_relative_uri(uri, Some(&from)) else { continue };
+                    let Some(uri) = image.get("uri").and_then(Value::as_str) else {
+                        continue;
+                    };
+                    let Some(file) = resolve_relative_uri(uri, Some(&from)) else {
+                        continue;
+                    };
                     let rel = pathdiff::diff_paths(&file, &to).unwrap_or(file);
                     let new = encode_uri_path(&rel);
                     image["uri"] = json!(new);
@@ -492,26 +554,34 @@ impl Resampled {
     pub fn write(&self, path: &Path) -> Result<()> {
         let in_file = |e: Error| e.in_file(path);
         let format = OutputFormat::from_path(path).ok_or_else(|| {
-            in_file(Error::new(ErrorKind::Usage("output file name must end in .glb or .gltf".into())))
+            in_file(Error::new(ErrorKind::Usage(
+                "output file name must end in .glb or .gltf".into(),
+            )))
         })?;
         let dir = match path.parent() {
             Some(p) if !p.as_os_str().is_empty() => p,
             _ => Path::new("."),
         };
         if !dir.is_dir() {
-            return Err(in_file(Error::new(ErrorKind::Usage(format!("output folder {} does not exist", dir.display())))));
+            return Err(in_file(Error::new(ErrorKind::Usage(format!(
+                "output folder {} does not exist",
+                dir.display()
+            )))));
         }
         match format {
             OutputFormat::Glb => {
                 self.refuse_overwrite(path)?;
                 let bytes = self.to_glb(dir).map_err(in_file)?;
                 let tmp = write_temp(dir, &bytes).map_err(in_file)?;
-                tmp.persist(path).map_err(|e| in_file(Error::new(ErrorKind::Io(e.error))))?;
+                tmp.persist(path)
+                    .map_err(|e| in_file(Error::new(ErrorKind::Io(e.error))))?;
             }
             OutputFormat::Gltf => {
                 let bin_path = path.with_extension("bin");
                 let bin_name = bin_path.file_name().and_then(|n| n.to_str()).ok_or_else(|| {
-                    in_file(Error::new(ErrorKind::Usage("output file name must be valid UTF-8".into())))
+                    in_file(Error::new(ErrorKind::Usage(
+                        "output file name must be valid UTF-8".into(),
+                    )))
                 })?;
                 self.refuse_overwrite(path)?;
                 let bin_uri = (!self.bin.is_empty()).then(|| encode_uri_path(Path::new(bin_name)));
@@ -519,14 +589,19 @@ impl Resampled {
                     self.refuse_overwrite(&bin_path)?;
                 }
                 let root = self.document_for(dir, bin_uri.as_deref()).map_err(in_file)?;
-                let mut json = serde_json::to_vec_pretty(&root).map_err(|e| in_file(ErrorKind::Json(e.to_string()).into()))?;
+                let mut json =
+                    serde_json::to_vec_pretty(&root).map_err(|e| in_file(ErrorKind::Json(e.to_string()).into()))?;
                 json.push(b'\n');
                 let json_tmp = write_temp(dir, &json).map_err(in_file)?;
                 if bin_uri.is_some() {
                     let bin_tmp = write_temp(dir, &self.bin).map_err(|e| e.in_file(&bin_path))?;
-                    bin_tmp.persist(&bin_path).map_err(|e| Error::new(ErrorKind::Io(e.error)).in_file(&bin_path))?;
+                    bin_tmp
+                        .persist(&bin_path)
+                        .map_err(|e| Error::new(ErrorKind::Io(e.error)).in_file(&bin_path))?;
                 }
-                json_tmp.persist(path).map_err(|e| in_file(Error::new(ErrorKind::Io(e.error))))?;
+                json_tmp
+                    .persist(path)
+                    .map_err(|e| in_file(Error::new(ErrorKind::Io(e.error))))?;
             }
         }
         Ok(())
@@ -548,7 +623,10 @@ impl Resampled {
 }
 
 fn write_temp(dir: &Path, bytes: &[u8]) -> Result<tempfile::NamedTempFile> {
-    let mut tmp = tempfile::Builder::new().prefix(".keyslerp-").suffix(".tmp").tempfile_in(dir)?;
+    let mut tmp = tempfile::Builder::new()
+        .prefix(".keyslerp-")
+        .suffix(".tmp")
+        .tempfile_in(dir)?;
     tmp.write_all(bytes)?;
     tmp.as_file().sync_all()?;
     Ok(tmp)

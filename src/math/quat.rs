@@ -131,16 +131,10 @@ mod tests {
     }
 
     fn unit_quat() -> impl Strategy<Value = DQuat> {
-        (
-            -1.0f64..1.0,
-            -1.0f64..1.0,
-            -1.0f64..1.0,
-            -1.0f64..1.0,
-        )
-            .prop_filter_map("non-degenerate", |(x, y, z, w)| {
-                let q = DQuat::from_xyzw(x, y, z, w);
-                (q.length() > 0.1).then(|| q.normalize())
-            })
+        (-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0).prop_filter_map("non-degenerate", |(x, y, z, w)| {
+            let q = DQuat::from_xyzw(x, y, z, w);
+            (q.length() > 0.1).then(|| q.normalize())
+        })
     }
 
     #[test]

@@ -110,7 +110,11 @@ impl Loaded {
                     ReadOutputs::MorphTargetWeights(w) => w.into_f32().map(f64::from).collect(),
                 };
                 let interpolation = ch.sampler().interpolation();
-                let per_key = if interpolation == Interpolation::CubicSpline { 3 } else { 1 };
+                let per_key = if interpolation == Interpolation::CubicSpline {
+                    3
+                } else {
+                    1
+                };
                 let width = values.len() / (times.len() * per_key);
                 RefChannel {
                     node: ch.target().node().index(),
@@ -242,16 +246,19 @@ fn align(reference: &[f64], q: &[f64]) -> DQuat {
 pub fn check_frames(input_file: &Path, output_file: &Path, rate: (f64, f64)) -> usize {
     let mut checked_frames = 0;
     let ctx = output_file.display().to_string();
-    let input = load(&input_file);
-    let output = load(&output_file);
-    let out_json = read_json(&output_file);
+    let input = load(input_file);
+    let output = load(output_file);
+    let out_json = read_json(output_file);
     assert_eq!(input.animation_count(), output.animation_count(), "{ctx}");
     for a in 0..input.animation_count() {
         let ins = input.channels(a);
         let outs = output.channels(a);
         assert_eq!(ins.len(), outs.len(), "{ctx}: animations[{a}] channel count");
         let t0 = ins.iter().map(|c| c.times[0]).fold(f64::INFINITY, f64::min);
-        let t1 = ins.iter().map(|c| *c.times.last().unwrap()).fold(f64::NEG_INFINITY, f64::max);
+        let t1 = ins
+            .iter()
+            .map(|c| *c.times.last().unwrap())
+            .fold(f64::NEG_INFINITY, f64::max);
         let grid = expected_grid(t0, t1, rate.0, rate.1);
         let mut shared_inputs = BTreeSet::new();
         for (c, (ic, oc)) in ins.iter().zip(&outs).enumerate() {
@@ -265,7 +272,11 @@ pub fn check_frames(input_file: &Path, output_file: &Path, rate: (f64, f64)) -> 
                 continue;
             }
             assert_eq!(oc.interpolation, Interpolation::Linear, "{at}");
-            shared_inputs.insert(out_json["animations"][a]["samplers"][oc.sampler]["input"].as_u64().unwrap());
+            shared_inputs.insert(
+                out_json["animations"][a]["samplers"][oc.sampler]["input"]
+                    .as_u64()
+                    .unwrap(),
+            );
             assert_eq!(oc.times.len(), grid.len(), "{at}: frame count");
             assert_eq!(oc.times[0], t0, "{at}: first frame is the clip start");
             assert_eq!(*oc.times.last().unwrap(), t1, "{at}: last frame is the clip end");
@@ -278,7 +289,11 @@ pub fn check_frames(input_file: &Path, output_file: &Path, rate: (f64, f64)) -> 
                 assert_eq!(got.len(), want.len(), "{at}: width");
                 if ic.property == Property::Rotation {
                     let q = DQuat::from_xyzw(got[0], got[1], got[2], got[3]);
-                    assert!((q.length() - 1.0).abs() <= 1e-6, "{at}: frame {i} has norm {}", q.length());
+                    assert!(
+                        (q.length() - 1.0).abs() <= 1e-6,
+                        "{at}: frame {i} has norm {}",
+                        q.length()
+                    );
                     if i > 0 {
                         let prev = DQuat::from_slice(oc.key(i - 1));
                         assert!(prev.dot(q) >= 0.0, "{at}: sign flip between frames {} and {i}", i - 1);
@@ -288,13 +303,19 @@ pub fn check_frames(input_file: &Path, output_file: &Path, rate: (f64, f64)) -> 
                     assert!(err <= 2e-6, "{at}: frame {i} (t = {t}): {got:?} vs {want:?}");
                 } else {
                     for (g, w) in got.iter().zip(&want) {
-                        assert!((g - w).abs() <= 1e-5 * w.abs().max(1.0), "{at}: frame {i} (t = {t}): {got:?} vs {want:?}");
+                        assert!(
+                            (g - w).abs() <= 1e-5 * w.abs().max(1.0),
+                            "{at}: frame {i} (t = {t}): {got:?} vs {want:?}"
+                        );
                     }
                 }
                 checked_frames += 1;
             }
         }
-        assert!(shared_inputs.len() <= 1, "{ctx}: animations[{a}] resampled channels must share one time accessor");
+        assert!(
+            shared_inputs.len() <= 1,
+            "{ctx}: animations[{a}] resampled channels must share one time accessor"
+        );
     }
 
     checked_frames

@@ -28,7 +28,7 @@ struct ResampleArgs {
     #[arg(short, long)]
     output: PathBuf,
     /// Frames per second: an integer, a decimal or a ratio (60, 29.97, 30000/1001).
-    #[arg(long, default_value = "30", value_parser = parse_rate)]
+    #[arg(long, default_value = "30", value_parser = parse_rate, allow_negative_numbers = true)]
     fps: FrameRate,
     /// Interpolation space for linear rotation segments.
     #[arg(long, value_enum, default_value_t = SpaceArg::Euclidean)]
@@ -58,7 +58,12 @@ fn main() -> ExitCode {
         Ok(cli) => cli,
         Err(e) => {
             use clap::error::ErrorKind;
-            if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand) {
+            if matches!(
+                e.kind(),
+                ErrorKind::DisplayHelp
+                    | ErrorKind::DisplayVersion
+                    | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+            ) {
                 let _ = e.print();
                 return if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
                     ExitCode::from(EXIT_ERROR)
@@ -103,7 +108,10 @@ fn resample(args: ResampleArgs) -> Result<(), String> {
         SpaceArg::Minkowski => return Err("--space minkowski is not supported yet; use --space euclidean".into()),
     };
     if keyslerp::OutputFormat::from_path(&args.output).is_none() {
-        return Err(format!("{}: output file name must end in .glb or .gltf", args.output.display()));
+        return Err(format!(
+            "{}: output file name must end in .glb or .gltf",
+            args.output.display()
+        ));
     }
     let asset = Asset::open(&args.input).map_err(|e| e.to_string())?;
     let options = ResampleOptions { rate: args.fps, space };

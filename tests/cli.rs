@@ -1,0 +1,279 @@
+//! The command-line contract: exit codes, one-line errors naming the file
+//! and JSON path, and no output left behind on failure.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use common::keyslerp;
+use serde_json::{Value, json};
+
+fn sample(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("samples").join(name)
+}
+
+struct Outcome {
+    code: i32,
+    stderr: String,
+}
+
+fn run(args: &[&std::ffi::OsStr]) -> Outcome {
+    let out = keyslerp().args(args).output().unwrap();
+    Outcome {
+        code: out.status.code().expect("exited, not killed by a signal"),
+        stderr: String::from_utf8(out.stderr).unwrap(),
+    }
+}
+
+fn resample(input: &Path, output: &Path, extra: &[&str]) -> Outcome {
+    let mut args: Vec<&std::ffi::OsStr> = vec![
+        "resample".as_ref(),
+        input.as_os_str(),
+        "-o".as_ref(),
+        output.as_os_str(),
+    ];
+    args.extend(extra.iter().map(|s| std::ffi::OsStr::new(*s)));
+    run(&args)
+}
+
+/// Asserts exit status 2 with exactly one stderr line containing `needles`.
+fn assert_error(o: &Outcome, needles: &[&str]) {
+    assert_eq!(o.code, 2, "stderr: {}", o.stderr);
+    let lines: Vec<&str> = o.stderr.lines().collect();
+    assert_eq!(lines.len(), 1, "expected one line, got: {}", o.stderr);
+    assert!(lines[0].starts_with("keyslerp: error: "), "{}", lines[0]);
+    for n in needles {
+        assert!(lines[0].contains(n), "{:?} not in {:?}", n, lines[0]);
+    }
+}
+
+/// Every file in `dir`, with its bytes.
+fn snapshot(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut v: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| {
+            let p = e.unwrap().path();
+            (
+                p.file_name().unwrap().to_string_lossy().into_owned(),
+                std::fs::read(&p).unwrap(),
+            )
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+/// A copy of samples/sign-flips.gltf + .bin in a fresh folder, with its JSON
+/// changed by `edit` and its binary by `edit_bin`.
+struct Broken {
+    dir: tempfile::TempDir,
+}
+
+impl Broken {
+    fn new(edit: impl FnOnce(&mut Value), edit_bin: impl FnOnce(&mut Vec<u8>)) -> Broken {
+        let dir = tempfile::tempdir().unwrap();
+        let mut json: Value = serde_json::from_slice(&std::fs::read(sample("sign-flips.gltf")).unwrap()).unwrap();
+        edit(&mut json);
+        let mut bin = std::fs::read(sample("sign-flips.bin")).unwrap();
+        edit_bin(&mut bin);
+        std::fs::write(dir.path().join("in.gltf"), serde_json::to_vec_pretty(&json).unwrap()).unwrap();
+        std::fs::write(dir.path().join("sign-flips.bin"), bin).unwrap();
+        Broken { dir }
+    }
+
+    fn json(edit: impl FnOnce(&mut Value)) -> Broken {
+        Broken::new(edit, |_| {})
+    }
+
+    fn input(&self) -> PathBuf {
+        self.dir.path().join("in.gltf")
+    }
+
+    /// Runs resample to out.glb and out.gltf: both must fail with `needles`
+    /// in the message and leave the folder exactly as it was.
+    fn fails_with(&self, needles: &[&str]) {
+        for out in ["out.glb", "out.gltf"] {
+            let before = snapshot(self.dir.path());
+            let o = resample(&self.input(), &self.dir.path().join(out), &[]);
+            let mut all = vec!["in.gltf"];
+            all.extend_from_slice(needles);
+            assert_error(&o, &all);
+            assert_eq!(snapshot(self.dir.path()), before, "files changed after a failed run");
+        }
+    }
+}
+
+/// Writes float32 `v` at byte `at`.
+fn put_f32(bin: &mut [u8], at: usize, v: f32) {
+    bin[at..at + 4].copy_from_slice(&v.to_le_bytes());
+}
+
+// Layout of samples/sign-flips: accessors[0] = 6 key times at byte 0,
+// accessors[1] = 6 rotations at byte 24.
+
+#[test]
+fn help_and_version_exit_0() {
+    for args in [["--help"], ["--version"]] {
+        let out = keyslerp().args(args).output().unwrap();
+        assert_eq!(out.status.code(), Some(0));
+        assert!(!out.stdout.is_empty());
+    }
+    let out = keyslerp().args(["resample", "--help"]).output().unwrap();
+    let help = String::from_utf8(out.stdout).unwrap();
+    assert!(help.contains("--fps") && help.contains("30000/1001"));
+}
+
+#[test]
+fn usage_errors_exit_2_with_one_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out.glb");
+    let input = sample("sign-flips.gltf");
+    for fps in ["0", "-1", "nan", "inf", "10000.01", "abc", "30/0", "1e3"] {
+        let o = resample(&input, &out, &["--fps", fps]);
+        assert_error(&o, &["--fps"]);
+    }
+    assert_error(
+        &resample(&input, &out, &["--space", "minkowski"]),
+        &["minkowski", "not supported yet"],
+    );
+    assert_error(&resample(&input, &out, &["--space", "hyperbolic"]), &["--space"]);
+    assert_error(
+        &resample(&input, &dir.path().join("out.txt"), &[]),
+        &["out.txt", ".glb or .gltf"],
+    );
+    assert_error(
+        &resample(&input, &dir.path().join("missing/out.glb"), &[]),
+        &["does not exist"],
+    );
+    assert_error(&run(&["resample".as_ref()]), &["required"]);
+    assert_error(&run(&["frobnicate".as_ref()]), &["frobnicate"]);
+    assert!(snapshot(dir.path()).is_empty(), "a failed run left files behind");
+}
+
+#[test]
+fn accepted_rates() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out.glb");
+    for fps in ["60", "29.97", "30000/1001", "10000", "0.5", "24000/1001"] {
+        let o = resample(&sample("sign-flips.gltf"), &out, &["--fps", fps]);
+        assert_eq!(o.code, 0, "{fps}: {}", o.stderr);
+        assert!(o.stderr.starts_with("keyslerp: wrote "), "{}", o.stderr);
+    }
+    let o = resample(&sample("sign-flips.gltf"), &out, &["--quiet"]);
+    assert_eq!((o.code, o.stderr.as_str()), (0, ""));
+}
+
+#[test]
+fn missing_input_and_non_gltf_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out.glb");
+    assert_error(
+        &resample(&dir.path().join("nope.gltf"), &out, &[]),
+        &["nope.gltf", "No such file"],
+    );
+    let text = dir.path().join("notes.gltf");
+    std::fs::write(&text, "hello, world").unwrap();
+    assert_error(&resample(&text, &out, &[]), &["notes.gltf", "not a glTF file"]);
+    std::fs::write(&text, "{\"asset\": {\"version\": \"2.0\"}, ").unwrap();
+    assert_error(&resample(&text, &out, &[]), &["notes.gltf", "invalid JSON", "line 1"]);
+    std::fs::write(&text, "[1, 2]").unwrap();
+    assert_error(&resample(&text, &out, &[]), &["not a glTF file"]);
+    std::fs::write(&text, "{\"asset\": {\"version\": \"1.0\"}}").unwrap();
+    assert_error(&resample(&text, &out, &[]), &["asset.version", "only 2.x"]);
+    let glb = std::fs::read(sample("step-and-cubic.glb")).unwrap();
+    let cut = dir.path().join("cut.glb");
+    for len in [3, 12, 19, glb.len() / 2, glb.len() - 1] {
+        std::fs::write(&cut, &glb[..len]).unwrap();
+        let o = resample(&cut, &out, &[]);
+        assert_eq!(o.code, 2, "{len}: {}", o.stderr);
+        assert_eq!(o.stderr.lines().count(), 1);
+        assert!(o.stderr.contains("cut.glb"), "{}", o.stderr);
+    }
+    assert!(!out.exists());
+}
+
+#[test]
+fn structural_errors_name_the_json_path() {
+    Broken::json(|j| j["animations"][0]["channels"][0]["sampler"] = json!(7))
+        .fails_with(&["animations[0].channels[0].sampler", "out of range"]);
+    Broken::json(|j| j["animations"][0]["channels"][1]["target"]["node"] = json!(3))
+        .fails_with(&["animations[0].channels[1].target.node"]);
+    Broken::json(|j| j["animations"][0]["samplers"][0]["output"] = json!(40))
+        .fails_with(&["animations[0].samplers[0].output", "out of range"]);
+    Broken::json(|j| j["animations"][0]["samplers"][0]["interpolation"] = json!("SMOOTH"))
+        .fails_with(&["animations[0].samplers[0].interpolation"]);
+    Broken::json(|j| j["accessors"][1]["count"] = json!(7))
+        .fails_with(&["animations[0].samplers[0].output", "accessors[1]"]);
+    Broken::json(|j| j["accessors"][1]["count"] = json!(5)).fails_with(&[
+        "animations[0].samplers[0].output",
+        "5 elements",
+        "6 keys",
+    ]);
+    Broken::json(|j| j["accessors"][1]["count"] = json!(4_000_000_000u64))
+        .fails_with(&["accessors[1]", "bufferViews[1]"]);
+    Broken::json(|j| {
+        j["accessors"][1].as_object_mut().unwrap().remove("bufferView");
+        j["accessors"][1]["count"] = json!(1u64 << 40);
+    })
+    .fails_with(&["accessors[1].count", "limit"]);
+    Broken::json(|j| j["bufferViews"][1]["byteLength"] = json!(1000))
+        .fails_with(&["bufferViews[1]", "outside buffers[0]"]);
+    Broken::json(|j| j["buffers"][0]["byteLength"] = json!(100000)).fails_with(&["buffers[0].byteLength"]);
+    Broken::json(|j| j["accessors"][0]["componentType"] = json!(5123))
+        .fails_with(&["animations[0].samplers[0].input", "FLOAT"]);
+    Broken::json(|j| j["accessors"][1]["type"] = json!("VEC3"))
+        .fails_with(&["animations[0].samplers[0].output", "VEC4"]);
+    Broken::json(|j| j["buffers"][0]["uri"] = json!("gone.bin")).fails_with(&["buffers[0].uri", "gone.bin"]);
+}
+
+#[test]
+fn bad_key_data_is_an_error() {
+    Broken::new(|_| {}, |b| put_f32(b, 8, 0.5))
+        .fails_with(&["animations[0].samplers[0].input", "not strictly increasing"]);
+    Broken::new(|_| {}, |b| put_f32(b, 4, 0.5))
+        .fails_with(&["animations[0].samplers[0].input", "not strictly increasing"]);
+    Broken::new(|_| {}, |b| put_f32(b, 12, f32::NAN)).fails_with(&["animations[0].samplers[0].input", "not finite"]);
+    Broken::new(|_| {}, |b| put_f32(b, 24 + 16 * 2 + 4, f32::INFINITY)).fails_with(&[
+        "animations[0].samplers[0].output",
+        "key 2",
+        "not finite",
+    ]);
+    Broken::new(|_| {}, |b| (0..4).for_each(|c| put_f32(b, 24 + 16 * 3 + 4 * c, 0.0))).fails_with(&[
+        "animations[0].samplers[0].output",
+        "key 3",
+        "zero length",
+    ]);
+}
+
+#[test]
+fn never_overwrites_the_input() {
+    let b = Broken::json(|_| {});
+    let before = snapshot(b.dir.path());
+    // The input itself, and a .gltf whose .bin would replace the input's buffer.
+    assert_error(&resample(&b.input(), &b.input(), &[]), &["refusing to overwrite"]);
+    assert_error(
+        &resample(&b.input(), &b.dir.path().join("sign-flips.gltf"), &[]),
+        &["refusing to overwrite", "sign-flips.bin"],
+    );
+    assert_eq!(snapshot(b.dir.path()), before);
+}
+
+#[test]
+fn gltf_output_writes_one_bin_beside_it_and_images_still_resolve() {
+    let Some(assets) = common::shared_assets() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let sub = dir.path().join("deep/er");
+    std::fs::create_dir_all(&sub).unwrap();
+    let out = sub.join("cube out.gltf");
+    let o = resample(&assets.join("AnimatedCube/AnimatedCube.gltf"), &out, &["-q"]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let names: Vec<_> = snapshot(&sub).into_iter().map(|f| f.0).collect();
+    assert_eq!(names, vec!["cube out.bin", "cube out.gltf"]);
+    let json: Value = serde_json::from_slice(&std::fs::read(&out).unwrap()).unwrap();
+    assert_eq!(json["buffers"][0]["uri"], "cube%20out.bin");
+    for image in json["images"].as_array().unwrap() {
+        let uri = image["uri"].as_str().unwrap();
+        let file = sub.join(uri);
+        assert!(file.is_file(), "{uri} does not resolve from {}", sub.display());
+    }
+}
