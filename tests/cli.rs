@@ -161,6 +161,20 @@ fn accepted_rates() {
     }
     let o = resample(&sample("sign-flips.gltf"), &out, &["--quiet"]);
     assert_eq!((o.code, o.stderr.as_str()), (0, ""));
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt as _;
+        let fresh = dir.path().join("fresh.gltf");
+        assert_eq!(resample(&sample("sign-flips.gltf"), &fresh, &["-q"]).code, 0);
+        for f in [fresh.clone(), fresh.with_extension("bin")] {
+            assert_eq!(
+                std::fs::metadata(&f).unwrap().permissions().mode() & 0o777,
+                0o644,
+                "{}",
+                f.display()
+            );
+        }
+    }
 }
 
 #[test]

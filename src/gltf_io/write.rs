@@ -572,7 +572,7 @@ impl Resampled {
             OutputFormat::Glb => {
                 self.refuse_overwrite(path)?;
                 let bytes = self.to_glb(dir).map_err(in_file)?;
-                let tmp = write_temp(dir, &bytes).map_err(in_file)?;
+                let tmp = write_temp(dir, path, &bytes).map_err(in_file)?;
                 tmp.persist(path)
                     .map_err(|e| in_file(Error::new(ErrorKind::Io(e.error))))?;
             }
@@ -592,9 +592,9 @@ impl Resampled {
                 let mut json =
                     serde_json::to_vec_pretty(&root).map_err(|e| in_file(ErrorKind::Json(e.to_string()).into()))?;
                 json.push(b'\n');
-                let json_tmp = write_temp(dir, &json).map_err(in_file)?;
+                let json_tmp = write_temp(dir, path, &json).map_err(in_file)?;
                 if bin_uri.is_some() {
-                    let bin_tmp = write_temp(dir, &self.bin).map_err(|e| e.in_file(&bin_path))?;
+                    let bin_tmp = write_temp(dir, &bin_path, &self.bin).map_err(|e| e.in_file(&bin_path))?;
                     bin_tmp
                         .persist(&bin_path)
                         .map_err(|e| Error::new(ErrorKind::Io(e.error)).in_file(&bin_path))?;
@@ -622,14 +622,33 @@ impl Resampled {
     }
 }
 
-fn write_temp(dir: &Path, bytes: &[u8]) -> Result<tempfile::NamedTempFile> {
+/// Writes `bytes` to a new temporary file in `dir`, to be renamed over
+/// `target`. The file gets `target`'s permissions when it exists, otherwise
+/// rw-r--r-- (temporary files start out private).
+fn write_temp(dir: &Path, target: &Path, bytes: &[u8]) -> Result<tempfile::NamedTempFile> {
     let mut tmp = tempfile::Builder::new()
         .prefix(".keyslerp-")
         .suffix(".tmp")
         .tempfile_in(dir)?;
+    let permissions = match std::fs::metadata(target) {
+        Ok(m) => m.permissions(),
+        Err(_) => default_permissions(tmp.as_file().metadata()?.permissions()),
+    };
+    tmp.as_file().set_permissions(permissions)?;
     tmp.write_all(bytes)?;
     tmp.as_file().sync_all()?;
     Ok(tmp)
+}
+
+#[cfg(unix)]
+fn default_permissions(_: std::fs::Permissions) -> std::fs::Permissions {
+    use std::os::unix::fs::PermissionsExt as _;
+    std::fs::Permissions::from_mode(0o644)
+}
+
+#[cfg(not(unix))]
+fn default_permissions(p: std::fs::Permissions) -> std::fs::Permissions {
+    p
 }
 
 /// `path` made absolute and canonical as far as it exists (a file that does
