@@ -360,3 +360,160 @@ fn track_error(e: TrackError, spath: &str) -> Error {
     };
     Error::new(ErrorKind::Track(e)).at(format!("{spath}{member}"))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use base64::Engine as _;
+    use serde_json::json;
+    use std::path::Path;
+
+    /// An asset from a JSON document and the bytes of its only buffer.
+    fn asset(mut doc: Value, bin: &[u8]) -> Asset {
+        let uri = format!(
+            "data:application/octet-stream;base64,{}",
+            base64::engine::general_purpose::STANDARD.encode(bin)
+        );
+        doc["asset"] = json!({ "version": "2.0" });
+        doc["buffers"] = json!([{ "byteLength": bin.len(), "uri": uri }]);
+        Asset::from_slice(&serde_json::to_vec(&doc).unwrap(), None).unwrap()
+    }
+
+    fn f32_bytes(v: &[f32]) -> Vec<u8> {
+        v.iter().flat_map(|x| x.to_le_bytes()).collect()
+    }
+
+    /// Resamples and reads the result back: (document, accessor reader).
+    fn round_trip(a: &Asset, fps: &str) -> Asset {
+        let options = ResampleOptions {
+            rate: fps.parse().unwrap(),
+            ..Default::default()
+        };
+        let out = resample(a, &options).unwrap();
+        Asset::from_slice(&out.to_glb(Path::new(".")).unwrap(), None).unwrap()
+    }
+
+    #[test]
+    fn reads_interleaved_views() {
+        // One view, stride 24: translation (VEC3) at offset 0, scale at 12.
+        let mut bin = f32_bytes(&[0.0, 1.0]);
+        for k in 0..2 {
+            let k = k as f32;
+            bin.extend(f32_bytes(&[k, 2.0 * k, 3.0 * k, 1.0 + k, 1.0, 1.0]));
+        }
+        let doc = json!({
+            "nodes": [{}],
+            "bufferViews": [
+                { "buffer": 0, "byteLength": 8 },
+                { "buffer": 0, "byteOffset": 8, "byteLength": 48, "byteStride": 24 },
+            ],
+            "accessors": [
+                { "bufferView": 0, "componentType": 5126, "count": 2, "type": "SCALAR", "min": [0.0], "max": [1.0] },
+                { "bufferView": 1, "componentType": 5126, "count": 2, "type": "VEC3" },
+                { "bufferView": 1, "byteOffset": 12, "componentType": 5126, "count": 2, "type": "VEC3" },
+            ],
+            "animations": [{
+                "samplers": [{ "input": 0, "output": 1 }, { "input": 0, "output": 2 }],
+                "channels": [
+                    { "sampler": 0, "target": { "node": 0, "path": "translation" } },
+                    { "sampler": 1, "target": { "node": 0, "path": "scale" } },
+                ],
+            }],
+        });
+        let a = asset(doc, &bin);
+        assert_eq!(
+            a.read_accessor(1, "t").unwrap().values,
+            vec![0.0, 0.0, 0.0, 1.0, 2.0, 3.0]
+        );
+        assert_eq!(
+            a.read_accessor(2, "t").unwrap().values,
+            vec![1.0, 1.0, 1.0, 2.0, 1.0, 1.0]
+        );
+        let out = round_trip(&a, "2");
+        let s = &out.root["animations"][0]["samplers"];
+        let t = out
+            .read_accessor(s[0]["output"].as_u64().unwrap() as usize, "t")
+            .unwrap()
+            .values;
+        assert_eq!(t, vec![0.0, 0.0, 0.0, 0.5, 1.0, 1.5, 1.0, 2.0, 3.0]);
+        let sc = out
+            .read_accessor(s[1]["output"].as_u64().unwrap() as usize, "s")
+            .unwrap()
+            .values;
+        assert_eq!(sc, vec![1.0, 1.0, 1.0, 1.5, 1.0, 1.0, 2.0, 1.0, 1.0]);
+        // The interleaved view only the animation used is gone.
+        assert_eq!(out.root["bufferViews"].as_array().unwrap().len(), 3);
+    }
+
+    #[test]
+    fn decodes_normalized_integers_as_the_specification_says() {
+        // BYTE rotations: −128 and −127 both decode to −1; UNSIGNED_SHORT weights.
+        let mut bin = f32_bytes(&[0.0]);
+        bin.extend([0u8, 0, 0x80, 127]); // (0, 0, −1, 1) → normalised (0, 0, −√½, √½)
+        bin.extend(65535u16.to_le_bytes());
+        bin.extend(32768u16.to_le_bytes());
+        let doc = json!({
+            "bufferViews": [
+                { "buffer": 0, "byteLength": 4 },
+                { "buffer": 0, "byteOffset": 4, "byteLength": 4 },
+                { "buffer": 0, "byteOffset": 8, "byteLength": 4 },
+            ],
+            "accessors": [
+                { "bufferView": 0, "componentType": 5126, "count": 1, "type": "SCALAR" },
+                { "bufferView": 1, "componentType": 5120, "normalized": true, "count": 1, "type": "VEC4" },
+                { "bufferView": 2, "componentType": 5123, "normalized": true, "count": 2, "type": "SCALAR" },
+            ],
+        });
+        let a = asset(doc, &bin);
+        assert_eq!(a.read_accessor(1, "r").unwrap().values, vec![0.0, 0.0, -1.0, 1.0]);
+        let w = a.read_accessor(2, "w").unwrap().values;
+        assert_eq!(w[0], 1.0);
+        assert_eq!(w[1], 32768.0 / 65535.0);
+    }
+
+    #[test]
+    fn an_accessor_shared_with_a_mesh_stays_and_keeps_its_index() {
+        // accessors[1] is both a mesh's POSITION and a translation output.
+        let mut bin = f32_bytes(&[0.0, 1.0, 2.0]);
+        bin.extend(f32_bytes(&[0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0]));
+        let doc = json!({
+            "nodes": [{ "mesh": 0 }],
+            "meshes": [{ "primitives": [{ "attributes": { "POSITION": 1 } }] }],
+            "bufferViews": [{ "buffer": 0, "byteLength": 12 }, { "buffer": 0, "byteOffset": 12, "byteLength": 36 }],
+            "accessors": [
+                { "bufferView": 0, "componentType": 5126, "count": 3, "type": "SCALAR", "min": [0.0], "max": [2.0] },
+                { "bufferView": 1, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0.0, 0.0, 0.0], "max": [1.0, 1.0, 0.0] },
+            ],
+            "animations": [{
+                "samplers": [{ "input": 0, "output": 1 }],
+                "channels": [{ "sampler": 0, "target": { "node": 0, "path": "translation" } }],
+            }],
+        });
+        let a = asset(doc, &bin);
+        let out = round_trip(&a, "1");
+        assert_eq!(out.root["meshes"][0]["primitives"][0]["attributes"]["POSITION"], 1);
+        assert_eq!(
+            out.read_accessor(1, "p").unwrap().values,
+            a.read_accessor(1, "p").unwrap().values
+        );
+        // The old time accessor was the animation's alone: its slot now holds the new times.
+        assert_eq!(out.root["accessors"].as_array().unwrap().len(), 3);
+        assert_eq!(out.root["animations"][0]["samplers"][0]["input"], 0);
+    }
+
+    #[test]
+    fn rejects_sparse_indices_out_of_order() {
+        let mut bin = f32_bytes(&[0.0, 1.0]);
+        bin.extend([1u8, 0, 0, 0]);
+        bin.extend(f32_bytes(&[5.0, 6.0]));
+        let doc = json!({
+            "bufferViews": [{ "buffer": 0, "byteLength": 8 }, { "buffer": 0, "byteOffset": 8, "byteLength": 4 }, { "buffer": 0, "byteOffset": 12, "byteLength": 8 }],
+            "accessors": [{
+                "componentType": 5126, "count": 2, "type": "SCALAR",
+                "sparse": { "count": 2, "indices": { "bufferView": 1, "componentType": 5121 }, "values": { "bufferView": 2 } },
+            }],
+        });
+        let e = asset(doc, &bin).read_accessor(0, "x").unwrap_err();
+        assert_eq!(e.pointer.as_deref(), Some("accessors[0].sparse.indices"));
+    }
+}
