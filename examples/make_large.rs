@@ -63,7 +63,11 @@ fn main() {
         "animations": [{ "name": "Large", "samplers": samplers, "channels": channels }],
     });
     let glb = gltf::binary::Glb {
-        header: gltf::binary::Header { magic: *b"glTF", version: 2, length: 0 },
+        header: gltf::binary::Header {
+            magic: *b"glTF",
+            version: 2,
+            length: 0,
+        },
         json: serde_json::to_vec(&root).unwrap().into(),
         bin: Some(bin.into()),
     };

@@ -533,6 +533,12 @@ impl Resampled {
 
     /// The asset as a binary glTF. Relative image URIs resolve from `out_dir`.
     pub fn to_glb(&self, out_dir: &Path) -> Result<Vec<u8>> {
+        let mut out = Vec::new();
+        self.write_glb(out_dir, &mut out)?;
+        Ok(out)
+    }
+
+    fn write_glb(&self, out_dir: &Path, writer: &mut dyn std::io::Write) -> Result<()> {
         let root = self.document_for(out_dir, None)?;
         let json = serde_json::to_vec(&root).map_err(|e| ErrorKind::Json(e.to_string()))?;
         let glb = gltf::binary::Glb {
@@ -544,7 +550,10 @@ impl Resampled {
             json: json.into(),
             bin: (!self.bin.is_empty()).then(|| self.bin.as_slice().into()),
         };
-        glb.to_vec().map_err(|e| ErrorKind::Glb(e.to_string()).into())
+        glb.to_writer(writer).map_err(|e| match e {
+            gltf::Error::Io(e) => ErrorKind::Io(e).into(),
+            e => ErrorKind::Glb(e.to_string()).into(),
+        })
     }
 
     /// Writes the asset to `path`: a `.glb`, or a `.gltf` plus `<stem>.bin`
@@ -571,8 +580,7 @@ impl Resampled {
         match format {
             OutputFormat::Glb => {
                 self.refuse_overwrite(path)?;
-                let bytes = self.to_glb(dir).map_err(in_file)?;
-                let tmp = write_temp(dir, path, &bytes).map_err(in_file)?;
+                let tmp = write_temp(dir, path, |w| self.write_glb(dir, w)).map_err(in_file)?;
                 tmp.persist(path)
                     .map_err(|e| in_file(Error::new(ErrorKind::Io(e.error))))?;
             }
@@ -592,9 +600,10 @@ impl Resampled {
                 let mut json =
                     serde_json::to_vec_pretty(&root).map_err(|e| in_file(ErrorKind::Json(e.to_string()).into()))?;
                 json.push(b'\n');
-                let json_tmp = write_temp(dir, path, &json).map_err(in_file)?;
+                let json_tmp = write_temp(dir, path, |w| Ok(w.write_all(&json)?)).map_err(in_file)?;
                 if bin_uri.is_some() {
-                    let bin_tmp = write_temp(dir, &bin_path, &self.bin).map_err(|e| e.in_file(&bin_path))?;
+                    let bin_tmp = write_temp(dir, &bin_path, |w| Ok(w.write_all(&self.bin)?))
+                        .map_err(|e| e.in_file(&bin_path))?;
                     bin_tmp
                         .persist(&bin_path)
                         .map_err(|e| Error::new(ErrorKind::Io(e.error)).in_file(&bin_path))?;
@@ -622,10 +631,14 @@ impl Resampled {
     }
 }
 
-/// Writes `bytes` to a new temporary file in `dir`, to be renamed over
+/// Writes a new temporary file in `dir` with `fill`, to be renamed over
 /// `target`. The file gets `target`'s permissions when it exists, otherwise
 /// rw-r--r-- (temporary files start out private).
-fn write_temp(dir: &Path, target: &Path, bytes: &[u8]) -> Result<tempfile::NamedTempFile> {
+fn write_temp(
+    dir: &Path,
+    target: &Path,
+    fill: impl FnOnce(&mut dyn std::io::Write) -> Result<()>,
+) -> Result<tempfile::NamedTempFile> {
     let mut tmp = tempfile::Builder::new()
         .prefix(".keyslerp-")
         .suffix(".tmp")
@@ -635,7 +648,11 @@ fn write_temp(dir: &Path, target: &Path, bytes: &[u8]) -> Result<tempfile::Named
         Err(_) => default_permissions(tmp.as_file().metadata()?.permissions()),
     };
     tmp.as_file().set_permissions(permissions)?;
-    tmp.write_all(bytes)?;
+    {
+        let mut w = std::io::BufWriter::new(tmp.as_file_mut());
+        fill(&mut w)?;
+        w.flush()?;
+    }
     tmp.as_file().sync_all()?;
     Ok(tmp)
 }
