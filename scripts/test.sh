@@ -1,15 +1,38 @@
 #!/usr/bin/env bash
-# Sets up what the test suite needs on a fresh machine (the Node packages it
-# runs: the Khronos glTF-Validator) and runs every test.
+# Sets up what the test suite needs on a fresh machine, then runs every test:
+#   - Node packages the tests run (the Khronos glTF-Validator), in tests/js;
+#   - Blender as a Python module (PyPI bpy 5.0.1, Python 3.11), in a venv
+#     under ~/.cache/keyslerp (override with KEYSLERP_BLENDER_PYTHON).
+# Each step is skipped when already done.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
+apt_install() {
+  if [ -z "${APT_UPDATED:-}" ]; then apt-get update -qq; APT_UPDATED=1; fi
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "$@" >/dev/null
+}
+
 if ! command -v node >/dev/null 2>&1; then
   echo "test.sh: installing Node.js" >&2
-  apt-get update -qq && apt-get install -y -qq nodejs npm >/dev/null
+  apt_install nodejs npm
 fi
 if [ ! -f tests/js/node_modules/gltf-validator/package.json ]; then
   (cd tests/js && npm ci --no-audit --no-fund --loglevel=error)
+fi
+
+if [ -z "${KEYSLERP_BLENDER_PYTHON:-}" ]; then
+  venv="$HOME/.cache/keyslerp/bpy-5.0.1"
+  if ! "$venv/bin/python" -c 'import bpy' >/dev/null 2>&1; then
+    echo "test.sh: installing Blender (bpy 5.0.1) into $venv" >&2
+    rm -rf "$venv"
+    python3.11 -m venv "$venv" 2>/dev/null || python3 -m venv "$venv"
+    "$venv/bin/pip" install -q --no-cache-dir bpy==5.0.1
+    if ! "$venv/bin/python" -c 'import bpy' >/dev/null 2>&1; then
+      # bpy needs the X11/GL client libraries even headless.
+      apt_install libx11-6 libxrender1 libxfixes3 libxi6 libxkbcommon0 libsm6 libice6 libgl1
+    fi
+  fi
+  export KEYSLERP_BLENDER_PYTHON="$venv/bin/python"
 fi
 
 cargo test --all-targets --locked
