@@ -39,6 +39,15 @@ pub enum ErrorKind {
     /// A sampler's keys cannot be evaluated.
     #[error(transparent)]
     Track(#[from] crate::track::TrackError),
+    /// A channel's keys cannot be interpolated; `context` names the
+    /// animation, sampler and node.
+    #[error("{context}: {source}")]
+    Channel {
+        /// Animation, sampler and node of the channel.
+        context: String,
+        /// What is wrong with its keys.
+        source: crate::track::TrackError,
+    },
     /// The asset uses something this tool does not handle.
     #[error("unsupported: {0}")]
     Unsupported(String),

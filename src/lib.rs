@@ -31,4 +31,5 @@ pub mod track;
 pub use error::{Error, ErrorKind, Result};
 pub use gltf_io::{AnimationSummary, Asset, OutputFormat, ResampleOptions, Resampled, resample};
 pub use resample::FrameRate;
-pub use track::{Interpolation, Property, Space, Track};
+pub use math::{Axis, Hemisphere};
+pub use track::{AxisChoice, Interpolation, MinkowskiOptions, OnInvalid, Property, RotationReport, Space, Track};

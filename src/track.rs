@@ -8,7 +8,8 @@
 
 use glam::DQuat;
 
-use crate::math::{self, Segment};
+use crate::math::minkowski::{self, Axis, Hemisphere};
+use crate::math::{self, MathError, Segment};
 
 /// How a track interpolates between its keys.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -41,6 +42,71 @@ pub enum Space {
     /// Classic quaternion slerp on the unit 3-sphere, shorter arc.
     #[default]
     Euclidean,
+    /// Slerp on the Lorentzian unit sphere with split quaternions: the same
+    /// great arc as Euclidean slerp, with a different timing.
+    Minkowski(MinkowskiOptions),
+}
+
+/// Options of [`Space::Minkowski`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct MinkowskiOptions {
+    /// Which rotation axis is timelike.
+    pub axis: AxisChoice,
+    /// Which representative of each second key to use.
+    pub hemisphere: Hemisphere,
+    /// What to do with a segment that has no Minkowski path.
+    pub on_invalid: OnInvalid,
+}
+
+/// The timelike axis of a track.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum AxisChoice {
+    /// The same axis for every track.
+    Fixed(Axis),
+    /// Per track: the axis with the most segments that have a path; ties go
+    /// to the largest minimum |N| over the keys, then to x, y, z in order.
+    #[default]
+    Auto,
+}
+
+/// What to do with a LINEAR rotation segment that has no Minkowski path.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum OnInvalid {
+    /// Fail with [`TrackError::NoMinkowskiPath`].
+    #[default]
+    Error,
+    /// Interpolate that segment by Euclidean slerp and count it.
+    Euclidean,
+}
+
+/// Keys with |N| below this get a warning: strong timing distortion.
+pub const NEAR_NULL_WARNING: f64 = 1e-3;
+
+/// What happened to the segments of a LINEAR rotation track.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct RotationReport {
+    /// The timelike axis used (Minkowski space only).
+    pub axis: Option<Axis>,
+    /// Segments interpolated by Euclidean slerp because they have no
+    /// Minkowski path ([`OnInvalid::Euclidean`]).
+    pub euclidean_fallbacks: usize,
+    /// Keys with |N| < [`NEAR_NULL_WARNING`].
+    pub near_null_keys: usize,
+    /// Segments with c < 0 under the Euclidean hemisphere rule (an elliptic
+    /// arc past π/2, where the paper's rule would choose −h1).
+    pub obtuse_segments: usize,
+    /// Segments where the Lorentz hemisphere rule takes the long way in SO(3).
+    pub long_way_segments: usize,
+}
+
+impl RotationReport {
+    /// Adds another report's counts to this one.
+    pub fn add(&mut self, other: &RotationReport) {
+        self.euclidean_fallbacks += other.euclidean_fallbacks;
+        self.near_null_keys += other.near_null_keys;
+        self.obtuse_segments += other.obtuse_segments;
+        self.long_way_segments += other.long_way_segments;
+    }
 }
 
 /// A problem with a track's keys that makes it impossible to evaluate.
@@ -87,6 +153,22 @@ pub enum TrackError {
     ZeroRotation {
         /// Index of the key.
         key: usize,
+    },
+    /// A LINEAR rotation segment has no Minkowski path.
+    #[error("{}", no_path_message(*segment, *t0, *t1, *axis, reason, valid_axes))]
+    NoMinkowskiPath {
+        /// Index of the segment's first key.
+        segment: usize,
+        /// Time of its first key.
+        t0: f64,
+        /// Time of its second key.
+        t1: f64,
+        /// The timelike axis in use.
+        axis: Axis,
+        /// Why there is no path.
+        reason: MathError,
+        /// The axes for which this segment does have a path.
+        valid_axes: Vec<Axis>,
     },
     /// A cubic rotation evaluates to a zero quaternion.
     #[error("cubic spline rotation has zero length at t = {time} s")]
@@ -219,13 +301,17 @@ impl Track {
     /// (CUBICSPLINE, rotations renormalised).
     ///
     /// Fails only for a cubic rotation whose spline passes through zero.
-    pub fn sample_into(&self, times: &[f64], space: Space, out: &mut Vec<f64>) -> Result<(), TrackError> {
+    pub fn sample_into(&self, times: &[f64], space: Space, out: &mut Vec<f64>) -> Result<RotationReport, TrackError> {
+        let (segments, report) = if (self.interpolation, self.property) == (Interpolation::Linear, Property::Rotation) {
+            self.rotation_segments(space)?
+        } else {
+            (Vec::new(), RotationReport::default())
+        };
         out.reserve(times.len() * self.width);
         let keys = &self.times;
         let last = keys.len() - 1;
         // Segment cursor: keys[seg] <= t < keys[seg + 1] while inside.
         let mut seg = 0usize;
-        let mut cached: Option<(usize, Segment)> = None;
         for &t in times {
             if t <= keys[0] {
                 out.extend_from_slice(self.value(0));
@@ -244,18 +330,7 @@ impl Track {
             match (self.interpolation, self.property) {
                 (Interpolation::Step, _) => out.extend_from_slice(self.value(seg)),
                 (Interpolation::Linear, Property::Rotation) => {
-                    let segment = match cached {
-                        Some((i, s)) if i == seg => s,
-                        _ => {
-                            let s = match space {
-                                Space::Euclidean => Segment::euclidean(self.rotation(seg), self.rotation(seg + 1)),
-                            }
-                            .expect("rotation keys are validated as non-zero and finite");
-                            cached = Some((seg, s));
-                            s
-                        }
-                    };
-                    out.extend_from_slice(&segment.eval(u).to_array());
+                    out.extend_from_slice(&segments[seg].eval(u).to_array());
                 }
                 (Interpolation::Linear, _) => {
                     let (a, b) = (self.value(seg), self.value(seg + 1));
@@ -281,8 +356,97 @@ impl Track {
                 }
             }
         }
-        Ok(())
+        Ok(report)
     }
+
+    /// The slerp segment between every pair of consecutive keys of a
+    /// rotation track, in `space`, with what happened to them.
+    ///
+    /// Every segment is checked, also those no output frame falls in, so
+    /// whether a track fails does not depend on the frame rate.
+    pub fn rotation_segments(&self, space: Space) -> Result<(Vec<Segment>, RotationReport), TrackError> {
+        let n = self.times.len();
+        let keys: Vec<DQuat> = (0..n).map(|i| self.rotation(i)).collect();
+        let mut report = RotationReport::default();
+        let Space::Minkowski(options) = space else {
+            let segments = keys.windows(2).map(|w| Segment::euclidean(w[0], w[1]).expect("keys are validated"));
+            return Ok((segments.collect(), report));
+        };
+        let axis = match options.axis {
+            AxisChoice::Fixed(axis) => axis,
+            AxisChoice::Auto => best_axis(&keys, options.hemisphere),
+        };
+        report.axis = Some(axis);
+        report.near_null_keys = keys.iter().filter(|&&k| minkowski::split_norm(k, axis).abs() < NEAR_NULL_WARNING).count();
+        let mut segments = Vec::with_capacity(n.saturating_sub(1));
+        for (i, w) in keys.windows(2).enumerate() {
+            match minkowski::minkowski_info(w[0], w[1], axis, options.hemisphere) {
+                Ok(info) => {
+                    report.obtuse_segments += usize::from(options.hemisphere == Hemisphere::Euclidean && info.segment.c < 0.0);
+                    report.long_way_segments += usize::from(info.long_way);
+                    segments.push(info.segment);
+                }
+                Err(reason) if options.on_invalid == OnInvalid::Error => {
+                    let valid_axes = Axis::ALL
+                        .into_iter()
+                        .filter(|&a| minkowski::minkowski_info(w[0], w[1], a, options.hemisphere).is_ok())
+                        .collect();
+                    return Err(TrackError::NoMinkowskiPath {
+                        segment: i,
+                        t0: self.times[i],
+                        t1: self.times[i + 1],
+                        axis,
+                        reason,
+                        valid_axes,
+                    });
+                }
+                Err(_) => {
+                    report.euclidean_fallbacks += 1;
+                    segments.push(Segment::euclidean(w[0], w[1]).expect("keys are validated"));
+                }
+            }
+        }
+        Ok((segments, report))
+    }
+}
+
+/// The timelike axis for a track: most segments with a Minkowski path, then
+/// the largest minimum |N| over the keys, then x before y before z.
+fn best_axis(keys: &[DQuat], hemisphere: Hemisphere) -> Axis {
+    let score = |axis: Axis| {
+        let valid = keys
+            .windows(2)
+            .filter(|w| minkowski::minkowski_info(w[0], w[1], axis, hemisphere).is_ok())
+            .count();
+        let min_n = keys.iter().map(|&k| minkowski::split_norm(k, axis).abs()).fold(f64::INFINITY, f64::min);
+        (valid, min_n)
+    };
+    let mut best = (Axis::X, score(Axis::X));
+    for axis in [Axis::Y, Axis::Z] {
+        let s = score(axis);
+        if s.0 > best.1.0 || (s.0 == best.1.0 && s.1 > best.1.1) {
+            best = (axis, s);
+        }
+    }
+    best.0
+}
+
+fn no_path_message(segment: usize, t0: f64, t1: f64, axis: Axis, reason: &MathError, valid: &[Axis]) -> String {
+    let why = match reason {
+        MathError::LightlikeKey { norm } => format!("a key is on the light cone (N = {norm:.3e}: it turns the {axis} axis perpendicular to itself)"),
+        MathError::MixedSign { n0, n1 } => format!("keys lie on opposite sides of the light cone (N0 = {n0:+.4}, N1 = {n1:+.4}); no path with |N| = 1 joins them"),
+        MathError::NoGeodesic { c } => format!("c = Re(p⁻¹q) = {c:.6} ≤ −1 for the shorter-arc representative: (p⁻¹q)^t has no real value; the other representative would turn the long way"),
+        other => other.to_string(),
+    };
+    let axes = if valid.is_empty() {
+        "no timelike axis has a path for this segment".to_string()
+    } else {
+        let names: Vec<&str> = valid.iter().map(|a| a.name()).collect();
+        format!("axes with a path for this segment: {}", names.join(", "))
+    };
+    // Key times come from float32: print them as such (1.7, not 1.7000000476837158).
+    let (t0, t1) = (t0 as f32, t1 as f32);
+    format!("segment {segment}→{} (t = {t0} s to {t1} s) has no Minkowski path with timelike axis {axis}: {why}; {axes}", segment + 1)
 }
 
 /// Checks that key times are non-empty, finite and strictly increasing.

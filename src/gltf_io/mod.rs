@@ -24,7 +24,9 @@ use serde_json::{Map, Value};
 
 use crate::error::{Error, ErrorKind, Result};
 use crate::resample::{FrameRate, frame_count_bound, time_grid};
-use crate::track::{Interpolation, Property, Space, Track, TrackError, make_sign_continuous, validate_times};
+use crate::track::{
+    Interpolation, Property, RotationReport, Space, Track, TrackError, make_sign_continuous, validate_times,
+};
 use read::{array, opt_index};
 
 /// Largest number of output scalars (frames × components, over all channels
@@ -51,6 +53,9 @@ pub struct AnimationSummary {
     pub kept_channels: usize,
     /// Rotation frames negated to keep consecutive frames in one hemisphere.
     pub sign_flips_repaired: usize,
+    /// What happened to LINEAR rotation segments, summed over the channels
+    /// (Minkowski space: fallbacks and warnings; the axis is not summed).
+    pub rotation: RotationReport,
 }
 
 /// One sampler's fate.
@@ -151,9 +156,11 @@ pub fn resample(asset: &Asset, options: &ResampleOptions) -> Result<Resampled> {
                     continue;
                 };
                 values.clear();
-                track
-                    .sample_into(&frames_f64, options.space, &mut values)
-                    .map_err(|e| track_error(e, &format!("{apath}.samplers[{s}]")))?;
+                let report = track.sample_into(&frames_f64, options.space, &mut values).map_err(|e| match e {
+                    e @ TrackError::NoMinkowskiPath { .. } => channel_error(root, anim, &apath, s, e),
+                    e => track_error(e, &format!("{apath}.samplers[{s}]")),
+                })?;
+                summary.rotation.add(&report);
                 if *property == Property::Rotation {
                     summary.sign_flips_repaired += make_sign_continuous(&mut values);
                 }
@@ -350,6 +357,29 @@ fn check_morph_targets(
         }
     }
     Ok(())
+}
+
+/// A track error about a channel: placed at the first channel that uses
+/// sampler `s`, naming its node.
+fn channel_error(root: &Map<String, Value>, anim: &Value, apath: &str, s: usize, e: TrackError) -> Error {
+    let channels = anim.get("channels").and_then(Value::as_array).map(Vec::as_slice).unwrap_or(&[]);
+    let Some((c, channel)) = channels
+        .iter()
+        .enumerate()
+        .find(|(_, ch)| ch.get("sampler").and_then(Value::as_u64) == Some(s as u64))
+    else {
+        return track_error(e, &format!("{apath}.samplers[{s}]"));
+    };
+    let node = channel.pointer("/target/node").and_then(Value::as_u64).unwrap_or(0);
+    let name = root
+        .get("nodes")
+        .and_then(|n| n.get(node as usize))
+        .and_then(|n| n.get("name"))
+        .and_then(Value::as_str);
+    let name = name.map(|n| format!(" {n:?}")).unwrap_or_default();
+    let anim_name = anim.get("name").and_then(Value::as_str).map(|n| format!(", animation {n:?}")).unwrap_or_default();
+    let context = format!("node {node}{name}{anim_name}, sampler {s}");
+    Error::new(ErrorKind::Channel { context, source: e }).at(format!("{apath}.channels[{c}]"))
 }
 
 /// Places a track error at the sampler member it concerns.

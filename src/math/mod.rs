@@ -1,12 +1,18 @@
-//! Rotation mathematics in f64: the slerp kernel and Euclidean slerp.
+//! Rotation mathematics in f64: the slerp kernel, Euclidean slerp, split
+//! quaternions and Minkowski slerp, and the mapping between glTF rotations
+//! and split quaternions.
 //!
 //! Nothing here knows about tracks, files or glTF. Quaternions are
 //! [`glam::DQuat`] (x, y, z, w).
 
 pub mod kernel;
+pub mod minkowski;
 pub mod quat;
+pub mod split;
 
+pub use minkowski::{Axis, Hemisphere};
 pub use quat::{Segment, align_sign, angle_between, slerp};
+pub use split::SplitQuat;
 
 /// A pair of keys with no interpolating path, or a key that is not a rotation.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
@@ -15,10 +21,27 @@ pub enum MathError {
     /// A key has a zero, non-finite or subnormal Euclidean length.
     #[error("quaternion has zero or non-finite length")]
     NotARotation,
-    /// The keys' cosine is at or below −1 (plus tolerance): no arc joins them.
-    #[error("keys are antipodal on the interpolation sphere (c = {c}); no arc joins them")]
+    /// A key is on (or within tolerance of) the light cone, `N ≈ 0`.
+    #[error("key on the light cone (N = {norm:.3e})")]
+    LightlikeKey {
+        /// The key's split norm N.
+        norm: f64,
+    },
+    /// The keys lie on opposite sheets, `N0·N1 < 0`.
+    #[error("keys on opposite sides of the light cone (N0 = {n0:+.4}, N1 = {n1:+.4})")]
+    MixedSign {
+        /// N of the first key.
+        n0: f64,
+        /// N of the second key.
+        n1: f64,
+    },
+    /// `c = Re(p⁻¹q) ≤ −1`: `(p⁻¹q)^t` has no real value.
+    #[error("no real logarithm: c = Re(p⁻¹q) = {c:.6} ≤ −1")]
     NoGeodesic {
         /// The cosine of the pair.
         c: f64,
     },
+    /// The split quaternion has no real logarithm (or no unique one).
+    #[error("no real logarithm")]
+    NoLogarithm,
 }

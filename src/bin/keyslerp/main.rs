@@ -4,7 +4,10 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand, ValueEnum};
-use keyslerp::{Asset, FrameRate, ResampleOptions, Space};
+use keyslerp::track::TrackError;
+use keyslerp::{
+    Asset, Axis, AxisChoice, ErrorKind, FrameRate, Hemisphere, MinkowskiOptions, OnInvalid, ResampleOptions, Space,
+};
 
 /// Dense resampling of glTF 2.0 animations by slerp.
 #[derive(Debug, Parser)]
@@ -33,6 +36,19 @@ struct ResampleArgs {
     /// Interpolation space for linear rotation segments.
     #[arg(long, value_enum, default_value_t = SpaceArg::Euclidean)]
     space: SpaceArg,
+    /// Minkowski space: the rotation axis that is timelike; auto picks, per
+    /// track, the axis with the most segments that have a path [default: auto].
+    #[arg(long, value_enum, value_name = "AXIS")]
+    timelike_axis: Option<AxisArg>,
+    /// Minkowski space: which representative of each second key to use:
+    /// euclidean (the shorter arc, as glTF players) or lorentz (the paper's
+    /// rule, which may turn the long way) [default: euclidean].
+    #[arg(long, value_enum)]
+    hemisphere: Option<HemisphereArg>,
+    /// Minkowski space: for a segment with no Minkowski path, fail (error) or
+    /// interpolate it by Euclidean slerp and count it (euclidean) [default: error].
+    #[arg(long, value_enum, value_name = "POLICY")]
+    on_invalid: Option<OnInvalidArg>,
     /// Print nothing on success.
     #[arg(short, long)]
     quiet: bool,
@@ -44,6 +60,26 @@ enum SpaceArg {
     Euclidean,
     /// Slerp on the Lorentzian unit sphere with split quaternions.
     Minkowski,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum AxisArg {
+    X,
+    Y,
+    Z,
+    Auto,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum HemisphereArg {
+    Euclidean,
+    Lorentz,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum OnInvalidArg {
+    Error,
+    Euclidean,
 }
 
 fn parse_rate(s: &str) -> Result<FrameRate, String> {
@@ -103,10 +139,7 @@ fn run(cli: Cli) -> Result<(), String> {
 }
 
 fn resample(args: ResampleArgs) -> Result<(), String> {
-    let space = match args.space {
-        SpaceArg::Euclidean => Space::Euclidean,
-        SpaceArg::Minkowski => return Err("--space minkowski is not supported yet; use --space euclidean".into()),
-    };
+    let space = space(&args)?;
     if keyslerp::OutputFormat::from_path(&args.output).is_none() {
         return Err(format!(
             "{}: output file name must end in .glb or .gltf",
@@ -115,8 +148,14 @@ fn resample(args: ResampleArgs) -> Result<(), String> {
     }
     let asset = Asset::open(&args.input).map_err(|e| e.to_string())?;
     let options = ResampleOptions { rate: args.fps, space };
-    let out = keyslerp::resample(&asset, &options).map_err(|e| e.in_file(&args.input).to_string())?;
+    let out = keyslerp::resample(&asset, &options).map_err(|e| {
+        let hint = matches!(&e.kind, ErrorKind::Channel { source: TrackError::NoMinkowskiPath { .. }, .. })
+            .then_some("; use --timelike-axis, --on-invalid euclidean or --hemisphere lorentz")
+            .unwrap_or_default();
+        format!("{}{hint}", e.in_file(&args.input))
+    })?;
     out.write(&args.output).map_err(|e| e.to_string())?;
+    warn_about(&out, &args);
     if !args.quiet {
         let s = out.summaries();
         let channels: usize = s.iter().map(|a| a.resampled_channels).sum();
@@ -131,4 +170,72 @@ fn resample(args: ResampleArgs) -> Result<(), String> {
         );
     }
     Ok(())
+}
+
+fn space(args: &ResampleArgs) -> Result<Space, String> {
+    if let SpaceArg::Euclidean = args.space {
+        for (given, flag) in [
+            (args.timelike_axis.is_some(), "--timelike-axis"),
+            (args.hemisphere.is_some(), "--hemisphere"),
+            (args.on_invalid.is_some(), "--on-invalid"),
+        ] {
+            if given {
+                return Err(format!("{flag} applies only with --space minkowski"));
+            }
+        }
+        return Ok(Space::Euclidean);
+    }
+    let axis = match args.timelike_axis.unwrap_or(AxisArg::Auto) {
+        AxisArg::X => AxisChoice::Fixed(Axis::X),
+        AxisArg::Y => AxisChoice::Fixed(Axis::Y),
+        AxisArg::Z => AxisChoice::Fixed(Axis::Z),
+        AxisArg::Auto => AxisChoice::Auto,
+    };
+    let hemisphere = match args.hemisphere.unwrap_or(HemisphereArg::Euclidean) {
+        HemisphereArg::Euclidean => Hemisphere::Euclidean,
+        HemisphereArg::Lorentz => Hemisphere::Lorentz,
+    };
+    let on_invalid = match args.on_invalid.unwrap_or(OnInvalidArg::Error) {
+        OnInvalidArg::Error => OnInvalid::Error,
+        OnInvalidArg::Euclidean => OnInvalid::Euclidean,
+    };
+    Ok(Space::Minkowski(MinkowskiOptions {
+        axis,
+        hemisphere,
+        on_invalid,
+    }))
+}
+
+/// Warnings about the Minkowski interpolation, printed even with --quiet.
+fn warn_about(out: &keyslerp::Resampled, args: &ResampleArgs) {
+    let mut total = keyslerp::RotationReport::default();
+    for s in out.summaries() {
+        total.add(&s.rotation);
+    }
+    let file = args.output.display();
+    if total.euclidean_fallbacks > 0 {
+        eprintln!(
+            "keyslerp: warning: {file}: {} segment(s) had no Minkowski path and were interpolated by Euclidean slerp",
+            total.euclidean_fallbacks
+        );
+    }
+    if total.near_null_keys > 0 {
+        eprintln!(
+            "keyslerp: warning: {file}: {} key(s) lie near the light cone (|N| < {}): strong timing distortion",
+            total.near_null_keys,
+            keyslerp::track::NEAR_NULL_WARNING
+        );
+    }
+    if total.obtuse_segments > 0 {
+        eprintln!(
+            "keyslerp: warning: {file}: {} segment(s) have c < 0 (an elliptic arc past 90°; --hemisphere lorentz would turn the other way)",
+            total.obtuse_segments
+        );
+    }
+    if total.long_way_segments > 0 {
+        eprintln!(
+            "keyslerp: warning: {file}: {} segment(s) turn the long way in SO(3) under --hemisphere lorentz",
+            total.long_way_segments
+        );
+    }
 }
