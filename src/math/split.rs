@@ -563,3 +563,293 @@ fn checked_norm(x: SplitQuat) -> Result<f64, MathError> {
 pub fn slerp(p: SplitQuat, q: SplitQuat, t: f64, hemisphere: SplitHemisphere) -> Result<SplitQuat, MathError> {
     Ok(MinkowskiSegment::new(p, q, hemisphere)?.eval(t))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    const E: [SplitQuat; 4] = [SplitQuat::ONE, SplitQuat::I, SplitQuat::J, SplitQuat::K];
+
+    fn close(a: SplitQuat, b: SplitQuat, tol: f64) -> bool {
+        (a - b).euclidean_length() <= tol * (1.0 + a.euclidean_length().max(b.euclidean_length()))
+    }
+
+    fn sq() -> impl Strategy<Value = SplitQuat> {
+        (-2.0f64..2.0, -2.0f64..2.0, -2.0f64..2.0, -2.0f64..2.0).prop_map(|(a, b, c, d)| SplitQuat::new(a, b, c, d))
+    }
+
+    /// Random split quaternions with |N| = 1 on sheet `sigma`, not too far out.
+    fn unit(sigma: f64) -> impl Strategy<Value = SplitQuat> {
+        sq().prop_filter_map("norm", move |q| {
+            let q = if sigma < 0.0 { q * SplitQuat::J } else { q };
+            let n = q.norm();
+            (n * sigma > 0.05 && q.euclidean_length() < 6.0).then(|| q * (1.0 / n.abs().sqrt()))
+        })
+    }
+
+    /// A pair on one sheet with a path (c > −1 + margin), either sheet.
+    fn pair() -> impl Strategy<Value = (SplitQuat, SplitQuat)> {
+        prop_oneof![(unit(1.0), unit(1.0)), (unit(-1.0), unit(-1.0))]
+            .prop_filter("has a path", |(p, q)| p.bilinear(*q) / p.norm() > -0.95)
+    }
+
+    #[test]
+    fn multiplication_table() {
+        use SplitQuat as Q;
+        let (one, i, j, k) = (Q::ONE, Q::I, Q::J, Q::K);
+        assert_eq!(i * i, -one);
+        assert_eq!(j * j, one);
+        assert_eq!(k * k, one);
+        assert_eq!(i * j, k);
+        assert_eq!(j * i, -k);
+        assert_eq!(j * k, -i);
+        assert_eq!(k * j, i);
+        assert_eq!(k * i, j);
+        assert_eq!(i * k, -j);
+        assert_eq!(i * j * k, one);
+        for e in E {
+            assert_eq!(one * e, e);
+            assert_eq!(e * one, e);
+        }
+    }
+
+    #[test]
+    fn matrix_images_of_the_basis() {
+        assert_eq!(SplitQuat::ONE.matrix(), [[1.0, 0.0], [0.0, 1.0]]);
+        assert_eq!(SplitQuat::I.matrix(), [[0.0, 1.0], [-1.0, 0.0]]);
+        assert_eq!(SplitQuat::J.matrix(), [[1.0, 0.0], [0.0, -1.0]]);
+        assert_eq!(SplitQuat::K.matrix(), [[0.0, -1.0], [-1.0, 0.0]]);
+    }
+
+    #[test]
+    fn classification() {
+        assert_eq!(SplitQuat::ONE.causal(), Causal::Timelike);
+        assert_eq!(SplitQuat::J.causal(), Causal::Spacelike);
+        assert_eq!(SplitQuat::new(1.0, 0.0, 1.0, 0.0).causal(), Causal::Lightlike);
+        assert_eq!(SplitQuat::I.vector_kind(), VectorKind::Timelike);
+        assert_eq!(SplitQuat::K.vector_kind(), VectorKind::Spacelike);
+        assert_eq!(SplitQuat::new(3.0, 1.0, 1.0, 0.0).vector_kind(), VectorKind::Null);
+        assert_eq!(SplitQuat::new(3.0, 0.0, 0.0, 0.0).vector_kind(), VectorKind::Zero);
+    }
+
+    #[test]
+    fn polar_forms_reconstruct_including_the_cases_lemma_14_misses() {
+        // −2 + j: timelike with a spacelike vector part and a0 < 0 needs s = −1.
+        let q = SplitQuat::new(-2.0, 0.0, 1.0, 0.0);
+        let Polar::Hyperbolic { s, n, phi, eps } = q.polar() else { panic!("{:?}", q.polar()) };
+        assert_eq!(s, -1.0);
+        assert!((n - 3f64.sqrt()).abs() < 1e-15 && (phi.cosh() - 2.0 / 3f64.sqrt()).abs() < 1e-15);
+        assert!(close((SplitQuat::ONE * phi.cosh() + eps * phi.sinh()) * (s * n), q, 1e-15));
+        assert!(close(eps, -SplitQuat::J, 1e-15));
+        // 1 + i + j = exp(i + j): timelike with a null vector part.
+        let q = SplitQuat::new(1.0, 1.0, 1.0, 0.0);
+        assert!(matches!(q.polar(), Polar::Null { a0, .. } if a0 == 1.0));
+        assert!(close(SplitQuat::new(0.0, 1.0, 1.0, 0.0).exp(), q, 1e-15));
+        assert_eq!(SplitQuat::new(1.0, 0.0, 1.0, 0.0).polar(), Polar::Lightlike);
+        assert_eq!(SplitQuat::new(-4.0, 0.0, 0.0, 0.0).polar(), Polar::Real(-4.0));
+    }
+
+    #[test]
+    fn logarithm_domain() {
+        // Spacelike elements have no logarithm; nor do Re < −1 and −1 + null V.
+        assert_eq!(SplitQuat::J.log(), Err(MathError::NoLogarithm));
+        let beyond = SplitQuat::new(-2.0, 0.0, 3f64.sqrt(), 0.0); // N = 1, c = −2
+        assert_eq!(beyond.log(), Err(MathError::NoLogarithm));
+        let minus_one_null = SplitQuat::new(-1.0, 0.5, 0.5, 0.0); // N = 1, c = −1
+        assert_eq!(minus_one_null.log(), Err(MathError::NoLogarithm));
+        // exp(πε) = −1 for a timelike unit ε: logarithms of −1 exist but are not unique.
+        assert!(close((SplitQuat::I * std::f64::consts::PI).exp(), -SplitQuat::ONE, 1e-15));
+        assert_eq!((-SplitQuat::ONE).log(), Err(MathError::NoLogarithm));
+    }
+
+    #[test]
+    fn near_parabolic_log_has_no_cancellation() {
+        // Tiny elliptic and hyperbolic angles: c = 1 ∓ 5e−13, where θ/sin θ
+        // computed naively is 0/0.
+        for phi in [1e-6f64, 1e-9] {
+            let l = SplitQuat::new(phi.cos(), phi.sin(), 0.0, 0.0).log().unwrap();
+            assert!((l.a1 - phi).abs() <= 1e-15 * phi && l.a0.abs() <= 2.3e-16, "{l:?}");
+            let l = SplitQuat::new(phi.cosh(), 0.0, phi.sinh(), 0.0).log().unwrap();
+            assert!((l.a2 - phi).abs() <= 1e-15 * phi && l.a0.abs() <= 2.3e-16, "{l:?}");
+        }
+    }
+
+    #[test]
+    fn lorentz_maps_follow_theorems_15_and_16() {
+        // cos φ + i sin φ: rotation by 2φ in the (j, k) plane.
+        let phi: f64 = 0.4;
+        let q = SplitQuat::new(phi.cos(), phi.sin(), 0.0, 0.0);
+        let v = q.rotate(SplitQuat::J).unwrap();
+        assert!(close(v, SplitQuat::new(0.0, 0.0, (2.0 * phi).cos(), (2.0 * phi).sin()), 1e-15));
+        assert!(matches!(q.lorentz_map().unwrap(), LorentzMap::Rotation { angle, .. } if (angle - 0.8).abs() < 1e-15));
+        // cosh φ + j sinh φ: boost of rapidity 2φ mixing i and k.
+        let q = SplitQuat::new(phi.cosh(), 0.0, phi.sinh(), 0.0);
+        let v = q.rotate(SplitQuat::I).unwrap();
+        assert!(close(v, SplitQuat::new(0.0, (2.0 * phi).cosh(), 0.0, -(2.0 * phi).sinh()), 1e-15));
+        assert!(matches!(q.lorentz_map().unwrap(), LorentzMap::Boost { rapidity, .. } if (rapidity - 0.8).abs() < 1e-15));
+        // j: R_j(v) = (−v1, v2, −v3), reversing time orientation.
+        let v = SplitQuat::J.rotate(SplitQuat::new(0.0, 1.0, 2.0, 3.0)).unwrap();
+        assert!(close(v, SplitQuat::new(0.0, -1.0, 2.0, -3.0), 1e-15));
+        assert!(matches!(SplitQuat::J.lorentz_map().unwrap(), LorentzMap::TimeReversing { .. }));
+    }
+
+    #[test]
+    fn slerp_failure_kinds() {
+        let one = SplitQuat::ONE;
+        assert!(matches!(MinkowskiSegment::new(one, SplitQuat::J, SplitHemisphere::Lorentz), Err(MathError::MixedSign { .. })));
+        let null = SplitQuat::new(1.0, 0.0, 1.0, 0.0);
+        assert!(matches!(MinkowskiSegment::new(one, null, SplitHemisphere::Lorentz), Err(MathError::LightlikeKey { .. })));
+        let nan = SplitQuat::new(f64::NAN, 0.0, 0.0, 0.0);
+        assert!(matches!(MinkowskiSegment::new(nan, one, SplitHemisphere::None), Err(MathError::LightlikeKey { .. })));
+        let q = SplitQuat::new(-2.0, 0.0, 3f64.sqrt(), 0.0);
+        assert!(matches!(MinkowskiSegment::new(one, q, SplitHemisphere::None), Err(MathError::NoGeodesic { .. })));
+        // The Lorentz rule flips it to c = 2: hyperbolic.
+        let s = MinkowskiSegment::new(one, q, SplitHemisphere::Lorentz).unwrap();
+        assert!(s.flipped && (s.c - 2.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn continuity_across_the_parabolic_case() {
+        // c = 1 exactly (q = p(1 + null)), and just either side.
+        let p = SplitQuat::ONE;
+        let q = SplitQuat::new(1.0, 0.5, 0.3, 0.4); // N = 1, c = 1, null vector part
+        let s = MinkowskiSegment::new(p, q, SplitHemisphere::None).unwrap();
+        assert!((s.c - 1.0).abs() <= 4.0 * f64::EPSILON);
+        assert!(close(s.eval(0.5), SplitQuat::new(1.0, 0.25, 0.15, 0.2), 1e-16));
+        for d in [1e-9, -1e-9] {
+            let q2 = SplitQuat::new(1.0 + d, 0.5, 0.3, 0.4);
+            let s2 = MinkowskiSegment::new(p, q2, SplitHemisphere::None).unwrap();
+            assert!(close(s2.eval(0.5), s.eval(0.5), 1e-8));
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn associative_and_n_multiplicative(a in sq(), b in sq(), c in sq()) {
+            prop_assert!(close((a * b) * c, a * (b * c), 1e-14));
+            prop_assert!(((a * b).norm() - a.norm() * b.norm()).abs() <= 1e-13 * (1.0 + a.euclidean_length().powi(2) * b.euclidean_length().powi(2)));
+            prop_assert!(close((a * b).conj(), b.conj() * a.conj(), 1e-15));
+            prop_assert!(close(a * a.conj(), SplitQuat::ONE * a.norm(), 1e-15));
+            // Polarisation: N(a + b) = N(a) + N(b) + 2B(a, b).
+            prop_assert!(((a + b).norm() - a.norm() - b.norm() - 2.0 * a.bilinear(b)).abs() < 1e-13);
+            // Cayley–Hamilton: q² − 2a0 q + N = 0.
+            prop_assert!(close(a * a - a * (2.0 * a.a0) + SplitQuat::ONE * a.norm(), SplitQuat::default(), 1e-14));
+        }
+
+        #[test]
+        fn isomorphism_with_2x2_matrices(a in sq(), b in sq()) {
+            let (m, n) = (a.matrix(), b.matrix());
+            let mn = [
+                [m[0][0] * n[0][0] + m[0][1] * n[1][0], m[0][0] * n[0][1] + m[0][1] * n[1][1]],
+                [m[1][0] * n[0][0] + m[1][1] * n[1][0], m[1][0] * n[0][1] + m[1][1] * n[1][1]],
+            ];
+            prop_assert!(close(SplitQuat::from_matrix(mn), a * b, 1e-14));
+            let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+            prop_assert!((det - a.norm()).abs() < 1e-13);
+            prop_assert!((m[0][0] + m[1][1] - 2.0 * a.a0).abs() < 1e-15);
+            prop_assert!(close(SplitQuat::from_matrix(m), a, 1e-16));
+        }
+
+        #[test]
+        fn exp_log_round_trip(q in sq()) {
+            prop_assume!(q.norm() > 1e-3);
+            if let Ok(l) = q.log() {
+                prop_assert!(close(l.exp(), q, 1e-12), "{q:?} -> {l:?} -> {:?}", l.exp());
+            } else {
+                prop_assert!(q.a0 / q.norm().sqrt() <= -1.0);
+            }
+        }
+
+        #[test]
+        fn log_exp_round_trip(v in sq()) {
+            // Principal branch: elliptic angles below π.
+            let v = v.vector() * 0.7;
+            prop_assume!(v.metric(v) > -(3.0f64).powi(2));
+            prop_assert!(close(v.exp().log().unwrap(), v, 1e-12));
+        }
+
+        #[test]
+        fn polar_forms_reconstruct(q in sq()) {
+            let back = match q.polar() {
+                Polar::Spacelike { n, phi, eps } => (SplitQuat::ONE * phi.sinh() + eps * phi.cosh()) * n,
+                Polar::Hyperbolic { s, n, phi, eps } => (SplitQuat::ONE * phi.cosh() + eps * phi.sinh()) * (s * n),
+                Polar::Elliptic { n, phi, eps } => (SplitQuat::ONE * phi.cos() + eps * phi.sin()) * n,
+                Polar::Null { a0, v } => SplitQuat::ONE * a0 + v,
+                Polar::Real(a0) => SplitQuat::ONE * a0,
+                Polar::Lightlike => q,
+            };
+            prop_assert!(close(back, q, 1e-13));
+        }
+
+        #[test]
+        fn lorentz_maps_preserve_the_metric(q in sq(), v in sq()) {
+            prop_assume!(q.norm().abs() > 1e-2);
+            let w = q.rotate(v).unwrap();
+            let v = v.vector();
+            let scale = (q.euclidean_length().powi(2) / q.norm().abs()).powi(2);
+            prop_assert!((w.metric(w) - v.metric(v)).abs() < 1e-12 * (1.0 + v.euclidean_length().powi(2)) * scale);
+            prop_assert!(close(q.rotate(v).unwrap(), (-q).rotate(v).unwrap(), 1e-14));
+        }
+
+        #[test]
+        fn slerp_endpoints_norm_and_weights((p, q) in pair(), t in 0.0f64..=1.0) {
+            let s = MinkowskiSegment::new(p, q, SplitHemisphere::None).unwrap();
+            prop_assert_eq!(s.eval(0.0), s.p);
+            prop_assert_eq!(s.eval(1.0), s.q);
+            let x = s.eval(t);
+            let scale = (p.euclidean_length() + q.euclidean_length()).powi(2);
+            prop_assert!((x.norm() - s.sigma).abs() < 1e-12 * scale, "N = {}", x.norm());
+            let (a, b) = s.weights(t);
+            prop_assert!(a >= 0.0 && b >= 0.0);
+            let (a2, b2) = s.weights((t + 0.01).min(1.0));
+            prop_assert!(t + 0.01 > 1.0 || b2 * a >= b * a2);
+        }
+
+        #[test]
+        fn slerp_is_p_times_a_power((p, q) in pair(), t in 0.0f64..=1.0) {
+            let s = MinkowskiSegment::new(p, q, SplitHemisphere::None).unwrap();
+            let r = s.p.inverse().unwrap() * s.q;
+            let via_log = s.p * (r.log().unwrap() * t).exp();
+            prop_assert!(close(s.eval(t), via_log, 1e-10), "{:?} vs {:?}", s.eval(t), via_log);
+        }
+
+        #[test]
+        fn constant_lorentzian_speed((p, q) in pair(), t in 0.05f64..0.95) {
+            // N(γ'(t)) = N_p · N(L) with L = log(p⁻¹q), at every t.
+            let s = MinkowskiSegment::new(p, q, SplitHemisphere::None).unwrap();
+            let l = (s.p.inverse().unwrap() * s.q).log().unwrap();
+            let want = s.sigma * l.norm();
+            let h = 1e-5;
+            let d = (s.eval(t + h) - s.eval(t - h)) * (1.0 / (2.0 * h));
+            let scale = 1.0 + d.euclidean_length().powi(2);
+            prop_assert!((d.norm() - want).abs() < 1e-6 * scale, "{} vs {}", d.norm(), want);
+        }
+
+        #[test]
+        fn reversal_and_subdivision((p, q) in pair(), t in 0.0f64..=1.0, u in 0.0f64..=1.0) {
+            let s = MinkowskiSegment::new(p, q, SplitHemisphere::None).unwrap();
+            let back = MinkowskiSegment::new(q, p, SplitHemisphere::None).unwrap();
+            let tol = 1e-11 * (p.euclidean_length() + q.euclidean_length()).powi(2);
+            prop_assert!(close(s.eval(t), back.eval(1.0 - t), tol));
+            let mid = s.eval(u);
+            let part = MinkowskiSegment::new(s.p, mid, SplitHemisphere::None).unwrap();
+            prop_assert!(close(part.eval(t), s.eval(u * t), tol));
+        }
+
+        #[test]
+        fn equivariance((p, q) in pair(), u in unit(1.0), v in prop_oneof![unit(1.0), unit(-1.0)], t in 0.0f64..=1.0) {
+            // slerp(u p v, u q v) = u slerp(p, q) v for |N(u)| = |N(v)| = 1.
+            let s = MinkowskiSegment::new(p, q, SplitHemisphere::None).unwrap();
+            let moved = MinkowskiSegment::new(u * p * v, u * q * v, SplitHemisphere::None).unwrap();
+            let size = u.euclidean_length() * v.euclidean_length() * (p.euclidean_length() + q.euclidean_length());
+            prop_assert!(close(moved.eval(t), u * s.eval(t) * v, 1e-11 * size * size));
+        }
+
+        #[test]
+        fn lorentz_rule_never_fails_on_one_sheet(p in unit(1.0), q in unit(1.0)) {
+            let s = MinkowskiSegment::new(p, q, SplitHemisphere::Lorentz).unwrap();
+            prop_assert!(s.c >= 0.0);
+        }
+    }
+}

@@ -149,9 +149,20 @@ fn resample(args: ResampleArgs) -> Result<(), String> {
     let asset = Asset::open(&args.input).map_err(|e| e.to_string())?;
     let options = ResampleOptions { rate: args.fps, space };
     let out = keyslerp::resample(&asset, &options).map_err(|e| {
-        let hint = matches!(&e.kind, ErrorKind::Channel { source: TrackError::NoMinkowskiPath { .. }, .. })
-            .then_some("; use --timelike-axis, --on-invalid euclidean or --hemisphere lorentz")
-            .unwrap_or_default();
+        let hint = match &e.kind {
+            ErrorKind::Channel { source: TrackError::NoMinkowskiPath { reason, valid_axes, .. }, .. } => {
+                let mut ways = Vec::new();
+                if let Some(axis) = valid_axes.first() {
+                    ways.push(format!("--timelike-axis {axis}"));
+                }
+                if matches!(reason, keyslerp::math::MathError::NoGeodesic { .. }) {
+                    ways.push("--hemisphere lorentz".to_string());
+                }
+                ways.push("--on-invalid euclidean".to_string());
+                format!(" (try {})", ways.join(" or "))
+            }
+            _ => String::new(),
+        };
         format!("{}{hint}", e.in_file(&args.input))
     })?;
     out.write(&args.output).map_err(|e| e.to_string())?;
