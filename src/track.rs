@@ -611,4 +611,57 @@ mod tests {
         assert_eq!(make_sign_continuous(&mut q), 2);
         assert_eq!(q, [0.0, 0.0, 0.0, 1.0].repeat(4));
     }
+
+    fn rotation_track(keys: &[DQuat]) -> Track {
+        let times: Vec<f64> = (0..keys.len()).map(|i| i as f64).collect();
+        let values: Vec<f64> = keys.iter().flat_map(|q| q.to_array()).collect();
+        track(Property::Rotation, Interpolation::Linear, 4, &times, &values)
+    }
+
+    fn about(axis: glam::DVec3, deg: f64) -> DQuat {
+        DQuat::from_axis_angle(axis, deg.to_radians())
+    }
+
+    fn minkowski(axis: AxisChoice, on_invalid: OnInvalid) -> Space {
+        Space::Minkowski(MinkowskiOptions { axis, hemisphere: Hemisphere::Euclidean, on_invalid })
+    }
+
+    #[test]
+    fn auto_axis_prefers_valid_segments_then_larger_norms() {
+        // A spin about y in 60° steps: 90° about y is on the light cone for x
+        // and z, but every key has N = 1 for y.
+        use glam::DVec3;
+        let keys: Vec<DQuat> = (0..7).map(|k| about(DVec3::Y, 60.0 * k as f64)).collect();
+        let tr = rotation_track(&keys);
+        let (_, report) = tr.rotation_segments(minkowski(AxisChoice::Auto, OnInvalid::Error)).unwrap();
+        assert_eq!(report.axis, Some(Axis::Y));
+        // Small rotations about every axis: all valid everywhere; ties go by
+        // the smallest |N|, which is largest for the axis the track turns about least.
+        let keys = [DQuat::IDENTITY, about(DVec3::X, 20.0), about(DVec3::new(0.0, 0.0, 1.0), 5.0)];
+        let (_, report) = rotation_track(&keys).rotation_segments(minkowski(AxisChoice::Auto, OnInvalid::Error)).unwrap();
+        assert_eq!(report.axis, Some(Axis::X));
+    }
+
+    #[test]
+    fn segments_without_a_path_fail_or_fall_back() {
+        use glam::DVec3;
+        // 85° → 95° about z: opposite sheets for axis x, fine for z.
+        let keys = [about(DVec3::Z, 0.0), about(DVec3::Z, 85.0), about(DVec3::Z, 95.0)];
+        let tr = rotation_track(&keys);
+        let err = tr.rotation_segments(minkowski(AxisChoice::Fixed(Axis::X), OnInvalid::Error)).unwrap_err();
+        let TrackError::NoMinkowskiPath { segment, axis, reason, valid_axes, t0, t1 } = &err else { panic!("{err}") };
+        assert_eq!((*segment, *axis, *t0, *t1), (1, Axis::X, 1.0, 2.0));
+        assert!(matches!(reason, MathError::MixedSign { .. }));
+        assert_eq!(valid_axes, &vec![Axis::Z]);
+        let msg = err.to_string();
+        assert!(msg.contains("segment 1→2") && msg.contains("opposite sides of the light cone") && msg.contains("z"), "{msg}");
+        let (segments, report) = tr.rotation_segments(minkowski(AxisChoice::Fixed(Axis::X), OnInvalid::Euclidean)).unwrap();
+        assert_eq!(report.euclidean_fallbacks, 1);
+        assert_eq!(segments[1], Segment::euclidean(keys[1], keys[2]).unwrap());
+        // Sampling through the fallback is Euclidean slerp there.
+        let mut out = Vec::new();
+        tr.sample_into(&[1.5], minkowski(AxisChoice::Fixed(Axis::X), OnInvalid::Euclidean), &mut out).unwrap();
+        let want = about(DVec3::Z, 90.0).to_array();
+        assert!(out.iter().zip(want).all(|(a, b)| (a - b).abs() < 1e-15));
+    }
 }

@@ -160,3 +160,144 @@ pub fn arc_angle(segment: &Segment, t: f64) -> f64 {
     let sin = (1.0 - cos * cos).max(0.0).sqrt();
     (beta * sin).atan2(alpha + beta * cos)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::DVec3;
+    use proptest::prelude::*;
+
+    fn rot(axis: DVec3, deg: f64) -> DQuat {
+        DQuat::from_axis_angle(axis.normalize(), deg.to_radians())
+    }
+
+    fn unit_quat() -> impl Strategy<Value = DQuat> {
+        (-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0).prop_filter_map("non-degenerate", |(x, y, z, w)| {
+            let q = DQuat::from_xyzw(x, y, z, w);
+            (q.length() > 0.1).then(|| q.normalize())
+        })
+    }
+
+    /// Neighbouring keys up to ~60° apart, so most pairs have a path.
+    fn key_pair() -> impl Strategy<Value = (DQuat, DQuat)> {
+        (unit_quat(), -1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0, 0.0f64..60.0).prop_filter_map(
+            "axis",
+            |(h0, x, y, z, deg)| {
+                let axis = DVec3::new(x, y, z);
+                (axis.length() > 0.1).then(|| (h0, rot(axis, deg) * h0))
+            },
+        )
+    }
+
+    fn axis() -> impl Strategy<Value = Axis> {
+        prop_oneof![Just(Axis::X), Just(Axis::Y), Just(Axis::Z)]
+    }
+
+    #[test]
+    fn rotations_about_the_timelike_axis_are_euclidean_slerp() {
+        for (axis, v) in [(Axis::X, DVec3::X), (Axis::Y, DVec3::Y), (Axis::Z, DVec3::Z)] {
+            let (h0, h1) = (rot(v, 10.0), rot(v, 130.0));
+            let m = Segment::minkowski(h0, h1, axis, Hemisphere::Euclidean).unwrap();
+            let e = Segment::euclidean(h0, h1).unwrap();
+            for t in [0.1, 0.3, 0.5, 0.9] {
+                assert!((m.eval(t) - e.eval(t)).length() < 1e-15, "{axis} t={t}");
+            }
+        }
+    }
+
+    #[test]
+    fn timing_differs_from_euclidean_off_the_axis() {
+        // identity → 80° about y, timelike x: half the arc is covered at t ≈ 0.313.
+        let (h0, h1) = (DQuat::IDENTITY, rot(DVec3::Y, 80.0));
+        let s = Segment::minkowski(h0, h1, Axis::X, Hemisphere::Euclidean).unwrap();
+        let omega = h0.dot(h1).acos();
+        let (mut lo, mut hi) = (0.0, 1.0);
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if arc_angle(&s, mid) < 0.5 * omega { lo = mid } else { hi = mid }
+        }
+        assert!((lo - 0.313).abs() < 1e-3, "{lo}");
+    }
+
+    #[test]
+    fn split_mapping_round_trips() {
+        let h = DQuat::from_xyzw(0.1, -0.2, 0.3, 0.9);
+        for axis in Axis::ALL {
+            assert_eq!(from_split(to_split(h, axis), axis), h);
+        }
+        // N = R_cc: 90° about y turns x perpendicular to itself.
+        assert!(split_norm(rot(DVec3::Y, 90.0), Axis::X).abs() < 1e-15);
+        assert!((split_norm(rot(DVec3::Y, 180.0), Axis::X) + 1.0).abs() < 1e-15);
+        assert!((split_norm(rot(DVec3::Y, 180.0), Axis::Y) - 1.0).abs() < 1e-15);
+    }
+
+    proptest! {
+        #[test]
+        fn follows_the_euclidean_great_arc((h0, h1) in key_pair(), axis in axis(), t in 0.0f64..=1.0) {
+            let Ok(info) = minkowski_info(h0, h1, axis, Hemisphere::Euclidean) else { return Ok(()) };
+            let s = info.segment;
+            let x = s.eval(t);
+            prop_assert!((x.length() - 1.0).abs() < 1e-14);
+            // In the plane of h0 and h1', between them: x = λ h0 + μ h1' with λ, μ ≥ 0.
+            let (p, q) = (s.p, s.q);
+            let g = p.dot(q);
+            let (xp, xq) = (x.dot(p), x.dot(q));
+            let det = 1.0 - g * g;
+            prop_assume!(det > 1e-8);
+            let lambda = (xp - g * xq) / det;
+            let mu = (xq - g * xp) / det;
+            let residual = (x - (p * lambda + q * mu)).length();
+            prop_assert!(residual < 1e-14 / det, "off the plane by {residual}");
+            prop_assert!(lambda >= -1e-12 && mu >= -1e-12);
+            let e = Segment::euclidean(h0, h1).unwrap();
+            prop_assert!((e.q - s.q).length() < 1e-15, "same representative as Euclidean slerp");
+        }
+
+        #[test]
+        fn monotone_along_the_arc((h0, h1) in key_pair(), axis in axis()) {
+            let Ok(info) = minkowski_info(h0, h1, axis, Hemisphere::Euclidean) else { return Ok(()) };
+            let mut last = -1.0;
+            for i in 0..=50 {
+                let psi = arc_angle(&info.segment, i as f64 / 50.0);
+                prop_assert!(psi >= last - 1e-15);
+                last = psi;
+            }
+        }
+
+        #[test]
+        fn end_speeds_are_in_the_ratio_of_the_norms((h0, h1) in key_pair(), axis in axis()) {
+            let Ok(info) = minkowski_info(h0, h1, axis, Hemisphere::Euclidean) else { return Ok(()) };
+            prop_assume!(info.n0.abs() > 0.05 && info.n1.abs() > 0.05 && h0.dot(info.segment.q) < 0.9999);
+            // One-sided derivatives of the angle from h0 at t = 0 and t = 1.
+            let h = 1e-6;
+            let s = &info.segment;
+            let v0 = arc_angle(s, h) / h;
+            let v1 = (arc_angle(s, 1.0) - arc_angle(s, 1.0 - h)) / h;
+            let want = info.n0.abs() / info.n1.abs();
+            prop_assert!(((v0 / v1) / want - 1.0).abs() < 1e-4, "{} vs {want}", v0 / v1);
+        }
+
+        #[test]
+        fn only_the_split_into_pairs_matters((h0, h1) in key_pair(), t in 0.0f64..=1.0) {
+            // Axis x with the two spacelike components swapped, (w, x, z, y),
+            // gives the same path as (w, x, y, z).
+            let Ok(info) = minkowski_info(h0, h1, Axis::X, Hemisphere::Euclidean) else { return Ok(()) };
+            let swap = |h: DQuat| SplitQuat::new(h.w, h.x, h.z, h.y);
+            let seg = MinkowskiSegment::new(swap(h0), swap(info.segment.q), SplitHemisphere::None).unwrap();
+            let x = seg.eval(t);
+            let back = DQuat::from_xyzw(x.a1, x.a3, x.a2, x.a0).normalize();
+            prop_assert!((back - info.segment.eval(t)).length() < 1e-12);
+        }
+
+        #[test]
+        fn lorentz_hemisphere_is_always_defined_on_one_sheet(h0 in unit_quat(), h1 in unit_quat(), axis in axis()) {
+            match minkowski_info(h0, h1, axis, Hemisphere::Lorentz) {
+                Ok(info) => prop_assert!(info.segment.c >= 0.0),
+                Err(e) => {
+                    let allowed = matches!(e, MathError::MixedSign { .. } | MathError::LightlikeKey { .. });
+                    prop_assert!(allowed, "{e}");
+                }
+            }
+        }
+    }
+}
