@@ -38,7 +38,7 @@ pub enum ErrorKind {
     Invalid(String),
     /// A sampler's keys cannot be evaluated.
     #[error(transparent)]
-    Track(#[from] crate::track::TrackError),
+    Track(Box<crate::track::TrackError>),
     /// A channel's keys cannot be interpolated; `context` names the
     /// animation, sampler and node.
     #[error("{context}: {source}")]
@@ -46,7 +46,7 @@ pub enum ErrorKind {
         /// Animation, sampler and node of the channel.
         context: String,
         /// What is wrong with its keys.
-        source: crate::track::TrackError,
+        source: Box<crate::track::TrackError>,
     },
     /// The asset uses something this tool does not handle.
     #[error("unsupported: {0}")]
@@ -130,7 +130,7 @@ impl From<std::io::Error> for Error {
 
 impl From<crate::track::TrackError> for Error {
     fn from(e: crate::track::TrackError) -> Error {
-        Error::new(ErrorKind::Track(e))
+        Error::new(ErrorKind::Track(Box::new(e)))
     }
 }
 

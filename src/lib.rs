@@ -3,7 +3,10 @@
 //! Reads a glTF asset, evaluates every animation channel at the frames of a
 //! chosen rate exactly as the glTF specification says a player must (slerp
 //! for linear rotations, the Hermite spline for cubic ones, lerp for the
-//! rest), and writes a new asset whose channels carry those frames:
+//! rest), or with linear rotations in Minkowski space ([`Space::Minkowski`]:
+//! split-quaternion slerp on the Lorentzian unit sphere, the same great arcs
+//! with a different timing), and writes a new asset whose channels carry
+//! those frames:
 //! float32, unit length, sign-continuous, on one shared time accessor per
 //! animation that keeps each clip's exact start and end. Everything else in
 //! the file is left as it was.
@@ -30,6 +33,6 @@ pub mod track;
 
 pub use error::{Error, ErrorKind, Result};
 pub use gltf_io::{AnimationSummary, Asset, OutputFormat, ResampleOptions, Resampled, resample};
-pub use resample::FrameRate;
 pub use math::{Axis, Hemisphere};
+pub use resample::FrameRate;
 pub use track::{AxisChoice, Interpolation, MinkowskiOptions, OnInvalid, Property, RotationReport, Space, Track};

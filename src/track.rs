@@ -369,7 +369,9 @@ impl Track {
         let keys: Vec<DQuat> = (0..n).map(|i| self.rotation(i)).collect();
         let mut report = RotationReport::default();
         let Space::Minkowski(options) = space else {
-            let segments = keys.windows(2).map(|w| Segment::euclidean(w[0], w[1]).expect("keys are validated"));
+            let segments = keys
+                .windows(2)
+                .map(|w| Segment::euclidean(w[0], w[1]).expect("keys are validated"));
             return Ok((segments.collect(), report));
         };
         let axis = match options.axis {
@@ -377,12 +379,16 @@ impl Track {
             AxisChoice::Auto => best_axis(&keys, options.hemisphere),
         };
         report.axis = Some(axis);
-        report.near_null_keys = keys.iter().filter(|&&k| minkowski::split_norm(k, axis).abs() < NEAR_NULL_WARNING).count();
+        report.near_null_keys = keys
+            .iter()
+            .filter(|&&k| minkowski::split_norm(k, axis).abs() < NEAR_NULL_WARNING)
+            .count();
         let mut segments = Vec::with_capacity(n.saturating_sub(1));
         for (i, w) in keys.windows(2).enumerate() {
             match minkowski::minkowski_info(w[0], w[1], axis, options.hemisphere) {
                 Ok(info) => {
-                    report.obtuse_segments += usize::from(options.hemisphere == Hemisphere::Euclidean && info.segment.c < 0.0);
+                    report.obtuse_segments +=
+                        usize::from(options.hemisphere == Hemisphere::Euclidean && info.segment.c < 0.0);
                     report.long_way_segments += usize::from(info.long_way);
                     segments.push(info.segment);
                 }
@@ -418,7 +424,10 @@ fn best_axis(keys: &[DQuat], hemisphere: Hemisphere) -> Axis {
             .windows(2)
             .filter(|w| minkowski::minkowski_info(w[0], w[1], axis, hemisphere).is_ok())
             .count();
-        let min_n = keys.iter().map(|&k| minkowski::split_norm(k, axis).abs()).fold(f64::INFINITY, f64::min);
+        let min_n = keys
+            .iter()
+            .map(|&k| minkowski::split_norm(k, axis).abs())
+            .fold(f64::INFINITY, f64::min);
         (valid, min_n)
     };
     let mut best = (Axis::X, score(Axis::X));
@@ -433,9 +442,15 @@ fn best_axis(keys: &[DQuat], hemisphere: Hemisphere) -> Axis {
 
 fn no_path_message(segment: usize, t0: f64, t1: f64, axis: Axis, reason: &MathError, valid: &[Axis]) -> String {
     let why = match reason {
-        MathError::LightlikeKey { norm } => format!("a key is on the light cone (N = {norm:.3e}: it turns the {axis} axis perpendicular to itself)"),
-        MathError::MixedSign { n0, n1 } => format!("keys lie on opposite sides of the light cone (N0 = {n0:+.4}, N1 = {n1:+.4}); no path with |N| = 1 joins them"),
-        MathError::NoGeodesic { c } => format!("c = Re(p⁻¹q) = {c:.6} ≤ −1 for the shorter-arc representative: (p⁻¹q)^t has no real value; the other representative would turn the long way"),
+        MathError::LightlikeKey { norm } => {
+            format!("a key is on the light cone (N = {norm:.3e}: it turns the {axis} axis perpendicular to itself)")
+        }
+        MathError::MixedSign { n0, n1 } => format!(
+            "keys lie on opposite sides of the light cone (N0 = {n0:+.4}, N1 = {n1:+.4}); no path with |N| = 1 joins them"
+        ),
+        MathError::NoGeodesic { c } => format!(
+            "c = Re(p⁻¹q) = {c:.6} ≤ −1 for the shorter-arc representative: (p⁻¹q)^t has no real value; the other representative would turn the long way"
+        ),
         other => other.to_string(),
     };
     let axes = if valid.is_empty() {
@@ -446,7 +461,10 @@ fn no_path_message(segment: usize, t0: f64, t1: f64, axis: Axis, reason: &MathEr
     };
     // Key times come from float32: print them as such (1.7, not 1.7000000476837158).
     let (t0, t1) = (t0 as f32, t1 as f32);
-    format!("segment {segment}→{} (t = {t0} s to {t1} s) has no Minkowski path with timelike axis {axis}: {why}; {axes}", segment + 1)
+    format!(
+        "segment {segment}→{} (t = {t0} s to {t1} s) has no Minkowski path with timelike axis {axis}: {why}; {axes}",
+        segment + 1
+    )
 }
 
 /// Checks that key times are non-empty, finite and strictly increasing.
@@ -623,7 +641,11 @@ mod tests {
     }
 
     fn minkowski(axis: AxisChoice, on_invalid: OnInvalid) -> Space {
-        Space::Minkowski(MinkowskiOptions { axis, hemisphere: Hemisphere::Euclidean, on_invalid })
+        Space::Minkowski(MinkowskiOptions {
+            axis,
+            hemisphere: Hemisphere::Euclidean,
+            on_invalid,
+        })
     }
 
     #[test]
@@ -633,12 +655,20 @@ mod tests {
         use glam::DVec3;
         let keys: Vec<DQuat> = (0..7).map(|k| about(DVec3::Y, 60.0 * k as f64)).collect();
         let tr = rotation_track(&keys);
-        let (_, report) = tr.rotation_segments(minkowski(AxisChoice::Auto, OnInvalid::Error)).unwrap();
+        let (_, report) = tr
+            .rotation_segments(minkowski(AxisChoice::Auto, OnInvalid::Error))
+            .unwrap();
         assert_eq!(report.axis, Some(Axis::Y));
         // Small rotations about every axis: all valid everywhere; ties go by
         // the smallest |N|, which is largest for the axis the track turns about least.
-        let keys = [DQuat::IDENTITY, about(DVec3::X, 20.0), about(DVec3::new(0.0, 0.0, 1.0), 5.0)];
-        let (_, report) = rotation_track(&keys).rotation_segments(minkowski(AxisChoice::Auto, OnInvalid::Error)).unwrap();
+        let keys = [
+            DQuat::IDENTITY,
+            about(DVec3::X, 20.0),
+            about(DVec3::new(0.0, 0.0, 1.0), 5.0),
+        ];
+        let (_, report) = rotation_track(&keys)
+            .rotation_segments(minkowski(AxisChoice::Auto, OnInvalid::Error))
+            .unwrap();
         assert_eq!(report.axis, Some(Axis::X));
     }
 
@@ -648,19 +678,41 @@ mod tests {
         // 85° → 95° about z: opposite sheets for axis x, fine for z.
         let keys = [about(DVec3::Z, 0.0), about(DVec3::Z, 85.0), about(DVec3::Z, 95.0)];
         let tr = rotation_track(&keys);
-        let err = tr.rotation_segments(minkowski(AxisChoice::Fixed(Axis::X), OnInvalid::Error)).unwrap_err();
-        let TrackError::NoMinkowskiPath { segment, axis, reason, valid_axes, t0, t1 } = &err else { panic!("{err}") };
+        let err = tr
+            .rotation_segments(minkowski(AxisChoice::Fixed(Axis::X), OnInvalid::Error))
+            .unwrap_err();
+        let TrackError::NoMinkowskiPath {
+            segment,
+            axis,
+            reason,
+            valid_axes,
+            t0,
+            t1,
+        } = &err
+        else {
+            panic!("{err}")
+        };
         assert_eq!((*segment, *axis, *t0, *t1), (1, Axis::X, 1.0, 2.0));
         assert!(matches!(reason, MathError::MixedSign { .. }));
         assert_eq!(valid_axes, &vec![Axis::Z]);
         let msg = err.to_string();
-        assert!(msg.contains("segment 1→2") && msg.contains("opposite sides of the light cone") && msg.contains("z"), "{msg}");
-        let (segments, report) = tr.rotation_segments(minkowski(AxisChoice::Fixed(Axis::X), OnInvalid::Euclidean)).unwrap();
+        assert!(
+            msg.contains("segment 1→2") && msg.contains("opposite sides of the light cone") && msg.contains("z"),
+            "{msg}"
+        );
+        let (segments, report) = tr
+            .rotation_segments(minkowski(AxisChoice::Fixed(Axis::X), OnInvalid::Euclidean))
+            .unwrap();
         assert_eq!(report.euclidean_fallbacks, 1);
         assert_eq!(segments[1], Segment::euclidean(keys[1], keys[2]).unwrap());
         // Sampling through the fallback is Euclidean slerp there.
         let mut out = Vec::new();
-        tr.sample_into(&[1.5], minkowski(AxisChoice::Fixed(Axis::X), OnInvalid::Euclidean), &mut out).unwrap();
+        tr.sample_into(
+            &[1.5],
+            minkowski(AxisChoice::Fixed(Axis::X), OnInvalid::Euclidean),
+            &mut out,
+        )
+        .unwrap();
         let want = about(DVec3::Z, 90.0).to_array();
         assert!(out.iter().zip(want).all(|(a, b)| (a - b).abs() < 1e-15));
     }

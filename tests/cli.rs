@@ -132,10 +132,20 @@ fn usage_errors_exit_2_with_one_line() {
         let o = resample(&input, &out, &["--fps", fps]);
         assert_error(&o, &["--fps"]);
     }
-    for flag in [["--timelike-axis", "x"], ["--hemisphere", "lorentz"], ["--on-invalid", "euclidean"]] {
-        assert_error(&resample(&input, &out, &flag), &[flag[0], "only with --space minkowski"]);
+    for flag in [
+        ["--timelike-axis", "x"],
+        ["--hemisphere", "lorentz"],
+        ["--on-invalid", "euclidean"],
+    ] {
+        assert_error(
+            &resample(&input, &out, &flag),
+            &[flag[0], "only with --space minkowski"],
+        );
     }
-    assert_error(&resample(&input, &out, &["--space", "minkowski", "--timelike-axis", "w"]), &["--timelike-axis"]);
+    assert_error(
+        &resample(&input, &out, &["--space", "minkowski", "--timelike-axis", "w"]),
+        &["--timelike-axis"],
+    );
     assert_error(&resample(&input, &out, &["--space", "hyperbolic"]), &["--space"]);
     assert_error(
         &resample(&input, &dir.path().join("out.txt"), &[]),
@@ -326,16 +336,47 @@ fn run_in(b: &Broken, args: &[&str]) -> Outcome {
 fn minkowski_failures_name_the_channel_segment_reason_and_axes() {
     let mx = ["--space", "minkowski", "--timelike-axis", "x"];
     // Keys on opposite sheets: 85° → 95° about z, timelike x.
-    let b = with_rotations([about_z(0.0), about_z(85.0), about_z(95.0), about_z(100.0), about_z(110.0), about_z(120.0)]);
+    let b = with_rotations([
+        about_z(0.0),
+        about_z(85.0),
+        about_z(95.0),
+        about_z(100.0),
+        about_z(110.0),
+        about_z(120.0),
+    ]);
     let o = run_in(&b, &mx);
     assert_error(
         &o,
-        &["in.gltf", "animations[0].channels[0]", "node 0 \"Spinner\"", "segment 1→2", "t = 0.9 s to 1 s", "opposite sides of the light cone", "axes with a path for this segment: z", "--timelike-axis z", "--on-invalid euclidean"],
+        &[
+            "in.gltf",
+            "animations[0].channels[0]",
+            "node 0 \"Spinner\"",
+            "segment 1→2",
+            "t = 0.9 s to 1 s",
+            "opposite sides of the light cone",
+            "axes with a path for this segment: z",
+            "--timelike-axis z",
+            "--on-invalid euclidean",
+        ],
     );
     assert!(!b.dir.path().join("out.glb").exists());
     // A key on the light cone: 90° about y, timelike x.
-    let b = with_rotations([about_y(0.0), about_y(90.0), about_y(100.0), about_y(110.0), about_y(120.0), about_y(130.0)]);
-    assert_error(&run_in(&b, &mx), &["segment 0→1", "on the light cone", "axes with a path for this segment: y"]);
+    let b = with_rotations([
+        about_y(0.0),
+        about_y(90.0),
+        about_y(100.0),
+        about_y(110.0),
+        about_y(120.0),
+        about_y(130.0),
+    ]);
+    assert_error(
+        &run_in(&b, &mx),
+        &[
+            "segment 0→1",
+            "on the light cone",
+            "axes with a path for this segment: y",
+        ],
+    );
     // c ≤ −1 for the shorter-arc representative.
     let (h0, h1) = ([0.0, 0.66, 0.0, 0.75], [0.75, 0.66, 0.0, 0.0]);
     let b = with_rotations([h0, h0, h1, h1, h1, h1]);
@@ -344,16 +385,44 @@ fn minkowski_failures_name_the_channel_segment_reason_and_axes() {
     // The Lorentz rule accepts it, turning the long way, and says so.
     let o = run_in(&b, &[&mx[..], &["--hemisphere", "lorentz", "-q"]].concat());
     assert_eq!(o.code, 0, "{}", o.stderr);
-    assert!(o.stderr.contains("warning") && o.stderr.contains("long way"), "{}", o.stderr);
+    assert!(
+        o.stderr.contains("warning") && o.stderr.contains("long way"),
+        "{}",
+        o.stderr
+    );
 }
 
 #[test]
 fn on_invalid_euclidean_reports_the_fallbacks() {
-    let b = with_rotations([about_z(0.0), about_z(85.0), about_z(95.0), about_z(100.0), about_z(170.0), about_z(175.0)]);
-    let o = run_in(&b, &["--space", "minkowski", "--timelike-axis", "x", "--on-invalid", "euclidean", "-q"]);
+    let b = with_rotations([
+        about_z(0.0),
+        about_z(85.0),
+        about_z(95.0),
+        about_z(100.0),
+        about_z(170.0),
+        about_z(175.0),
+    ]);
+    let o = run_in(
+        &b,
+        &[
+            "--space",
+            "minkowski",
+            "--timelike-axis",
+            "x",
+            "--on-invalid",
+            "euclidean",
+            "-q",
+        ],
+    );
     assert_eq!(o.code, 0, "{}", o.stderr);
     let lines: Vec<&str> = o.stderr.lines().collect();
-    assert!(lines.iter().any(|l| l.starts_with("keyslerp: warning: ") && l.contains("1 segment(s) had no Minkowski path")), "{}", o.stderr);
+    assert!(
+        lines
+            .iter()
+            .any(|l| l.starts_with("keyslerp: warning: ") && l.contains("1 segment(s) had no Minkowski path")),
+        "{}",
+        o.stderr
+    );
     // With the automatic axis (z, the spin axis) there is nothing to report.
     let o = run_in(&b, &["--space", "minkowski", "-q"]);
     assert_eq!((o.code, o.stderr.as_str()), (0, ""));

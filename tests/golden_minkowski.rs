@@ -52,7 +52,10 @@ fn split_cases() {
     assert_eq!(cases.len(), 14);
     for case in cases {
         let name = case["name"].as_str().unwrap();
-        let (p, q) = (SplitQuat::from_array(four(&case["p"])), SplitQuat::from_array(four(&case["q"])));
+        let (p, q) = (
+            SplitQuat::from_array(four(&case["p"])),
+            SplitQuat::from_array(four(&case["q"])),
+        );
         let hemisphere = match case["hemisphere"].as_str().unwrap() {
             "none" => SplitHemisphere::None,
             "lorentz" => SplitHemisphere::Lorentz,
@@ -83,7 +86,10 @@ fn gltf_cases() {
     assert_eq!(cases.len(), 10);
     for case in cases {
         let name = case["name"].as_str().unwrap();
-        let (h0, h1) = (DQuat::from_array(four(&case["h0"])), DQuat::from_array(four(&case["h1"])));
+        let (h0, h1) = (
+            DQuat::from_array(four(&case["h0"])),
+            DQuat::from_array(four(&case["h1"])),
+        );
         let axis = match case["axis"].as_str().unwrap() {
             "x" => Axis::X,
             "y" => Axis::Y,
@@ -101,7 +107,11 @@ fn gltf_cases() {
             continue;
         }
         let info = result.unwrap_or_else(|e| panic!("{name}: {e}"));
-        assert!((info.segment.c - num(&case["c"])).abs() < TOL, "{name}: c = {}", info.segment.c);
+        assert!(
+            (info.segment.c - num(&case["c"])).abs() < TOL,
+            "{name}: c = {}",
+            info.segment.c
+        );
         for (t, row) in ts.iter().zip(case["out"].as_array().unwrap()) {
             let got = info.segment.eval(*t).to_array();
             let want = four(row);

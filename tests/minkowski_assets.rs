@@ -54,12 +54,20 @@ fn check_asset(input: &std::path::Path, output: &std::path::Path, axis: usize, f
                 continue;
             }
             let at = format!("{}: animations[{anim}].channels[{c}]", output.display());
-            let keys: Vec<DQuat> = (0..ic.times.len()).map(|k| DQuat::from_slice(ic.key(k)).normalize()).collect();
-            let frames: Vec<(f64, DQuat)> = (0..oc.times.len()).map(|i| (oc.times[i], DQuat::from_slice(oc.key(i)))).collect();
+            let keys: Vec<DQuat> = (0..ic.times.len())
+                .map(|k| DQuat::from_slice(ic.key(k)).normalize())
+                .collect();
+            let frames: Vec<(f64, DQuat)> = (0..oc.times.len())
+                .map(|i| (oc.times[i], DQuat::from_slice(oc.key(i))))
+                .collect();
             for k in 0..keys.len().saturating_sub(1) {
                 let (t0, t1) = (ic.times[k], ic.times[k + 1]);
                 let h0 = keys[k];
-                let h1 = if h0.dot(keys[k + 1]) < 0.0 { -keys[k + 1] } else { keys[k + 1] };
+                let h1 = if h0.dot(keys[k + 1]) < 0.0 {
+                    -keys[k + 1]
+                } else {
+                    keys[k + 1]
+                };
                 let inside: Vec<(f64, DQuat)> = frames.iter().copied().filter(|&(t, _)| t > t0 && t < t1).collect();
                 // On the great arc from h0 to h1': f = λ h0 + μ h1', λ, μ ≥ 0.
                 let g = h0.dot(h1);
@@ -74,9 +82,15 @@ fn check_asset(input: &std::path::Path, output: &std::path::Path, axis: usize, f
                     let lambda = (f.dot(h0) - g * f.dot(h1)) / det;
                     let mu = (f.dot(h1) - g * f.dot(h0)) / det;
                     let residual = (f - (h0 * lambda + h1 * mu)).length();
-                    assert!(residual < 1e-6, "{at}: frame at t = {t} is {residual} off the arc of segment {k}");
+                    assert!(
+                        residual < 1e-6,
+                        "{at}: frame at t = {t} is {residual} off the arc of segment {k}"
+                    );
                     // float32 frames carry ~6e-8 per component; λ, μ amplify it by 1/det.
-                    assert!(lambda > -1e-7 / det && mu > -1e-7 / det, "{at}: frame at t = {t} outside segment {k}: {lambda}, {mu}");
+                    assert!(
+                        lambda > -1e-7 / det && mu > -1e-7 / det,
+                        "{at}: frame at t = {t} outside segment {k}: {lambda}, {mu}"
+                    );
                 }
                 let omega = angle(h0, h1);
                 let (n0, n1) = (split_norm(h0, axis), split_norm(h1, axis));
@@ -97,17 +111,26 @@ fn check_asset(input: &std::path::Path, output: &std::path::Path, axis: usize, f
                 let ratio = v_first / v_last;
                 if has_path(h0, h1, axis) {
                     let want = n_first / n_last;
-                    assert!((ratio / want - 1.0).abs() < 2e-3, "{at}: segment {k}: speed ratio {ratio}, |N| ratio {want}");
+                    assert!(
+                        (ratio / want - 1.0).abs() < 2e-3,
+                        "{at}: segment {k}: speed ratio {ratio}, |N| ratio {want}"
+                    );
                     // The first and last steps sit within 1/fps of the keys;
                     // the end ratio |N0|/|N1| differs from the step ratio by
                     // how much |N| changes over that distance.
                     let ends = n0.abs() / n1.abs();
                     let slack = (n_first / n0.abs()).ln().abs() + (n_last / n1.abs()).ln().abs() + 2e-3;
-                    assert!((ratio / ends).ln().abs() < slack, "{at}: segment {k}: speed ratio {ratio}, |N0|/|N1| {ends}");
+                    assert!(
+                        (ratio / ends).ln().abs() < slack,
+                        "{at}: segment {k}: speed ratio {ratio}, |N0|/|N1| {ends}"
+                    );
                     tally.law_segments += 1;
                 } else {
                     // No Minkowski path: the segment fell back to Euclidean slerp, at constant speed.
-                    assert!((ratio - 1.0).abs() < 2e-3, "{at}: segment {k} (no path) speed ratio {ratio}");
+                    assert!(
+                        (ratio - 1.0).abs() < 2e-3,
+                        "{at}: segment {k} (no path) speed ratio {ratio}"
+                    );
                     tally.euclidean_segments += 1;
                 }
             }
@@ -128,10 +151,25 @@ fn minkowski_frames_stay_on_the_arc_and_follow_the_timing_law() {
                 .arg(&input)
                 .arg("-o")
                 .arg(&output)
-                .args(["--fps", "600", "--space", "minkowski", "--timelike-axis", name, "--on-invalid", "euclidean", "-q"])
+                .args([
+                    "--fps",
+                    "600",
+                    "--space",
+                    "minkowski",
+                    "--timelike-axis",
+                    name,
+                    "--on-invalid",
+                    "euclidean",
+                    "-q",
+                ])
                 .output()
                 .unwrap();
-            assert!(out.status.success(), "{}: {}", input.display(), String::from_utf8_lossy(&out.stderr));
+            assert!(
+                out.status.success(),
+                "{}: {}",
+                input.display(),
+                String::from_utf8_lossy(&out.stderr)
+            );
             check_asset(&input, &output, axis, 600.0, &mut tally);
         }
     }

@@ -156,10 +156,12 @@ pub fn resample(asset: &Asset, options: &ResampleOptions) -> Result<Resampled> {
                     continue;
                 };
                 values.clear();
-                let report = track.sample_into(&frames_f64, options.space, &mut values).map_err(|e| match e {
-                    e @ TrackError::NoMinkowskiPath { .. } => channel_error(root, anim, &apath, s, e),
-                    e => track_error(e, &format!("{apath}.samplers[{s}]")),
-                })?;
+                let report = track
+                    .sample_into(&frames_f64, options.space, &mut values)
+                    .map_err(|e| match e {
+                        e @ TrackError::NoMinkowskiPath { .. } => channel_error(root, anim, &apath, s, e),
+                        e => track_error(e, &format!("{apath}.samplers[{s}]")),
+                    })?;
                 summary.rotation.add(&report);
                 if *property == Property::Rotation {
                     summary.sign_flips_repaired += make_sign_continuous(&mut values);
@@ -362,7 +364,11 @@ fn check_morph_targets(
 /// A track error about a channel: placed at the first channel that uses
 /// sampler `s`, naming its node.
 fn channel_error(root: &Map<String, Value>, anim: &Value, apath: &str, s: usize, e: TrackError) -> Error {
-    let channels = anim.get("channels").and_then(Value::as_array).map(Vec::as_slice).unwrap_or(&[]);
+    let channels = anim
+        .get("channels")
+        .and_then(Value::as_array)
+        .map(Vec::as_slice)
+        .unwrap_or(&[]);
     let Some((c, channel)) = channels
         .iter()
         .enumerate()
@@ -377,9 +383,17 @@ fn channel_error(root: &Map<String, Value>, anim: &Value, apath: &str, s: usize,
         .and_then(|n| n.get("name"))
         .and_then(Value::as_str);
     let name = name.map(|n| format!(" {n:?}")).unwrap_or_default();
-    let anim_name = anim.get("name").and_then(Value::as_str).map(|n| format!(", animation {n:?}")).unwrap_or_default();
+    let anim_name = anim
+        .get("name")
+        .and_then(Value::as_str)
+        .map(|n| format!(", animation {n:?}"))
+        .unwrap_or_default();
     let context = format!("node {node}{name}{anim_name}, sampler {s}");
-    Error::new(ErrorKind::Channel { context, source: e }).at(format!("{apath}.channels[{c}]"))
+    Error::new(ErrorKind::Channel {
+        context,
+        source: Box::new(e),
+    })
+    .at(format!("{apath}.channels[{c}]"))
 }
 
 /// Places a track error at the sampler member it concerns.
@@ -388,7 +402,7 @@ fn track_error(e: TrackError, spath: &str) -> Error {
         TrackError::Empty | TrackError::NonFiniteTime { .. } | TrackError::NotIncreasing { .. } => ".input",
         _ => ".output",
     };
-    Error::new(ErrorKind::Track(e)).at(format!("{spath}{member}"))
+    Error::new(ErrorKind::Track(Box::new(e))).at(format!("{spath}{member}"))
 }
 
 #[cfg(test)]

@@ -214,7 +214,11 @@ mod tests {
         let (mut lo, mut hi) = (0.0, 1.0);
         for _ in 0..60 {
             let mid = 0.5 * (lo + hi);
-            if arc_angle(&s, mid) < 0.5 * omega { lo = mid } else { hi = mid }
+            if arc_angle(&s, mid) < 0.5 * omega {
+                lo = mid
+            } else {
+                hi = mid
+            }
         }
         assert!((lo - 0.313).abs() < 1e-3, "{lo}");
     }

@@ -394,7 +394,10 @@ impl SplitQuat {
         Ok(match self.polar() {
             Polar::Lightlike => return Err(MathError::LightlikeKey { norm: self.norm() }),
             Polar::Real(_) => LorentzMap::Identity,
-            Polar::Elliptic { phi, eps, .. } => LorentzMap::Rotation { angle: 2.0 * phi, axis: eps },
+            Polar::Elliptic { phi, eps, .. } => LorentzMap::Rotation {
+                angle: 2.0 * phi,
+                axis: eps,
+            },
             Polar::Hyperbolic { phi, eps, .. } => LorentzMap::Boost {
                 rapidity: 2.0 * phi,
                 axis: eps,
@@ -427,7 +430,11 @@ fn log_factor(c: f64) -> f64 {
     } else {
         let cm1 = c - 1.0;
         let sinh = (cm1 * (c + 1.0)).sqrt();
-        let acosh = if c > 1e8 { c.ln() + std::f64::consts::LN_2 } else { (cm1 + sinh).ln_1p() };
+        let acosh = if c > 1e8 {
+            c.ln() + std::f64::consts::LN_2
+        } else {
+            (cm1 + sinh).ln_1p()
+        };
         acosh / sinh
     }
 }
@@ -526,7 +533,13 @@ impl MinkowskiSegment {
         if c <= -1.0 + TOL_ANTI {
             return Err(MathError::NoGeodesic { c });
         }
-        Ok(MinkowskiSegment { p, q, c, sigma, flipped })
+        Ok(MinkowskiSegment {
+            p,
+            q,
+            c,
+            sigma,
+            flipped,
+        })
     }
 
     /// The weights `(a(t), b(t)) = (b(1 − t; c), b(t; c))`, both ≥ 0.
@@ -637,10 +650,16 @@ mod tests {
     fn polar_forms_reconstruct_including_the_cases_lemma_14_misses() {
         // −2 + j: timelike with a spacelike vector part and a0 < 0 needs s = −1.
         let q = SplitQuat::new(-2.0, 0.0, 1.0, 0.0);
-        let Polar::Hyperbolic { s, n, phi, eps } = q.polar() else { panic!("{:?}", q.polar()) };
+        let Polar::Hyperbolic { s, n, phi, eps } = q.polar() else {
+            panic!("{:?}", q.polar())
+        };
         assert_eq!(s, -1.0);
         assert!((n - 3f64.sqrt()).abs() < 1e-15 && (phi.cosh() - 2.0 / 3f64.sqrt()).abs() < 1e-15);
-        assert!(close((SplitQuat::ONE * phi.cosh() + eps * phi.sinh()) * (s * n), q, 1e-15));
+        assert!(close(
+            (SplitQuat::ONE * phi.cosh() + eps * phi.sinh()) * (s * n),
+            q,
+            1e-15
+        ));
         assert!(close(eps, -SplitQuat::J, 1e-15));
         // 1 + i + j = exp(i + j): timelike with a null vector part.
         let q = SplitQuat::new(1.0, 1.0, 1.0, 0.0);
@@ -659,7 +678,11 @@ mod tests {
         let minus_one_null = SplitQuat::new(-1.0, 0.5, 0.5, 0.0); // N = 1, c = −1
         assert_eq!(minus_one_null.log(), Err(MathError::NoLogarithm));
         // exp(πε) = −1 for a timelike unit ε: logarithms of −1 exist but are not unique.
-        assert!(close((SplitQuat::I * std::f64::consts::PI).exp(), -SplitQuat::ONE, 1e-15));
+        assert!(close(
+            (SplitQuat::I * std::f64::consts::PI).exp(),
+            -SplitQuat::ONE,
+            1e-15
+        ));
         assert_eq!((-SplitQuat::ONE).log(), Err(MathError::NoLogarithm));
     }
 
@@ -681,29 +704,54 @@ mod tests {
         let phi: f64 = 0.4;
         let q = SplitQuat::new(phi.cos(), phi.sin(), 0.0, 0.0);
         let v = q.rotate(SplitQuat::J).unwrap();
-        assert!(close(v, SplitQuat::new(0.0, 0.0, (2.0 * phi).cos(), (2.0 * phi).sin()), 1e-15));
+        assert!(close(
+            v,
+            SplitQuat::new(0.0, 0.0, (2.0 * phi).cos(), (2.0 * phi).sin()),
+            1e-15
+        ));
         assert!(matches!(q.lorentz_map().unwrap(), LorentzMap::Rotation { angle, .. } if (angle - 0.8).abs() < 1e-15));
         // cosh φ + j sinh φ: boost of rapidity 2φ mixing i and k.
         let q = SplitQuat::new(phi.cosh(), 0.0, phi.sinh(), 0.0);
         let v = q.rotate(SplitQuat::I).unwrap();
-        assert!(close(v, SplitQuat::new(0.0, (2.0 * phi).cosh(), 0.0, -(2.0 * phi).sinh()), 1e-15));
-        assert!(matches!(q.lorentz_map().unwrap(), LorentzMap::Boost { rapidity, .. } if (rapidity - 0.8).abs() < 1e-15));
+        assert!(close(
+            v,
+            SplitQuat::new(0.0, (2.0 * phi).cosh(), 0.0, -(2.0 * phi).sinh()),
+            1e-15
+        ));
+        assert!(
+            matches!(q.lorentz_map().unwrap(), LorentzMap::Boost { rapidity, .. } if (rapidity - 0.8).abs() < 1e-15)
+        );
         // j: R_j(v) = (−v1, v2, −v3), reversing time orientation.
         let v = SplitQuat::J.rotate(SplitQuat::new(0.0, 1.0, 2.0, 3.0)).unwrap();
         assert!(close(v, SplitQuat::new(0.0, -1.0, 2.0, -3.0), 1e-15));
-        assert!(matches!(SplitQuat::J.lorentz_map().unwrap(), LorentzMap::TimeReversing { .. }));
+        assert!(matches!(
+            SplitQuat::J.lorentz_map().unwrap(),
+            LorentzMap::TimeReversing { .. }
+        ));
     }
 
     #[test]
     fn slerp_failure_kinds() {
         let one = SplitQuat::ONE;
-        assert!(matches!(MinkowskiSegment::new(one, SplitQuat::J, SplitHemisphere::Lorentz), Err(MathError::MixedSign { .. })));
+        assert!(matches!(
+            MinkowskiSegment::new(one, SplitQuat::J, SplitHemisphere::Lorentz),
+            Err(MathError::MixedSign { .. })
+        ));
         let null = SplitQuat::new(1.0, 0.0, 1.0, 0.0);
-        assert!(matches!(MinkowskiSegment::new(one, null, SplitHemisphere::Lorentz), Err(MathError::LightlikeKey { .. })));
+        assert!(matches!(
+            MinkowskiSegment::new(one, null, SplitHemisphere::Lorentz),
+            Err(MathError::LightlikeKey { .. })
+        ));
         let nan = SplitQuat::new(f64::NAN, 0.0, 0.0, 0.0);
-        assert!(matches!(MinkowskiSegment::new(nan, one, SplitHemisphere::None), Err(MathError::LightlikeKey { .. })));
+        assert!(matches!(
+            MinkowskiSegment::new(nan, one, SplitHemisphere::None),
+            Err(MathError::LightlikeKey { .. })
+        ));
         let q = SplitQuat::new(-2.0, 0.0, 3f64.sqrt(), 0.0);
-        assert!(matches!(MinkowskiSegment::new(one, q, SplitHemisphere::None), Err(MathError::NoGeodesic { .. })));
+        assert!(matches!(
+            MinkowskiSegment::new(one, q, SplitHemisphere::None),
+            Err(MathError::NoGeodesic { .. })
+        ));
         // The Lorentz rule flips it to c = 2: hyperbolic.
         let s = MinkowskiSegment::new(one, q, SplitHemisphere::Lorentz).unwrap();
         assert!(s.flipped && (s.c - 2.0).abs() < 1e-15);

@@ -149,20 +149,7 @@ fn resample(args: ResampleArgs) -> Result<(), String> {
     let asset = Asset::open(&args.input).map_err(|e| e.to_string())?;
     let options = ResampleOptions { rate: args.fps, space };
     let out = keyslerp::resample(&asset, &options).map_err(|e| {
-        let hint = match &e.kind {
-            ErrorKind::Channel { source: TrackError::NoMinkowskiPath { reason, valid_axes, .. }, .. } => {
-                let mut ways = Vec::new();
-                if let Some(axis) = valid_axes.first() {
-                    ways.push(format!("--timelike-axis {axis}"));
-                }
-                if matches!(reason, keyslerp::math::MathError::NoGeodesic { .. }) {
-                    ways.push("--hemisphere lorentz".to_string());
-                }
-                ways.push("--on-invalid euclidean".to_string());
-                format!(" (try {})", ways.join(" or "))
-            }
-            _ => String::new(),
-        };
+        let hint = hint(&e.kind);
         format!("{}{hint}", e.in_file(&args.input))
     })?;
     out.write(&args.output).map_err(|e| e.to_string())?;
@@ -249,4 +236,23 @@ fn warn_about(out: &keyslerp::Resampled, args: &ResampleArgs) {
             total.long_way_segments
         );
     }
+}
+
+/// What the user can do about a Minkowski segment with no path.
+fn hint(kind: &ErrorKind) -> String {
+    let ErrorKind::Channel { source, .. } = kind else {
+        return String::new();
+    };
+    let TrackError::NoMinkowskiPath { reason, valid_axes, .. } = &**source else {
+        return String::new();
+    };
+    let mut ways = Vec::new();
+    if let Some(axis) = valid_axes.first() {
+        ways.push(format!("--timelike-axis {axis}"));
+    }
+    if matches!(reason, keyslerp::math::MathError::NoGeodesic { .. }) {
+        ways.push("--hemisphere lorentz".to_string());
+    }
+    ways.push("--on-invalid euclidean".to_string());
+    format!(" (try {})", ways.join(" or "))
 }

@@ -1,0 +1,59 @@
+//! Prints how Minkowski slerp retimes a few segments relative to Euclidean
+//! slerp (the table in the README).
+//!
+//!     cargo run --example timing_table
+
+use glam::{DQuat, DVec3};
+use keyslerp::math::Segment;
+use keyslerp::math::minkowski::{Axis, Hemisphere, arc_angle, split_norm};
+
+fn rot(axis: DVec3, deg: f64) -> DQuat {
+    DQuat::from_axis_angle(axis.normalize(), deg.to_radians())
+}
+
+fn main() {
+    let cases = [
+        ("identity → 80° about y", DQuat::IDENTITY, rot(DVec3::Y, 80.0), Axis::X),
+        ("identity → 80° about y", DQuat::IDENTITY, rot(DVec3::Y, 80.0), Axis::Y),
+        ("30° → 60° about y", rot(DVec3::Y, 30.0), rot(DVec3::Y, 60.0), Axis::X),
+        (
+            "identity → 60° about (1,1,1)",
+            DQuat::IDENTITY,
+            rot(DVec3::ONE, 60.0),
+            Axis::X,
+        ),
+        (
+            "100° → 170° about y",
+            rot(DVec3::Y, 100.0),
+            rot(DVec3::Y, 170.0),
+            Axis::X,
+        ),
+    ];
+    println!(
+        "| segment | timelike axis | N0 → N1 | arc covered at t = 0.25 / 0.5 / 0.75 | t at half the arc | speed at start : end |"
+    );
+    println!("|---|---|---|---|---|---|");
+    for (name, h0, h1, axis) in cases {
+        let s = Segment::minkowski(h0, h1, axis, Hemisphere::Euclidean).unwrap();
+        let omega = arc_angle(&s, 1.0);
+        let covered: Vec<String> = [0.25, 0.5, 0.75]
+            .iter()
+            .map(|&t| format!("{:.0}%", 100.0 * arc_angle(&s, t) / omega))
+            .collect();
+        let (mut lo, mut hi) = (0.0, 1.0);
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if arc_angle(&s, mid) < 0.5 * omega {
+                lo = mid
+            } else {
+                hi = mid
+            }
+        }
+        let (n0, n1) = (split_norm(h0, axis), split_norm(h1, axis));
+        println!(
+            "| {name} | {axis} | {n0:.3} → {n1:.3} | {} | {lo:.3} | {:.2} : 1 |",
+            covered.join(" / "),
+            n0.abs() / n1.abs()
+        );
+    }
+}
