@@ -6,6 +6,8 @@
 use std::fmt;
 use std::str::FromStr;
 
+use crate::track::{Property, RotationReport, Space, Track, TrackError, make_sign_continuous};
+
 /// Highest accepted frame rate, frames per second.
 pub const MAX_FPS: f64 = 10_000.0;
 
@@ -165,6 +167,36 @@ pub fn time_grid(start: f64, end: f64, rate: FrameRate) -> Vec<f32> {
 /// refusing absurd clips before any work.
 pub fn frame_count_bound(start: f64, end: f64, rate: FrameRate) -> f64 {
     (end - start) * rate.fps() + 3.0
+}
+
+/// A track evaluated at output frames, as they are written.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DenseTrack {
+    /// `width` scalars per frame, each rounded to float32 (the values the
+    /// output file stores), rotations unit length and sign-continuous.
+    pub values: Vec<f64>,
+    /// What happened to the LINEAR rotation segments.
+    pub report: RotationReport,
+    /// Sign discontinuities repaired (rotations).
+    pub sign_flips: usize,
+}
+
+/// Evaluates `track` at `frames` (seconds, non-decreasing) in `space`: the
+/// one place where output frames are made, for writing and for reports.
+pub fn dense_frames(track: &Track, frames: &[f64], space: Space) -> Result<DenseTrack, TrackError> {
+    let mut values = Vec::new();
+    let report = track.sample_into(frames, space, &mut values)?;
+    let sign_flips = if track.property() == Property::Rotation {
+        make_sign_continuous(&mut values)
+    } else {
+        0
+    };
+    values.iter_mut().for_each(|v| *v = *v as f32 as f64);
+    Ok(DenseTrack {
+        values,
+        report,
+        sign_flips,
+    })
 }
 
 #[cfg(test)]

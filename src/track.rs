@@ -82,8 +82,21 @@ pub enum OnInvalid {
 /// Keys with |N| below this get a warning: strong timing distortion.
 pub const NEAR_NULL_WARNING: f64 = 1e-3;
 
+/// A LINEAR rotation segment with no Minkowski path.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InvalidSegment {
+    /// Index of the segment's first key.
+    pub segment: usize,
+    /// Time of its first key.
+    pub t0: f64,
+    /// Time of its second key.
+    pub t1: f64,
+    /// Why there is no path.
+    pub reason: MathError,
+}
+
 /// What happened to the segments of a LINEAR rotation track.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct RotationReport {
     /// The timelike axis used (Minkowski space only).
     pub axis: Option<Axis>,
@@ -97,6 +110,9 @@ pub struct RotationReport {
     pub obtuse_segments: usize,
     /// Segments where the Lorentz hemisphere rule takes the long way in SO(3).
     pub long_way_segments: usize,
+    /// The segments that fell back to Euclidean slerp, in order (not summed
+    /// by [`RotationReport::add`]).
+    pub invalid_segments: Vec<InvalidSegment>,
 }
 
 impl RotationReport {
@@ -406,8 +422,14 @@ impl Track {
                         valid_axes,
                     });
                 }
-                Err(_) => {
+                Err(reason) => {
                     report.euclidean_fallbacks += 1;
+                    report.invalid_segments.push(InvalidSegment {
+                        segment: i,
+                        t0: self.times[i],
+                        t1: self.times[i + 1],
+                        reason,
+                    });
                     segments.push(Segment::euclidean(w[0], w[1]).expect("keys are validated"));
                 }
             }

@@ -14,20 +14,21 @@
 //! - all buffers are packed into one (the GLB binary chunk, or one `.bin`
 //!   file beside a `.gltf`).
 
+mod animations;
 mod read;
 mod write;
 
+pub use animations::{AnimationData, ChannelInfo, SamplerData, read_animations};
 pub use read::{AccessorData, Asset, ComponentType, MAX_UNBACKED_ELEMENTS};
 pub use write::{OutputFormat, Resampled};
 
 use serde_json::{Map, Value};
 
 use crate::error::{Error, ErrorKind, Result};
-use crate::resample::{FrameRate, frame_count_bound, time_grid};
-use crate::track::{
-    Interpolation, Property, RotationReport, Space, Track, TrackError, make_sign_continuous, validate_times,
-};
-use read::{array, opt_index};
+use crate::resample::{FrameRate, dense_frames, frame_count_bound, time_grid};
+use crate::track::{RotationReport, Space};
+use animations::channel_error;
+use read::array;
 
 /// Largest number of output scalars (frames × components, over all channels
 /// of the asset) one run may produce: 2²⁸, 1 GiB of float32.
@@ -58,121 +59,87 @@ pub struct AnimationSummary {
     pub rotation: RotationReport,
 }
 
-/// One sampler's fate.
-enum Plan {
-    Keep,
-    Resample { property: Property, track: Track },
-}
-
-/// How the channels of an animation use one sampler.
-#[derive(Clone, Copy, PartialEq)]
-enum Usage {
-    Unused,
-    Node(Property),
-    Other,
-}
-
 /// Resamples every animation of `asset` at `options.rate`.
+///
+/// Fails on the first problem with an asset's keys (as a checker would
+/// report them), on a Minkowski segment with no path under
+/// [`crate::OnInvalid::Error`], and on absurd output sizes.
 pub fn resample(asset: &Asset, options: &ResampleOptions) -> Result<Resampled> {
-    let root = &asset.root;
-    reject_unsupported(root)?;
-    let animations = array(root, "animations")?;
-    let node_count = array(root, "nodes")?.len();
-
+    reject_unsupported(&asset.root)?;
+    let animations = read_animations(asset)?;
+    if let Some(e) = animations.iter().find_map(AnimationData::first_key_problem) {
+        return Err(e);
+    }
+    check_output_size(&animations, options)?;
     let mut builder = write::Builder::new(asset);
     let mut summaries = Vec::with_capacity(animations.len());
-    let mut total_scalars = 0.0;
-    let mut frames_f64: Vec<f64> = Vec::new();
-    let mut values: Vec<f64> = Vec::new();
-
-    for (a, anim) in animations.iter().enumerate() {
-        let apath = format!("animations[{a}]");
-        let samplers = member_array(anim, "samplers", &apath)?;
-        let channels = member_array(anim, "channels", &apath)?;
-        let usage = sampler_usage(samplers.len(), channels, &apath, node_count)?;
+    for anim in &animations {
         let mut summary = AnimationSummary::default();
-
-        // Read and validate every sampler; build tracks for the ones to resample.
-        let mut plans = Vec::with_capacity(samplers.len());
-        let mut span: Option<(f64, f64)> = None;
-        for (s, sampler) in samplers.iter().enumerate() {
-            let spath = format!("{apath}.samplers[{s}]");
-            let interp = interpolation(sampler, &spath)?;
-            let input = required_index(sampler, "input", &spath)?;
-            let ipath = format!("{spath}.input");
-            let times = asset.read_accessor(input, &ipath)?;
-            if times.component_type != ComponentType::F32 || times.components != 1 {
-                return Err(Error::invalid(
-                    &ipath,
-                    format!("accessors[{input}] must be a FLOAT SCALAR accessor of key times"),
-                ));
-            }
-            let times = times.values;
-            validate_times(&times).map_err(|e| track_error(e, &spath))?;
-            let (first, last) = (times[0], times[times.len() - 1]);
-            span = Some(span.map_or((first, last), |(lo, hi)| (lo.min(first), hi.max(last))));
-            let plan = match usage[s] {
-                Usage::Node(property) if interp != Interpolation::Step => {
-                    let track = read_track(asset, anim, s, &spath, property, interp, times)?;
-                    Plan::Resample { property, track }
-                }
-                _ => Plan::Keep,
-            };
-            plans.push(plan);
-        }
-
-        for (c, channel) in channels.iter().enumerate() {
-            match plans[channel_sampler(channel, &apath, c)?] {
-                Plan::Resample { .. } => summary.resampled_channels += 1,
-                Plan::Keep => summary.kept_channels += 1,
+        for c in &anim.channels {
+            if anim.samplers[c.sampler].is_resampled() {
+                summary.resampled_channels += 1;
+            } else {
+                summary.kept_channels += 1;
             }
         }
-        let resampled: Vec<usize> = (0..plans.len())
-            .filter(|&s| matches!(plans[s], Plan::Resample { .. }))
-            .collect();
-        if let (Some((t0, t1)), false) = (span, resampled.is_empty()) {
-            let widths: usize = resampled
-                .iter()
-                .map(|&s| match &plans[s] {
-                    Plan::Resample { track, .. } => track.width(),
-                    Plan::Keep => 0,
-                })
-                .sum();
-            total_scalars += frame_count_bound(t0, t1, options.rate) * (widths + 1) as f64;
-            if total_scalars > MAX_OUTPUT_SCALARS {
-                return Err(Error::new(ErrorKind::Usage(format!(
-                    "resampling at {} fps would write over {MAX_OUTPUT_SCALARS} values (clip {t0} s to {t1} s); use a lower --fps",
-                    options.rate
-                )))
-                .at(&apath));
-            }
-            let grid = time_grid(t0, t1, options.rate);
-            frames_f64.clear();
-            frames_f64.extend(grid.iter().map(|&t| t as f64));
-            let time_accessor = builder.push_times(&grid);
-            summary.frames = grid.len();
-            for &s in &resampled {
-                let Plan::Resample { property, track } = &plans[s] else {
-                    continue;
-                };
-                values.clear();
-                let report = track
-                    .sample_into(&frames_f64, options.space, &mut values)
-                    .map_err(|e| match e {
-                        e @ TrackError::NoMinkowskiPath { .. } => channel_error(root, anim, &apath, s, e),
-                        e => track_error(e, &format!("{apath}.samplers[{s}]")),
-                    })?;
-                summary.rotation.add(&report);
-                if *property == Property::Rotation {
-                    summary.sign_flips_repaired += make_sign_continuous(&mut values);
-                }
-                let output = builder.push_values(*property, track.width(), &values);
-                builder.replace_sampler(a, s, time_accessor, output);
+        let resampled: Vec<&SamplerData> = anim.samplers.iter().filter(|s| s.is_resampled()).collect();
+        if let (Some(frames), false) = (animation_frames(anim, options.rate), resampled.is_empty()) {
+            let time_accessor = builder.push_times(&frames.times);
+            summary.frames = frames.times.len();
+            for sampler in resampled {
+                let track = sampler.valid_track().expect("key problems were rejected above");
+                let dense = dense_frames(track, &frames.seconds, options.space).map_err(|e| {
+                    let info = anim.channel_of(sampler.index).expect("a resampled sampler has a channel");
+                    channel_error(info, e)
+                })?;
+                summary.rotation.add(&dense.report);
+                summary.sign_flips_repaired += dense.sign_flips;
+                let output = builder.push_values(track.property(), &dense.values);
+                builder.replace_sampler(anim.index, sampler.index, time_accessor, output);
             }
         }
         summaries.push(summary);
     }
     builder.finish(summaries)
+}
+
+/// The output frame times of one animation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AnimationFrames {
+    /// As stored, float32.
+    pub times: Vec<f32>,
+    /// The same times in f64, as the frames are evaluated.
+    pub seconds: Vec<f64>,
+}
+
+/// The frame grid of `anim` at `rate` (see [`crate::resample::time_grid`]),
+/// over the samplers whose key times are valid; `None` when there are none.
+pub fn animation_frames(anim: &AnimationData, rate: FrameRate) -> Option<AnimationFrames> {
+    let (t0, t1) = anim.span()?;
+    let times = time_grid(t0, t1, rate);
+    let seconds = times.iter().map(|&t| t as f64).collect();
+    Some(AnimationFrames { times, seconds })
+}
+
+/// Refuses, before any work, outputs over [`MAX_OUTPUT_SCALARS`] values.
+fn check_output_size(animations: &[AnimationData], options: &ResampleOptions) -> Result<()> {
+    let mut total = 0.0;
+    for anim in animations {
+        let Some((t0, t1)) = anim.span() else { continue };
+        let widths: usize = anim.samplers.iter().filter(|s| s.is_resampled()).filter_map(|s| s.valid_track()).map(|t| t.width()).sum();
+        if widths == 0 {
+            continue;
+        }
+        total += frame_count_bound(t0, t1, options.rate) * (widths + 1) as f64;
+        if total > MAX_OUTPUT_SCALARS {
+            return Err(Error::new(ErrorKind::Usage(format!(
+                "resampling at {} fps would write over {MAX_OUTPUT_SCALARS} values (clip {t0} s to {t1} s); use a lower --fps",
+                options.rate
+            )))
+            .at(anim.pointer()));
+        }
+    }
+    Ok(())
 }
 
 fn reject_unsupported(root: &Map<String, Value>) -> Result<()> {
@@ -185,224 +152,6 @@ fn reject_unsupported(root: &Map<String, Value>) -> Result<()> {
         }
     }
     Ok(())
-}
-
-fn member_array<'a>(obj: &'a Value, key: &str, path: &str) -> Result<&'a [Value]> {
-    match obj.get(key) {
-        None => Ok(&[]),
-        Some(Value::Array(a)) => Ok(a),
-        Some(_) => Err(Error::invalid(format!("{path}.{key}"), "must be an array")),
-    }
-}
-
-fn required_index(obj: &Value, key: &str, path: &str) -> Result<usize> {
-    opt_index(obj, key, path)?.ok_or_else(|| Error::invalid(format!("{path}.{key}"), "missing"))
-}
-
-fn channel_sampler(channel: &Value, apath: &str, c: usize) -> Result<usize> {
-    required_index(channel, "sampler", &format!("{apath}.channels[{c}]"))
-}
-
-fn interpolation(sampler: &Value, spath: &str) -> Result<Interpolation> {
-    match sampler.get("interpolation") {
-        None => Ok(Interpolation::Linear),
-        Some(Value::String(s)) => match s.as_str() {
-            "LINEAR" => Ok(Interpolation::Linear),
-            "STEP" => Ok(Interpolation::Step),
-            "CUBICSPLINE" => Ok(Interpolation::CubicSpline),
-            other => Err(Error::invalid(
-                format!("{spath}.interpolation"),
-                format!("unknown interpolation {other:?}"),
-            )),
-        },
-        Some(_) => Err(Error::invalid(format!("{spath}.interpolation"), "must be a string")),
-    }
-}
-
-/// Which node property (if any) each sampler drives, checking every
-/// channel's sampler and node indices.
-fn sampler_usage(samplers: usize, channels: &[Value], apath: &str, nodes: usize) -> Result<Vec<Usage>> {
-    let mut usage = vec![Usage::Unused; samplers];
-    for (c, channel) in channels.iter().enumerate() {
-        let cpath = format!("{apath}.channels[{c}]");
-        let s = channel_sampler(channel, apath, c)?;
-        if s >= samplers {
-            return Err(Error::invalid(
-                format!("{cpath}.sampler"),
-                format!("index {s} out of range ({samplers} samplers)"),
-            ));
-        }
-        let target = channel
-            .get("target")
-            .ok_or_else(|| Error::invalid(format!("{cpath}.target"), "missing"))?;
-        let node = opt_index(target, "node", &format!("{cpath}.target"))?;
-        if let Some(n) = node
-            && n >= nodes
-        {
-            return Err(Error::invalid(
-                format!("{cpath}.target.node"),
-                format!("index {n} out of range ({nodes} nodes)"),
-            ));
-        }
-        let property = match (node, target.get("path").and_then(Value::as_str)) {
-            (Some(_), Some("translation")) => Some(Property::Translation),
-            (Some(_), Some("rotation")) => Some(Property::Rotation),
-            (Some(_), Some("scale")) => Some(Property::Scale),
-            (Some(_), Some("weights")) => Some(Property::Weights),
-            _ => None,
-        };
-        usage[s] = match (usage[s], property) {
-            (Usage::Unused, Some(p)) => Usage::Node(p),
-            (Usage::Node(q), Some(p)) if p == q => Usage::Node(p),
-            _ => Usage::Other,
-        };
-    }
-    Ok(usage)
-}
-
-#[allow(clippy::too_many_arguments)]
-fn read_track(
-    asset: &Asset,
-    anim: &Value,
-    s: usize,
-    spath: &str,
-    property: Property,
-    interp: Interpolation,
-    times: Vec<f64>,
-) -> Result<Track> {
-    let output = required_index(&anim["samplers"][s], "output", spath)?;
-    let opath = format!("{spath}.output");
-    let data = asset.read_accessor(output, &opath)?;
-    let (want_type, want) = match property {
-        Property::Translation | Property::Scale => ("VEC3", 3),
-        Property::Rotation => ("VEC4", 4),
-        Property::Weights => ("SCALAR", 1),
-    };
-    if data.components != want {
-        return Err(Error::invalid(
-            &opath,
-            format!("accessors[{output}] must be of type {want_type} for {property:?} channels"),
-        ));
-    }
-    let per_key = if interp == Interpolation::CubicSpline { 3 } else { 1 };
-    let keys = times.len();
-    let width = match property {
-        Property::Weights => {
-            if data.count % (keys * per_key) != 0 {
-                return Err(Error::invalid(
-                    &opath,
-                    format!(
-                        "accessors[{output}] has {} values, not a multiple of {} keys × {per_key}",
-                        data.count, keys
-                    ),
-                ));
-            }
-            let targets = data.count / (keys * per_key);
-            check_morph_targets(&asset.root, anim, s, targets, &opath)?;
-            targets
-        }
-        _ => {
-            if data.count != keys * per_key {
-                return Err(Error::invalid(
-                    &opath,
-                    format!(
-                        "accessors[{output}] has {} elements but the sampler has {keys} keys; expected {}",
-                        data.count,
-                        keys * per_key
-                    ),
-                ));
-            }
-            want
-        }
-    };
-    Track::new(property, interp, width, times, data.values).map_err(|e| track_error(e, spath))
-}
-
-/// For weights: the number of values per key must match the morph target
-/// count of the animated node's mesh, when it has one.
-fn check_morph_targets(
-    root: &Map<String, Value>,
-    anim: &Value,
-    sampler: usize,
-    targets: usize,
-    opath: &str,
-) -> Result<()> {
-    let nodes = root.get("nodes").and_then(Value::as_array);
-    let meshes = root.get("meshes").and_then(Value::as_array);
-    let channels = anim
-        .get("channels")
-        .and_then(Value::as_array)
-        .map(Vec::as_slice)
-        .unwrap_or(&[]);
-    for channel in channels
-        .iter()
-        .filter(|c| c.get("sampler").and_then(Value::as_u64) == Some(sampler as u64))
-    {
-        let mesh_targets = channel
-            .pointer("/target/node")
-            .and_then(Value::as_u64)
-            .and_then(|n| nodes?.get(n as usize)?.get("mesh")?.as_u64())
-            .and_then(|m| {
-                meshes?
-                    .get(m as usize)?
-                    .pointer("/primitives/0/targets")?
-                    .as_array()
-                    .map(Vec::len)
-            });
-        if let Some(n) = mesh_targets
-            && n != targets
-        {
-            return Err(Error::invalid(
-                opath,
-                format!("{targets} weights per key but the node's mesh has {n} morph targets"),
-            ));
-        }
-    }
-    Ok(())
-}
-
-/// A track error about a channel: placed at the first channel that uses
-/// sampler `s`, naming its node.
-fn channel_error(root: &Map<String, Value>, anim: &Value, apath: &str, s: usize, e: TrackError) -> Error {
-    let channels = anim
-        .get("channels")
-        .and_then(Value::as_array)
-        .map(Vec::as_slice)
-        .unwrap_or(&[]);
-    let Some((c, channel)) = channels
-        .iter()
-        .enumerate()
-        .find(|(_, ch)| ch.get("sampler").and_then(Value::as_u64) == Some(s as u64))
-    else {
-        return track_error(e, &format!("{apath}.samplers[{s}]"));
-    };
-    let node = channel.pointer("/target/node").and_then(Value::as_u64).unwrap_or(0);
-    let name = root
-        .get("nodes")
-        .and_then(|n| n.get(node as usize))
-        .and_then(|n| n.get("name"))
-        .and_then(Value::as_str);
-    let name = name.map(|n| format!(" {n:?}")).unwrap_or_default();
-    let anim_name = anim
-        .get("name")
-        .and_then(Value::as_str)
-        .map(|n| format!(", animation {n:?}"))
-        .unwrap_or_default();
-    let context = format!("node {node}{name}{anim_name}, sampler {s}");
-    Error::new(ErrorKind::Channel {
-        context,
-        source: Box::new(e),
-    })
-    .at(format!("{apath}.channels[{c}]"))
-}
-
-/// Places a track error at the sampler member it concerns.
-fn track_error(e: TrackError, spath: &str) -> Error {
-    let member = match e {
-        TrackError::Empty | TrackError::NonFiniteTime { .. } | TrackError::NotIncreasing { .. } => ".input",
-        _ => ".output",
-    };
-    Error::new(ErrorKind::Track(Box::new(e))).at(format!("{spath}{member}"))
 }
 
 #[cfg(test)]

@@ -85,13 +85,12 @@ impl<'a> Builder<'a> {
     }
 
     /// A float32 output accessor for `property`; returns its handle.
-    pub(crate) fn push_values(&mut self, property: Property, width: usize, values: &[f64]) -> usize {
+    pub(crate) fn push_values(&mut self, property: Property, values: &[f64]) -> usize {
         let (ty, count) = match property {
             Property::Translation | Property::Scale => ("VEC3", values.len() / 3),
             Property::Rotation => ("VEC4", values.len() / 4),
             Property::Weights => ("SCALAR", values.len()),
         };
-        let _ = width;
         let json = json!({ "componentType": 5126, "count": count, "type": ty });
         self.push(json, values.iter().map(|&v| v as f32))
     }
