@@ -25,9 +25,13 @@
 //! rates and the time grid; [`gltf_io`] is the only module that knows glTF.
 #![warn(missing_docs, clippy::print_stdout, clippy::print_stderr)]
 
+pub mod analysis;
+pub mod check;
 pub mod error;
 pub mod gltf_io;
 pub mod math;
+pub mod plot;
+pub mod report;
 pub mod resample;
 pub mod track;
 

@@ -27,7 +27,7 @@ use serde_json::{Map, Value};
 use crate::error::{Error, ErrorKind, Result};
 use crate::resample::{FrameRate, dense_frames, frame_count_bound, time_grid};
 use crate::track::{RotationReport, Space};
-use animations::channel_error;
+pub(crate) use animations::channel_error;
 use read::array;
 
 /// Largest number of output scalars (frames × components, over all channels

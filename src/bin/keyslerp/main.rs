@@ -1,9 +1,14 @@
 //! The `keyslerp` command line: a thin layer over the library.
+//!
+//! Exit status: 0 success, 1 findings (`check`), 2 errors of any kind.
 
-use std::path::PathBuf;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand, ValueEnum};
+use keyslerp::check::{self, Allow, CheckOptions, Severity};
+use keyslerp::report::{self, ReportOptions};
 use keyslerp::track::TrackError;
 use keyslerp::{
     Asset, Axis, AxisChoice, ErrorKind, FrameRate, Hemisphere, MinkowskiOptions, OnInvalid, ResampleOptions, Space,
@@ -21,15 +26,15 @@ struct Cli {
 enum Command {
     /// Resample every animation to dense frames and write a new glTF.
     Resample(ResampleArgs),
+    /// Describe every rotation channel and the angular velocity of its frames.
+    Report(ReportArgs),
+    /// Check assets for broken rotation animations; exit 1 when anything is found.
+    Check(CheckArgs),
 }
 
+/// Frame rate and interpolation space, shared by every command.
 #[derive(Debug, clap::Args)]
-struct ResampleArgs {
-    /// Input .gltf or .glb.
-    input: PathBuf,
-    /// Output file: .glb writes binary glTF, .gltf writes JSON plus a .bin beside it.
-    #[arg(short, long)]
-    output: PathBuf,
+struct FrameArgs {
     /// Frames per second: an integer, a decimal or a ratio (60, 29.97, 30000/1001).
     #[arg(long, default_value = "30", value_parser = parse_rate, allow_negative_numbers = true)]
     fps: FrameRate,
@@ -49,9 +54,59 @@ struct ResampleArgs {
     /// interpolate it by Euclidean slerp and count it (euclidean) [default: error].
     #[arg(long, value_enum, value_name = "POLICY")]
     on_invalid: Option<OnInvalidArg>,
-    /// Print nothing on success.
+}
+
+#[derive(Debug, clap::Args)]
+struct ResampleArgs {
+    /// Input .gltf or .glb.
+    input: PathBuf,
+    /// Output file: .glb writes binary glTF, .gltf writes JSON plus a .bin beside it.
+    #[arg(short, long)]
+    output: PathBuf,
+    #[command(flatten)]
+    frames: FrameArgs,
+    /// Print no summary line on success (warnings are still printed).
     #[arg(short, long)]
     quiet: bool,
+}
+
+#[derive(Debug, clap::Args)]
+struct ReportArgs {
+    /// Input .gltf or .glb.
+    input: PathBuf,
+    #[command(flatten)]
+    frames: FrameArgs,
+    /// Output format on standard output.
+    #[arg(long, value_enum, default_value_t = ReportFormat::Text)]
+    format: ReportFormat,
+    /// Write one SVG velocity graph per rotation channel and an index.html into DIR.
+    #[arg(long, value_name = "DIR")]
+    plot: Option<PathBuf>,
+    /// Also evaluate every rotation channel in the other space and overlay it.
+    #[arg(long)]
+    compare: bool,
+}
+
+#[derive(Debug, clap::Args)]
+struct CheckArgs {
+    /// Files, and folders to search for .gltf and .glb files.
+    #[arg(required = true)]
+    inputs: Vec<PathBuf>,
+    #[command(flatten)]
+    frames: FrameArgs,
+    /// Output format on standard output.
+    #[arg(long, value_enum, default_value_t = CheckFormat::Text)]
+    format: CheckFormat,
+    /// Angular speed limit for resampled rotations, degrees per second.
+    #[arg(long, value_name = "X", value_parser = parse_limit)]
+    max_deg_per_s: Option<f64>,
+    /// Allow a finding: CODE for every file, or FILE=CODE for files whose path
+    /// ends with FILE. Allowed findings are listed but do not fail. Repeatable.
+    #[arg(long, value_name = "RULE")]
+    allow: Vec<Allow>,
+    /// The least severity that fails a file.
+    #[arg(long, value_enum, default_value_t = FailOn::Warning)]
+    fail_on: FailOn,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -82,8 +137,34 @@ enum OnInvalidArg {
     Euclidean,
 }
 
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum ReportFormat {
+    Text,
+    Json,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum CheckFormat {
+    Text,
+    Json,
+    Junit,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum FailOn {
+    Warning,
+    Error,
+}
+
 fn parse_rate(s: &str) -> Result<FrameRate, String> {
     s.parse().map_err(|e: keyslerp::resample::FrameRateError| e.to_string())
+}
+
+fn parse_limit(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err("expected a positive number of degrees per second".into()),
+    }
 }
 
 /// Exit status for errors of any kind (usage, I/O, invalid asset).
@@ -94,25 +175,25 @@ fn main() -> ExitCode {
         Ok(cli) => cli,
         Err(e) => {
             use clap::error::ErrorKind;
-            if matches!(
-                e.kind(),
-                ErrorKind::DisplayHelp
-                    | ErrorKind::DisplayVersion
-                    | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
-            ) {
+            if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
                 let _ = e.print();
-                return if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
-                    ExitCode::from(EXIT_ERROR)
-                } else {
-                    ExitCode::SUCCESS
-                };
+                return ExitCode::SUCCESS;
+            }
+            if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
+                let _ = e.print();
+                return ExitCode::from(EXIT_ERROR);
             }
             eprintln!("keyslerp: error: {} (see 'keyslerp --help')", one_line(&e.to_string()));
             return ExitCode::from(EXIT_ERROR);
         }
     };
-    match run(cli) {
-        Ok(()) => ExitCode::SUCCESS,
+    let result = match cli.command {
+        Command::Resample(args) => resample(args),
+        Command::Report(args) => report(args),
+        Command::Check(args) => check(args),
+    };
+    match result {
+        Ok(code) => ExitCode::from(code),
         Err(message) => {
             eprintln!("keyslerp: error: {}", one_line(&message));
             ExitCode::from(EXIT_ERROR)
@@ -132,28 +213,31 @@ fn one_line(message: &str) -> String {
     lines.join(" ").trim_start_matches("error: ").to_string()
 }
 
-fn run(cli: Cli) -> Result<(), String> {
-    match cli.command {
-        Command::Resample(args) => resample(args),
+/// Writes to standard output; a closed pipe (`| head`) is not an error.
+fn emit(text: &str) -> Result<(), String> {
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(format!("cannot write to standard output: {e}")),
+        _ => Ok(()),
     }
 }
 
-fn resample(args: ResampleArgs) -> Result<(), String> {
-    let space = space(&args)?;
+fn options(args: &FrameArgs) -> Result<ResampleOptions, String> {
+    Ok(ResampleOptions {
+        rate: args.fps,
+        space: space(args)?,
+    })
+}
+
+fn resample(args: ResampleArgs) -> Result<u8, String> {
+    let options = options(&args.frames)?;
     if keyslerp::OutputFormat::from_path(&args.output).is_none() {
-        return Err(format!(
-            "{}: output file name must end in .glb or .gltf",
-            args.output.display()
-        ));
+        return Err(format!("{}: output file name must end in .glb or .gltf", args.output.display()));
     }
     let asset = Asset::open(&args.input).map_err(|e| e.to_string())?;
-    let options = ResampleOptions { rate: args.fps, space };
-    let out = keyslerp::resample(&asset, &options).map_err(|e| {
-        let hint = hint(&e.kind);
-        format!("{}{hint}", e.in_file(&args.input))
-    })?;
+    let out = keyslerp::resample(&asset, &options).map_err(|e| with_hint(e.in_file(&args.input)))?;
     out.write(&args.output).map_err(|e| e.to_string())?;
-    warn_about(&out, &args);
+    warn_about(&out, &args.output);
     if !args.quiet {
         let s = out.summaries();
         let channels: usize = s.iter().map(|a| a.resampled_channels).sum();
@@ -164,13 +248,61 @@ fn resample(args: ResampleArgs) -> Result<(), String> {
             "keyslerp: wrote {}: {} animation(s), {channels} channel(s) resampled at {} fps ({frames} frames), {kept} kept, {flips} sign flip(s) repaired",
             args.output.display(),
             s.len(),
-            args.fps
+            options.rate
         );
     }
-    Ok(())
+    Ok(0)
 }
 
-fn space(args: &ResampleArgs) -> Result<Space, String> {
+fn report(args: ReportArgs) -> Result<u8, String> {
+    let options = ReportOptions {
+        resample: options(&args.frames)?,
+        compare: args.compare,
+    };
+    let asset = Asset::open(&args.input).map_err(|e| e.to_string())?;
+    let rep = report::report(&asset, &options).map_err(|e| with_hint(e.in_file(&args.input)))?;
+    let file = args.input.display().to_string();
+    if let Some(dir) = &args.plot {
+        let title = args.input.file_name().map_or(file.clone(), |n| n.to_string_lossy().into_owned());
+        keyslerp::plot::write_plots(&title, &rep, dir).map_err(|e| e.to_string())?;
+    }
+    match args.format {
+        ReportFormat::Text => emit(&report::to_text(&file, &rep))?,
+        ReportFormat::Json => {
+            let mut doc = serde_json::json!({ "keyslerp": env!("CARGO_PKG_VERSION"), "file": file });
+            if let (Some(map), serde_json::Value::Object(rest)) = (doc.as_object_mut(), serde_json::to_value(&rep).expect("plain data")) {
+                map.extend(rest);
+            }
+            let mut text = serde_json::to_string_pretty(&doc).expect("plain data serializes");
+            text.push('\n');
+            emit(&text)?;
+        }
+    }
+    Ok(0)
+}
+
+fn check(args: CheckArgs) -> Result<u8, String> {
+    let options = CheckOptions {
+        resample: options(&args.frames)?,
+        max_deg_per_s: args.max_deg_per_s,
+    };
+    let fail_on = match args.fail_on {
+        FailOn::Warning => Severity::Warning,
+        FailOn::Error => Severity::Error,
+    };
+    let inputs = check::collect_inputs(&args.inputs);
+    let results: Vec<check::FileResult> =
+        inputs.iter().map(|p| check::check_file(p, &options, &args.allow, fail_on)).collect();
+    let text = match args.format {
+        CheckFormat::Text => check::to_text(&results),
+        CheckFormat::Json => check::to_json(&results),
+        CheckFormat::Junit => check::to_junit(&results),
+    };
+    emit(&text)?;
+    Ok(check::exit_status(&check::summarize(&results)))
+}
+
+fn space(args: &FrameArgs) -> Result<Space, String> {
     if let SpaceArg::Euclidean = args.space {
         for (given, flag) in [
             (args.timelike_axis.is_some(), "--timelike-axis"),
@@ -205,12 +337,12 @@ fn space(args: &ResampleArgs) -> Result<Space, String> {
 }
 
 /// Warnings about the Minkowski interpolation, printed even with --quiet.
-fn warn_about(out: &keyslerp::Resampled, args: &ResampleArgs) {
+fn warn_about(out: &keyslerp::Resampled, file: &Path) {
     let mut total = keyslerp::RotationReport::default();
     for s in out.summaries() {
         total.add(&s.rotation);
     }
-    let file = args.output.display();
+    let file = file.display();
     if total.euclidean_fallbacks > 0 {
         eprintln!(
             "keyslerp: warning: {file}: {} segment(s) had no Minkowski path and were interpolated by Euclidean slerp",
@@ -238,21 +370,25 @@ fn warn_about(out: &keyslerp::Resampled, args: &ResampleArgs) {
     }
 }
 
-/// What the user can do about a Minkowski segment with no path.
-fn hint(kind: &ErrorKind) -> String {
-    let ErrorKind::Channel { source, .. } = kind else {
-        return String::new();
+/// The error as one line, with what the user can do about a Minkowski
+/// segment that has no path.
+fn with_hint(e: keyslerp::Error) -> String {
+    let hint = match &e.kind {
+        ErrorKind::Channel { source, .. } => match &**source {
+            TrackError::NoMinkowskiPath { reason, valid_axes, .. } => {
+                let mut ways = Vec::new();
+                if let Some(axis) = valid_axes.first() {
+                    ways.push(format!("--timelike-axis {axis}"));
+                }
+                if matches!(reason, keyslerp::math::MathError::NoGeodesic { .. }) {
+                    ways.push("--hemisphere lorentz".to_string());
+                }
+                ways.push("--on-invalid euclidean".to_string());
+                format!(" (try {})", ways.join(" or "))
+            }
+            _ => String::new(),
+        },
+        _ => String::new(),
     };
-    let TrackError::NoMinkowskiPath { reason, valid_axes, .. } = &**source else {
-        return String::new();
-    };
-    let mut ways = Vec::new();
-    if let Some(axis) = valid_axes.first() {
-        ways.push(format!("--timelike-axis {axis}"));
-    }
-    if matches!(reason, keyslerp::math::MathError::NoGeodesic { .. }) {
-        ways.push("--hemisphere lorentz".to_string());
-    }
-    ways.push("--on-invalid euclidean".to_string());
-    format!(" (try {})", ways.join(" or "))
+    format!("{e}{hint}")
 }

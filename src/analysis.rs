@@ -1,0 +1,209 @@
+//! Angular velocity of interpolated rotation curves, and statistics of
+//! rotation keys. Knows nothing of files.
+//!
+//! The paper judges an interpolation by the discrete angular velocity
+//! `V(q_i) = (‖q_i − q_{i−1}‖ + ‖q_i − q_{i+1}‖)/2` of its sampled curve,
+//! with one neighbour at the ends: for a uniformly sampled slerp it is
+//! constant, `2 sin(Δψ/2)` with Δψ the arc between frames on the unit
+//! 3-sphere. Alongside it this module gives the angular speed in degrees
+//! per second, the rotation angle between neighbouring frames over their
+//! time step, which does not depend on the frame spacing (the first and last
+//! step of a clip can be shorter than the rest).
+
+use glam::DQuat;
+use serde::Serialize;
+
+use crate::math::angle_between;
+use crate::math::minkowski::{Axis, split_norm};
+
+/// min, mean and max of a series, and max/min (`None` when min is 0).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Stats {
+    /// Smallest value.
+    pub min: f64,
+    /// Arithmetic mean.
+    pub mean: f64,
+    /// Largest value.
+    pub max: f64,
+    /// max/min, or `None` when min is 0.
+    pub max_over_min: Option<f64>,
+}
+
+impl Stats {
+    /// Statistics of `values`; all zero for an empty series.
+    pub fn of(values: &[f64]) -> Stats {
+        if values.is_empty() {
+            return Stats {
+                min: 0.0,
+                mean: 0.0,
+                max: 0.0,
+                max_over_min: None,
+            };
+        }
+        let min = values.iter().copied().fold(f64::INFINITY, f64::min);
+        let max = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let mean = values.iter().sum::<f64>() / values.len() as f64;
+        Stats {
+            min,
+            mean,
+            max,
+            max_over_min: (min > 0.0).then(|| max / min),
+        }
+    }
+}
+
+/// The velocity profile of a sampled rotation curve.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct VelocityProfile {
+    /// The paper's V at every frame.
+    pub velocity: Vec<f64>,
+    /// Angular speed at every frame, degrees per second: the mean of the
+    /// rotation angle over the time step to each neighbour (one at the ends).
+    pub speed_deg_per_s: Vec<f64>,
+    /// Statistics of `velocity`.
+    pub velocity_stats: Stats,
+    /// Statistics of `speed_deg_per_s`.
+    pub speed_stats: Stats,
+}
+
+/// The velocity profile of unit, sign-aligned `frames` at strictly
+/// increasing `times`. A single frame has V = 0 and speed 0.
+pub fn velocity_profile(times: &[f64], frames: &[DQuat]) -> VelocityProfile {
+    assert_eq!(times.len(), frames.len(), "one time per frame");
+    let n = frames.len();
+    let chord: Vec<f64> = frames.windows(2).map(|w| (w[1] - w[0]).length()).collect();
+    let rate: Vec<f64> =
+        (0..n.saturating_sub(1)).map(|i| angle_between(frames[i], frames[i + 1]).to_degrees() / (times[i + 1] - times[i])).collect();
+    let both_sides = |side: &[f64], i: usize| match (i.checked_sub(1).map(|j| side[j]), side.get(i)) {
+        (Some(a), Some(&b)) => 0.5 * (a + b),
+        (Some(a), None) => a,
+        (None, Some(&b)) => b,
+        (None, None) => 0.0,
+    };
+    let velocity: Vec<f64> = (0..n).map(|i| both_sides(&chord, i)).collect();
+    let speed_deg_per_s: Vec<f64> = (0..n).map(|i| both_sides(&rate, i)).collect();
+    VelocityProfile {
+        velocity_stats: Stats::of(&velocity),
+        speed_stats: Stats::of(&speed_deg_per_s),
+        velocity,
+        speed_deg_per_s,
+    }
+}
+
+/// Keys closer than this to a half turn (180° rotation) count as one.
+pub const HALF_TURN_TOLERANCE_DEG: f64 = 1.0;
+
+/// Statistics of a rotation track's keys.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct KeyStats {
+    /// Indices `i` where keys `i` and `i + 1` have a negative dot product
+    /// (stored in opposite hemispheres).
+    pub sign_flips: Vec<usize>,
+    /// Rotation angle between consecutive keys, degrees, the shorter way.
+    pub step_deg: Vec<f64>,
+    /// The largest of `step_deg` (0 for a single key).
+    pub max_step_deg: f64,
+    /// Indices `i` of segments whose rotation is 180° ± 1°, where the
+    /// direction of slerp hangs on the keys' signs.
+    pub half_turns: Vec<usize>,
+}
+
+/// Statistics of unit rotation `keys` (any sign).
+pub fn key_stats(keys: &[DQuat]) -> KeyStats {
+    let sign_flips = (0..keys.len().saturating_sub(1)).filter(|&i| keys[i].dot(keys[i + 1]) < 0.0).collect();
+    let step_deg: Vec<f64> = keys.windows(2).map(|w| angle_between(w[0], w[1]).to_degrees()).collect();
+    let half_turns = (0..step_deg.len()).filter(|&i| (180.0 - step_deg[i]).abs() <= HALF_TURN_TOLERANCE_DEG).collect();
+    KeyStats {
+        max_step_deg: step_deg.iter().copied().fold(0.0, f64::max),
+        sign_flips,
+        step_deg,
+        half_turns,
+    }
+}
+
+/// |N| of each key for timelike `axis`.
+pub fn key_norms(keys: &[DQuat], axis: Axis) -> Vec<f64> {
+    keys.iter().map(|&k| split_norm(k, axis).abs()).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::{Segment, slerp};
+    use glam::DVec3;
+
+    fn uniform(n: usize, dt: f64) -> Vec<f64> {
+        (0..n).map(|i| i as f64 * dt).collect()
+    }
+
+    #[test]
+    fn uniformly_sampled_slerp_has_constant_velocity() {
+        let (a, b) = (DQuat::IDENTITY, DQuat::from_axis_angle(DVec3::new(1.0, 2.0, 3.0).normalize(), 2.0));
+        let n = 41;
+        let frames: Vec<DQuat> = (0..n).map(|i| slerp(a, b, i as f64 / 40.0).unwrap()).collect();
+        let p = velocity_profile(&uniform(n, 0.025), &frames);
+        // Each step is 1/40 of the arc: the quaternions are 0.025 rad apart
+        // on S³, so V = 2 sin(0.0125) everywhere and the speed is 2 rad/s.
+        let want = 2.0 * (0.0125f64).sin();
+        for v in &p.velocity {
+            assert!((v - want).abs() < 1e-15, "{v}");
+        }
+        for s in &p.speed_deg_per_s {
+            assert!((s - 2f64.to_degrees()).abs() < 1e-10, "{s}");
+        }
+        assert!((p.velocity_stats.max_over_min.unwrap() - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn hand_built_track() {
+        // Three frames about z: 0°, 10°, 40° at t = 0, 1, 2.
+        let z = |d: f64| DQuat::from_rotation_z(d.to_radians());
+        let p = velocity_profile(&[0.0, 1.0, 2.0], &[z(0.0), z(10.0), z(40.0)]);
+        let chord = |d: f64| 2.0 * (d.to_radians() / 4.0).sin();
+        let want_v = [chord(10.0), 0.5 * (chord(10.0) + chord(30.0)), chord(30.0)];
+        for (g, w) in p.velocity.iter().zip(want_v) {
+            assert!((g - w).abs() < 1e-15);
+        }
+        let want_s = [10.0, 20.0, 30.0];
+        for (g, w) in p.speed_deg_per_s.iter().zip(want_s) {
+            assert!((g - w).abs() < 1e-12, "{g} vs {w}");
+        }
+        assert!((p.speed_stats.min - 10.0).abs() < 1e-12);
+        assert!((p.speed_stats.max - 30.0).abs() < 1e-12);
+        assert!((p.speed_stats.mean - 20.0).abs() < 1e-12);
+        assert_eq!(velocity_profile(&[0.0], &[z(5.0)]).velocity, vec![0.0]);
+    }
+
+    #[test]
+    fn minkowski_speed_is_proportional_to_the_norm() {
+        // identity → 80° about y, timelike x: V/|N| is constant along the
+        // curve, and the end speeds are in the ratio N0 : N1 = 1 : 0.174.
+        let (h0, h1) = (DQuat::IDENTITY, DQuat::from_rotation_y(80f64.to_radians()));
+        let s = Segment::minkowski(h0, h1, Axis::X, crate::math::Hemisphere::Euclidean).unwrap();
+        let n = 2001;
+        let times = uniform(n, 1.0 / 2000.0);
+        let frames: Vec<DQuat> = times.iter().map(|&t| s.eval(t)).collect();
+        let p = velocity_profile(&times, &frames);
+        let ratio: Vec<f64> =
+            (1..n - 1).map(|i| p.speed_deg_per_s[i] / split_norm(frames[i], Axis::X).abs()).collect();
+        let st = Stats::of(&ratio);
+        assert!(st.max_over_min.unwrap() - 1.0 < 1e-5, "{st:?}");
+        let ends = p.speed_deg_per_s[0] / p.speed_deg_per_s[n - 1];
+        let want = split_norm(h0, Axis::X) / split_norm(h1, Axis::X);
+        assert!((ends / want - 1.0).abs() < 1e-2, "{ends} vs {want}");
+    }
+
+    #[test]
+    fn key_statistics() {
+        let y = |d: f64| DQuat::from_rotation_y(d.to_radians());
+        // Steps of 90°, 110° and 180.5°; every pair stored in opposite hemispheres.
+        let keys = [y(0.0), -y(90.0), y(200.0), y(380.5)];
+        let k = key_stats(&keys);
+        assert_eq!(k.sign_flips, vec![0, 1, 2]);
+        for (g, w) in k.step_deg.iter().zip([90.0, 110.0, 179.5]) {
+            assert!((g - w).abs() < 1e-9, "{g} vs {w}");
+        }
+        assert_eq!(k.half_turns, vec![2]);
+        assert!((k.max_step_deg - 179.5).abs() < 1e-9);
+    }
+}

@@ -1,0 +1,155 @@
+//! Velocity graphs as SVG, and an HTML page that shows them with the
+//! summary table, for a CI job to publish. Deterministic: the same report
+//! gives the same bytes.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use plotters::prelude::*;
+
+use crate::error::{Error, ErrorKind, Result};
+use crate::report::{ChannelReport, Report};
+
+const WIDTH: u32 = 900;
+const HEIGHT: u32 = 380;
+const PRIMARY: RGBColor = RGBColor(31, 102, 181);
+const OTHER: RGBColor = RGBColor(214, 96, 28);
+const KEY: RGBColor = RGBColor(170, 170, 170);
+
+/// The SVG file name of a channel's graph.
+pub fn svg_name(c: &ChannelReport) -> String {
+    format!("anim{}-channel{}.svg", c.animation, c.channel)
+}
+
+/// One channel's angular speed against time, key times marked, the other
+/// space overlaid when the report compares.
+pub fn channel_svg(report: &Report, c: &ChannelReport) -> Result<String> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (WIDTH, HEIGHT)).into_drawing_area();
+        draw(&root, report, c).map_err(|e| Error::new(ErrorKind::Usage(format!("cannot draw {}: {e}", c.pointer))))?;
+        root.present().map_err(|e| Error::new(ErrorKind::Usage(format!("cannot draw {}: {e}", c.pointer))))?;
+    }
+    Ok(svg)
+}
+
+type DrawResult = std::result::Result<(), Box<dyn std::error::Error>>;
+
+fn draw(root: &DrawingArea<SVGBackend, plotters::coord::Shift>, report: &Report, c: &ChannelReport) -> DrawResult {
+    root.fill(&WHITE)?;
+    let (t0, t1) = (c.time_range[0].min(c.times.first().copied().unwrap_or(0.0)), c.time_range[1]);
+    let (x0, x1) = if t1 > t0 { (t0, t1) } else { (t0 - 0.5, t0 + 0.5) };
+    let mut ymax = c.speed_stats.max;
+    if let Some(cmp) = &c.compare {
+        ymax = ymax.max(cmp.speed_stats.max);
+    }
+    let ymax = if ymax > 0.0 { ymax * 1.1 } else { 1.0 };
+    let node = c.node_name.as_ref().map(|n| format!(" \"{n}\"")).unwrap_or_default();
+    let caption = format!("{} node {}{node} {}", c.pointer, c.node, c.interpolation);
+    let mut chart = ChartBuilder::on(root)
+        .caption(caption, ("sans-serif", 18))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(64)
+        .build_cartesian_2d(x0..x1, 0.0..ymax)?;
+    chart
+        .configure_mesh()
+        .x_desc("time (s)")
+        .y_desc("angular speed (°/s)")
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()?;
+    for &t in &c.key_times {
+        chart.draw_series(LineSeries::new([(t, 0.0), (t, ymax)], KEY.stroke_width(1)))?;
+    }
+    let primary = if report.space == "minkowski" {
+        format!("Minkowski (axis {})", c.minkowski.as_ref().map_or("-", |m| m.axis))
+    } else {
+        "Euclidean".to_string()
+    };
+    let points = c.times.iter().copied().zip(c.speed_deg_per_s.iter().copied());
+    chart
+        .draw_series(LineSeries::new(points, PRIMARY.stroke_width(4)))?
+        .label(primary)
+        .legend(|(x, y)| PathElement::new([(x, y), (x + 18, y)], PRIMARY.stroke_width(4)));
+    if let Some(cmp) = &c.compare {
+        let label = if cmp.space == "minkowski" { "Minkowski (auto axis)" } else { "Euclidean" };
+        let points = c.times.iter().copied().zip(cmp.speed_deg_per_s.iter().copied());
+        chart
+            .draw_series(LineSeries::new(points, OTHER.stroke_width(1)))?
+            .label(label)
+            .legend(|(x, y)| PathElement::new([(x, y), (x + 18, y)], OTHER.stroke_width(1)));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(RGBColor(200, 200, 200))
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()?;
+    Ok(())
+}
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+}
+
+/// An HTML page with the summary table and every graph.
+pub fn index_html(title: &str, report: &Report) -> String {
+    let mut h = String::new();
+    let _ = write!(
+        h,
+        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>keyslerp report: {t}</title>\n<style>\nbody {{ font-family: sans-serif; margin: 2em; color: #222; }}\ntable {{ border-collapse: collapse; margin-bottom: 2em; font-size: 13px; }}\nth, td {{ border: 1px solid #ccc; padding: 3px 6px; text-align: right; }}\nth {{ background: #f3f3f3; }}\nth:first-child, td:first-child, td.l {{ text-align: left; }}\ntr.warn td {{ background: #fff4e0; }}\nfigure {{ margin: 0 0 2em 0; }}\n</style>\n</head>\n<body>\n<h1>keyslerp report: {t}</h1>\n<p>{n} rotation channel(s) at {fps} fps, {space} space.</p>\n",
+        t = escape(title),
+        n = report.channels.len(),
+        fps = escape(&report.fps),
+        space = report.space
+    );
+    h.push_str("<table>\n<tr><th>channel</th><th>node</th><th>interpolation</th><th>keys</th><th>sign flips</th><th>largest key step (°)</th><th>half turns</th><th>frames</th><th>speed min (°/s)</th><th>mean</th><th>max</th><th>max/min</th></tr>\n");
+    for c in &report.channels {
+        let node = match &c.node_name {
+            Some(n) => format!("{} {}", c.node, escape(n)),
+            None => c.node.to_string(),
+        };
+        let class = if c.sign_flips > 0 || c.half_turn_segments > 0 { " class=\"warn\"" } else { "" };
+        let ratio = c.speed_stats.max_over_min.map_or("-".to_string(), |r| format!("{r:.3}"));
+        let _ = writeln!(
+            h,
+            "<tr{class}><td><a href=\"#{id}\">{p}</a></td><td class=\"l\">{node}</td><td class=\"l\">{i}</td><td>{k}</td><td>{f}</td><td>{s:.2}</td><td>{ht}</td><td>{fr}</td><td>{a:.2}</td><td>{b:.2}</td><td>{c2:.2}</td><td>{ratio}</td></tr>",
+            id = svg_name(c).trim_end_matches(".svg"),
+            p = escape(&c.pointer),
+            i = c.interpolation,
+            k = c.keys,
+            f = c.sign_flips,
+            s = c.max_key_step_deg,
+            ht = c.half_turn_segments,
+            fr = c.frames,
+            a = c.speed_stats.min,
+            b = c.speed_stats.mean,
+            c2 = c.speed_stats.max,
+        );
+    }
+    h.push_str("</table>\n");
+    for c in &report.channels {
+        let name = svg_name(c);
+        let _ = writeln!(
+            h,
+            "<figure id=\"{id}\"><img src=\"{name}\" width=\"{WIDTH}\" height=\"{HEIGHT}\" alt=\"angular speed of {p}\"><figcaption>{p}</figcaption></figure>",
+            id = name.trim_end_matches(".svg"),
+            p = escape(&c.pointer)
+        );
+    }
+    h.push_str("</body>\n</html>\n");
+    h
+}
+
+/// Writes one SVG per rotation channel and `index.html` into `dir`
+/// (created if needed). Returns the number of graphs written.
+pub fn write_plots(title: &str, report: &Report, dir: &Path) -> Result<usize> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::new(ErrorKind::Io(e)).in_file(dir))?;
+    for c in &report.channels {
+        let path = dir.join(svg_name(c));
+        std::fs::write(&path, channel_svg(report, c)?).map_err(|e| Error::new(ErrorKind::Io(e)).in_file(&path))?;
+    }
+    let index = dir.join("index.html");
+    std::fs::write(&index, index_html(title, report)).map_err(|e| Error::new(ErrorKind::Io(e)).in_file(&index))?;
+    Ok(report.channels.len())
+}

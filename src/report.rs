@@ -1,0 +1,332 @@
+//! The `report` view of an asset: for every rotation channel, its keys and
+//! the velocity profile of exactly the frames `resample` writes.
+
+use glam::DQuat;
+use serde::Serialize;
+
+use crate::analysis::{KeyStats, Stats, key_norms, key_stats, velocity_profile};
+use crate::error::Result;
+use crate::gltf_io::{AnimationData, Asset, ChannelInfo, ResampleOptions, SamplerData, animation_frames, read_animations};
+use crate::resample::dense_frames;
+use crate::track::{AxisChoice, Interpolation, MinkowskiOptions, OnInvalid, Property, RotationReport, Space, Track};
+
+/// Options for [`report`].
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ReportOptions {
+    /// Frame rate and space, as for `resample`.
+    pub resample: ResampleOptions,
+    /// Also evaluate every rotation channel in the other space (Euclidean
+    /// against Minkowski), for comparison.
+    pub compare: bool,
+}
+
+/// The report of one asset.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Report {
+    /// Frame rate, as given (`30`, `2997/100`, …).
+    pub fps: String,
+    /// `euclidean` or `minkowski`.
+    pub space: &'static str,
+    /// The Minkowski options, in Minkowski space.
+    pub minkowski: Option<MinkowskiSettings>,
+    /// One entry per rotation channel, in document order.
+    pub channels: Vec<ChannelReport>,
+}
+
+/// The Minkowski options in words.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct MinkowskiSettings {
+    /// `x`, `y`, `z` or `auto`.
+    pub timelike_axis: &'static str,
+    /// `euclidean` or `lorentz`.
+    pub hemisphere: &'static str,
+    /// `error` or `euclidean`.
+    pub on_invalid: &'static str,
+}
+
+/// One rotation channel.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ChannelReport {
+    /// Animation index.
+    pub animation: usize,
+    /// Animation name.
+    pub animation_name: Option<String>,
+    /// Channel index.
+    pub channel: usize,
+    /// `animations[a].channels[c]`.
+    pub pointer: String,
+    /// Target node.
+    pub node: usize,
+    /// Its name.
+    pub node_name: Option<String>,
+    /// Sampler index.
+    pub sampler: usize,
+    /// `LINEAR`, `STEP` or `CUBICSPLINE`.
+    pub interpolation: &'static str,
+    /// Number of keys.
+    pub keys: usize,
+    /// First and last key time, seconds.
+    pub time_range: [f64; 2],
+    /// Key times, seconds.
+    pub key_times: Vec<f64>,
+    /// Consecutive keys stored in opposite hemispheres (negative dot product).
+    pub sign_flips: usize,
+    /// The largest rotation between consecutive keys, degrees.
+    pub max_key_step_deg: f64,
+    /// Segments of 180° ± 1°, whose direction hangs on the keys' signs.
+    pub half_turn_segments: usize,
+    /// Output frames: the dense frames for resampled channels, the keys for
+    /// STEP channels (which `resample` keeps as they are).
+    pub frames: usize,
+    /// Frame times, seconds.
+    pub times: Vec<f64>,
+    /// The paper's V at every frame.
+    pub velocity: Vec<f64>,
+    /// Angular speed at every frame, degrees per second.
+    pub speed_deg_per_s: Vec<f64>,
+    /// min / mean / max of `velocity`.
+    pub velocity_stats: Stats,
+    /// min / mean / max of `speed_deg_per_s`.
+    pub speed_stats: Stats,
+    /// Minkowski space: the axis, |N| at each key, and per segment the
+    /// end-speed ratio |N0|/|N1| (null where it fell back to Euclidean).
+    pub minkowski: Option<MinkowskiChannel>,
+    /// With `compare`: the same channel in the other space.
+    pub compare: Option<Comparison>,
+}
+
+/// Minkowski details of one channel.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MinkowskiChannel {
+    /// The timelike axis used.
+    pub axis: &'static str,
+    /// |N| of each key.
+    pub key_norms: Vec<f64>,
+    /// |N_i|/|N_{i+1}| per segment: the ratio of the angular speeds at its
+    /// ends. Null for segments interpolated by Euclidean slerp.
+    pub segment_end_speed_ratio: Vec<Option<f64>>,
+    /// Segments with no Minkowski path, interpolated by Euclidean slerp.
+    pub euclidean_fallbacks: usize,
+}
+
+/// A channel's profile in the other space.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Comparison {
+    /// `euclidean` or `minkowski`.
+    pub space: &'static str,
+    /// The paper's V at every frame.
+    pub velocity: Vec<f64>,
+    /// Angular speed at every frame, degrees per second.
+    pub speed_deg_per_s: Vec<f64>,
+    /// Statistics of `speed_deg_per_s`.
+    pub speed_stats: Stats,
+}
+
+fn space_name(space: Space) -> &'static str {
+    match space {
+        Space::Euclidean => "euclidean",
+        Space::Minkowski(_) => "minkowski",
+    }
+}
+
+fn interpolation_name(i: Interpolation) -> &'static str {
+    match i {
+        Interpolation::Linear => "LINEAR",
+        Interpolation::Step => "STEP",
+        Interpolation::CubicSpline => "CUBICSPLINE",
+    }
+}
+
+fn settings(space: Space) -> Option<MinkowskiSettings> {
+    let Space::Minkowski(m) = space else { return None };
+    Some(MinkowskiSettings {
+        timelike_axis: match m.axis {
+            AxisChoice::Fixed(a) => a.name(),
+            AxisChoice::Auto => "auto",
+        },
+        hemisphere: match m.hemisphere {
+            crate::math::Hemisphere::Euclidean => "euclidean",
+            crate::math::Hemisphere::Lorentz => "lorentz",
+        },
+        on_invalid: match m.on_invalid {
+            OnInvalid::Error => "error",
+            OnInvalid::Euclidean => "euclidean",
+        },
+    })
+}
+
+/// The space a comparison uses: the other one; Minkowski with the given
+/// options (or the defaults) and Euclidean fallback, so it never fails.
+fn other_space(space: Space) -> Space {
+    match space {
+        Space::Euclidean => Space::Minkowski(MinkowskiOptions {
+            on_invalid: OnInvalid::Euclidean,
+            ..MinkowskiOptions::default()
+        }),
+        Space::Minkowski(_) => Space::Euclidean,
+    }
+}
+
+/// Builds the report of `asset`. Fails where `resample` would.
+pub fn report(asset: &Asset, options: &ReportOptions) -> Result<Report> {
+    let space = options.resample.space;
+    let animations = read_animations(asset)?;
+    if let Some(e) = animations.iter().find_map(AnimationData::first_key_problem) {
+        return Err(e);
+    }
+    let mut channels = Vec::new();
+    for anim in &animations {
+        let frames = animation_frames(anim, options.resample.rate);
+        for info in anim.channels.iter().filter(|c| c.property == Some(Property::Rotation)) {
+            let sampler = &anim.samplers[info.sampler];
+            let Some(track) = sampler.valid_track() else { continue };
+            let seconds = frames.as_ref().map(|f| f.seconds.as_slice()).unwrap_or(&[]);
+            channels.push(channel_report(info, sampler, track, seconds, space, options.compare)?);
+        }
+    }
+    Ok(Report {
+        fps: options.resample.rate.to_string(),
+        space: space_name(space),
+        minkowski: settings(space),
+        channels,
+    })
+}
+
+fn quats(values: &[f64]) -> Vec<DQuat> {
+    values.chunks_exact(4).map(DQuat::from_slice).collect()
+}
+
+/// The frames `resample` writes for this channel, their times, and the
+/// rotation report.
+fn frames_of(
+    info: &ChannelInfo,
+    sampler: &SamplerData,
+    track: &Track,
+    seconds: &[f64],
+    space: Space,
+) -> Result<(Vec<f64>, Vec<DQuat>, RotationReport)> {
+    if !sampler.is_resampled() {
+        // Kept as it is: the frames are the keys, sign-aligned for V.
+        let mut values: Vec<f64> = (0..track.times().len()).flat_map(|i| track.value(i).to_vec()).collect();
+        crate::track::make_sign_continuous(&mut values);
+        return Ok((track.times().to_vec(), quats(&values), RotationReport::default()));
+    }
+    let dense = dense_frames(track, seconds, space).map_err(|e| crate::gltf_io::channel_error(info, e))?;
+    Ok((seconds.to_vec(), quats(&dense.values), dense.report))
+}
+
+fn channel_report(
+    info: &ChannelInfo,
+    sampler: &SamplerData,
+    track: &Track,
+    seconds: &[f64],
+    space: Space,
+    compare: bool,
+) -> Result<ChannelReport> {
+    let keys: Vec<DQuat> = (0..track.times().len()).map(|i| DQuat::from_slice(track.value(i))).collect();
+    let KeyStats { sign_flips, max_step_deg, half_turns, .. } = key_stats(&keys);
+    let (times, frames, rotation) = frames_of(info, sampler, track, seconds, space)?;
+    let profile = velocity_profile(&times, &frames);
+    let minkowski = match (space, rotation.axis) {
+        (Space::Minkowski(_), Some(axis)) if track.interpolation() == Interpolation::Linear => {
+            let norms = key_norms(&keys, axis);
+            let ratio = (0..keys.len().saturating_sub(1))
+                .map(|i| (!rotation.invalid_segments.iter().any(|s| s.segment == i)).then(|| norms[i] / norms[i + 1]))
+                .collect();
+            Some(MinkowskiChannel {
+                axis: axis.name(),
+                key_norms: norms,
+                segment_end_speed_ratio: ratio,
+                euclidean_fallbacks: rotation.euclidean_fallbacks,
+            })
+        }
+        _ => None,
+    };
+    let compare = if compare {
+        let other = other_space(space);
+        let (t, f, _) = frames_of(info, sampler, track, seconds, other)?;
+        let p = velocity_profile(&t, &f);
+        Some(Comparison {
+            space: space_name(other),
+            speed_stats: p.speed_stats,
+            velocity: p.velocity,
+            speed_deg_per_s: p.speed_deg_per_s,
+        })
+    } else {
+        None
+    };
+    let key_times = track.times().to_vec();
+    Ok(ChannelReport {
+        animation: info.animation,
+        animation_name: info.animation_name.clone(),
+        channel: info.channel,
+        pointer: info.pointer(),
+        node: info.node.unwrap_or_default(),
+        node_name: info.node_name.clone(),
+        sampler: info.sampler,
+        interpolation: interpolation_name(track.interpolation()),
+        keys: key_times.len(),
+        time_range: [key_times[0], key_times[key_times.len() - 1]],
+        sign_flips: sign_flips.len(),
+        max_key_step_deg: max_step_deg,
+        half_turn_segments: half_turns.len(),
+        frames: times.len(),
+        velocity: profile.velocity,
+        speed_deg_per_s: profile.speed_deg_per_s,
+        velocity_stats: profile.velocity_stats,
+        speed_stats: profile.speed_stats,
+        times,
+        key_times,
+        minkowski,
+        compare,
+    })
+}
+
+/// The report as text: one block per rotation channel.
+pub fn to_text(file: &str, report: &Report) -> String {
+    use std::fmt::Write as _;
+    let mut out = String::new();
+    let space = match &report.minkowski {
+        Some(m) => format!("minkowski (timelike axis {}, hemisphere {}, on invalid {})", m.timelike_axis, m.hemisphere, m.on_invalid),
+        None => "euclidean".to_string(),
+    };
+    let _ = writeln!(out, "{file}: {} rotation channel(s) at {} fps, {space}", report.channels.len(), report.fps);
+    for c in &report.channels {
+        let name = c.node_name.as_ref().map(|n| format!(" {n:?}")).unwrap_or_default();
+        let _ = writeln!(out, "{} node {}{name} {}", c.pointer, c.node, c.interpolation);
+        let _ = writeln!(
+            out,
+            "  keys: {} from {} s to {} s, {} sign flip(s), largest step {:.3}°, {} half turn(s)",
+            c.keys, c.time_range[0], c.time_range[1], c.sign_flips, c.max_key_step_deg, c.half_turn_segments
+        );
+        let ratio = |s: &Stats| s.max_over_min.map_or("-".to_string(), |r| format!("{r:.4}"));
+        let _ = writeln!(
+            out,
+            "  frames: {}, speed {:.3} / {:.3} / {:.3} °/s (min / mean / max, max/min {}), V {:.6} / {:.6} / {:.6} (max/min {})",
+            c.frames,
+            c.speed_stats.min,
+            c.speed_stats.mean,
+            c.speed_stats.max,
+            ratio(&c.speed_stats),
+            c.velocity_stats.min,
+            c.velocity_stats.mean,
+            c.velocity_stats.max,
+            ratio(&c.velocity_stats)
+        );
+        if let Some(m) = &c.minkowski {
+            let norms: Vec<String> = m.key_norms.iter().map(|n| format!("{n:.4}")).collect();
+            let ratios: Vec<String> =
+                m.segment_end_speed_ratio.iter().map(|r| r.map_or("euclidean".to_string(), |r| format!("{r:.4}"))).collect();
+            let _ = writeln!(out, "  minkowski: axis {}, |N| at keys [{}]", m.axis, norms.join(", "));
+            let _ = writeln!(out, "  end-speed ratio per segment: [{}]", ratios.join(", "));
+        }
+        if let Some(cmp) = &c.compare {
+            let _ = writeln!(
+                out,
+                "  {}: speed {:.3} / {:.3} / {:.3} °/s",
+                cmp.space, cmp.speed_stats.min, cmp.speed_stats.mean, cmp.speed_stats.max
+            );
+        }
+    }
+    out
+}
