@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Sets up what the test suite needs on a fresh machine, then runs every test:
 #   - Node packages the tests run (the Khronos glTF-Validator), in tests/js;
+#   - Debian's Chromium, which renders the report pages to pictures
+#     (override with KEYSLERP_CHROMIUM);
 #   - Blender as a Python module (PyPI bpy 5.0.1, Python 3.11), in a venv
 #     under ~/.cache/keyslerp (override with KEYSLERP_BLENDER_PYTHON).
 # Each step is skipped when already done.
@@ -18,6 +20,11 @@ if ! command -v node >/dev/null 2>&1; then
 fi
 if [ ! -f tests/js/node_modules/gltf-validator/package.json ]; then
   (cd tests/js && npm ci --no-audit --no-fund --loglevel=error)
+fi
+
+if [ -z "${KEYSLERP_CHROMIUM:-}" ] && [ ! -x /usr/bin/chromium ]; then
+  echo "test.sh: installing Chromium" >&2
+  apt_install chromium
 fi
 
 if [ -z "${KEYSLERP_BLENDER_PYTHON:-}" ]; then

@@ -72,8 +72,9 @@ pub fn velocity_profile(times: &[f64], frames: &[DQuat]) -> VelocityProfile {
     assert_eq!(times.len(), frames.len(), "one time per frame");
     let n = frames.len();
     let chord: Vec<f64> = frames.windows(2).map(|w| (w[1] - w[0]).length()).collect();
-    let rate: Vec<f64> =
-        (0..n.saturating_sub(1)).map(|i| angle_between(frames[i], frames[i + 1]).to_degrees() / (times[i + 1] - times[i])).collect();
+    let rate: Vec<f64> = (0..n.saturating_sub(1))
+        .map(|i| angle_between(frames[i], frames[i + 1]).to_degrees() / (times[i + 1] - times[i]))
+        .collect();
     let both_sides = |side: &[f64], i: usize| match (i.checked_sub(1).map(|j| side[j]), side.get(i)) {
         (Some(a), Some(&b)) => 0.5 * (a + b),
         (Some(a), None) => a,
@@ -110,9 +111,16 @@ pub struct KeyStats {
 
 /// Statistics of unit rotation `keys` (any sign).
 pub fn key_stats(keys: &[DQuat]) -> KeyStats {
-    let sign_flips = (0..keys.len().saturating_sub(1)).filter(|&i| keys[i].dot(keys[i + 1]) < 0.0).collect();
-    let step_deg: Vec<f64> = keys.windows(2).map(|w| angle_between(w[0], w[1]).to_degrees()).collect();
-    let half_turns = (0..step_deg.len()).filter(|&i| (180.0 - step_deg[i]).abs() <= HALF_TURN_TOLERANCE_DEG).collect();
+    let sign_flips = (0..keys.len().saturating_sub(1))
+        .filter(|&i| keys[i].dot(keys[i + 1]) < 0.0)
+        .collect();
+    let step_deg: Vec<f64> = keys
+        .windows(2)
+        .map(|w| angle_between(w[0], w[1]).to_degrees())
+        .collect();
+    let half_turns = (0..step_deg.len())
+        .filter(|&i| (180.0 - step_deg[i]).abs() <= HALF_TURN_TOLERANCE_DEG)
+        .collect();
     KeyStats {
         max_step_deg: step_deg.iter().copied().fold(0.0, f64::max),
         sign_flips,
@@ -138,7 +146,10 @@ mod tests {
 
     #[test]
     fn uniformly_sampled_slerp_has_constant_velocity() {
-        let (a, b) = (DQuat::IDENTITY, DQuat::from_axis_angle(DVec3::new(1.0, 2.0, 3.0).normalize(), 2.0));
+        let (a, b) = (
+            DQuat::IDENTITY,
+            DQuat::from_axis_angle(DVec3::new(1.0, 2.0, 3.0).normalize(), 2.0),
+        );
         let n = 41;
         let frames: Vec<DQuat> = (0..n).map(|i| slerp(a, b, i as f64 / 40.0).unwrap()).collect();
         let p = velocity_profile(&uniform(n, 0.025), &frames);
@@ -184,8 +195,9 @@ mod tests {
         let times = uniform(n, 1.0 / 2000.0);
         let frames: Vec<DQuat> = times.iter().map(|&t| s.eval(t)).collect();
         let p = velocity_profile(&times, &frames);
-        let ratio: Vec<f64> =
-            (1..n - 1).map(|i| p.speed_deg_per_s[i] / split_norm(frames[i], Axis::X).abs()).collect();
+        let ratio: Vec<f64> = (1..n - 1)
+            .map(|i| p.speed_deg_per_s[i] / split_norm(frames[i], Axis::X).abs())
+            .collect();
         let st = Stats::of(&ratio);
         assert!(st.max_over_min.unwrap() - 1.0 < 1e-5, "{st:?}");
         let ends = p.speed_deg_per_s[0] / p.speed_deg_per_s[n - 1];

@@ -12,7 +12,9 @@ use serde::Serialize;
 
 use crate::analysis::{key_stats, velocity_profile};
 use crate::error::Result;
-use crate::gltf_io::{AnimationData, Asset, ChannelInfo, ResampleOptions, SamplerData, animation_frames, read_animations};
+use crate::gltf_io::{
+    AnimationData, Asset, ChannelInfo, ResampleOptions, SamplerData, animation_frames, read_animations,
+};
 use crate::resample::dense_frames;
 use crate::track::{MinkowskiOptions, OnInvalid, Property, Space, TrackError};
 
@@ -41,14 +43,42 @@ impl Severity {
 
 /// Every finding code, its severity and what it means.
 pub const CODES: &[(&str, Severity, &str)] = &[
-    ("non-finite-value", Severity::Error, "a key time or value is NaN or infinite"),
-    ("non-increasing-time", Severity::Error, "key times do not strictly increase"),
+    (
+        "non-finite-value",
+        Severity::Error,
+        "a key time or value is NaN or infinite",
+    ),
+    (
+        "non-increasing-time",
+        Severity::Error,
+        "key times do not strictly increase",
+    ),
     ("zero-length-key", Severity::Error, "a rotation key has zero length"),
-    ("non-unit-key", Severity::Warning, "rotation keys are not unit length (beyond 1e-3)"),
-    ("sign-flip", Severity::Warning, "consecutive rotation keys lie in opposite hemispheres (negative dot product)"),
-    ("half-turn", Severity::Warning, "consecutive rotation keys are 180° ± 1° apart: the direction hangs on their signs"),
-    ("over-speed", Severity::Error, "the resampled rotation turns faster than --max-deg-per-s"),
-    ("no-minkowski-path", Severity::Error, "a LINEAR rotation segment has no Minkowski path (Minkowski space)"),
+    (
+        "non-unit-key",
+        Severity::Warning,
+        "rotation keys are not unit length (beyond 1e-3)",
+    ),
+    (
+        "sign-flip",
+        Severity::Warning,
+        "consecutive rotation keys lie in opposite hemispheres (negative dot product)",
+    ),
+    (
+        "half-turn",
+        Severity::Warning,
+        "consecutive rotation keys are 180° ± 1° apart: the direction hangs on their signs",
+    ),
+    (
+        "over-speed",
+        Severity::Error,
+        "the resampled rotation turns faster than --max-deg-per-s",
+    ),
+    (
+        "no-minkowski-path",
+        Severity::Error,
+        "a LINEAR rotation segment has no Minkowski path (Minkowski space)",
+    ),
 ];
 
 /// The severity of a finding code.
@@ -95,7 +125,14 @@ struct Ctx<'a> {
 }
 
 impl Ctx<'_> {
-    fn push(&mut self, code: &'static str, pointer: String, channel: Option<&ChannelInfo>, time: Option<f64>, message: String) {
+    fn push(
+        &mut self,
+        code: &'static str,
+        pointer: String,
+        channel: Option<&ChannelInfo>,
+        time: Option<f64>,
+        message: String,
+    ) {
         self.findings.push(Finding {
             code,
             severity: severity_of(code),
@@ -116,14 +153,22 @@ pub fn check_asset(asset: &Asset, options: &CheckOptions) -> Result<Vec<Finding>
     let animations = read_animations(asset)?;
     let mut findings = Vec::new();
     for anim in &animations {
-        let mut ctx = Ctx { anim, findings: Vec::new() };
+        let mut ctx = Ctx {
+            anim,
+            findings: Vec::new(),
+        };
         for sampler in &anim.samplers {
             key_findings(&mut ctx, sampler);
         }
         frame_findings(&mut ctx, options)?;
         findings.append(&mut ctx.findings);
     }
-    if let Some(allow) = asset.json().get("extras").and_then(|e| e.pointer("/keyslerp/allow")).and_then(|a| a.as_array()) {
+    if let Some(allow) = asset
+        .json()
+        .get("extras")
+        .and_then(|e| e.pointer("/keyslerp/allow"))
+        .and_then(|a| a.as_array())
+    {
         let codes: Vec<&str> = allow.iter().filter_map(|c| c.as_str()).collect();
         for f in &mut findings {
             f.allowed |= codes.contains(&f.code);
@@ -153,7 +198,13 @@ fn key_findings(ctx: &mut Ctx, sampler: &SamplerData) {
                 TrackError::ZeroRotation { key } => ("zero-length-key", *key),
                 _ => ("non-finite-value", 0),
             };
-            ctx.push(code, format!("{spath}.output"), channel, key_time(key), problem.to_string());
+            ctx.push(
+                code,
+                format!("{spath}.output"),
+                channel,
+                key_time(key),
+                problem.to_string(),
+            );
             return;
         }
         None => return,
@@ -165,7 +216,10 @@ fn key_findings(ctx: &mut Ctx, sampler: &SamplerData) {
         .filter(|&k| (sampler.rotation_norms[k] - 1.0).abs() > UNIT_TOLERANCE)
         .collect();
     if let Some(&first) = off.first() {
-        let worst = off.iter().map(|&k| (sampler.rotation_norms[k] - 1.0).abs()).fold(0.0, f64::max);
+        let worst = off
+            .iter()
+            .map(|&k| (sampler.rotation_norms[k] - 1.0).abs())
+            .fold(0.0, f64::max);
         ctx.push(
             "non-unit-key",
             format!("{spath}.output"),
@@ -179,7 +233,9 @@ fn key_findings(ctx: &mut Ctx, sampler: &SamplerData) {
             ),
         );
     }
-    let keys: Vec<DQuat> = (0..track.times().len()).map(|i| DQuat::from_slice(track.value(i))).collect();
+    let keys: Vec<DQuat> = (0..track.times().len())
+        .map(|i| DQuat::from_slice(track.value(i)))
+        .collect();
     let stats = key_stats(&keys);
     if let Some(&first) = stats.sign_flips.first() {
         ctx.push(
@@ -224,7 +280,9 @@ fn frame_findings(ctx: &mut Ctx, options: &CheckOptions) -> Result<()> {
         }),
         s => s,
     };
-    let Some(frames) = animation_frames(ctx.anim, options.resample.rate) else { return Ok(()) };
+    let Some(frames) = animation_frames(ctx.anim, options.resample.rate) else {
+        return Ok(());
+    };
     let anim = ctx.anim;
     for info in anim.channels.iter().filter(|c| c.property == Some(Property::Rotation)) {
         let sampler = &anim.samplers[info.sampler];
@@ -253,7 +311,9 @@ fn frame_findings(ctx: &mut Ctx, options: &CheckOptions) -> Result<()> {
         if let Some(limit) = options.max_deg_per_s {
             let quats: Vec<DQuat> = dense.values.chunks_exact(4).map(DQuat::from_slice).collect();
             let profile = velocity_profile(&frames.seconds, &quats);
-            let over: Vec<usize> = (0..quats.len()).filter(|&i| profile.speed_deg_per_s[i] > limit).collect();
+            let over: Vec<usize> = (0..quats.len())
+                .filter(|&i| profile.speed_deg_per_s[i] > limit)
+                .collect();
             if let Some(&first) = over.first() {
                 ctx.push(
                     "over-speed",
@@ -303,7 +363,11 @@ impl std::str::FromStr for Allow {
 
 impl Allow {
     fn applies(&self, file: &Path, code: &str) -> bool {
-        self.code == code && self.file.as_ref().is_none_or(|f| file.ends_with(f) || file.to_string_lossy().ends_with(f.as_str()))
+        self.code == code
+            && self
+                .file
+                .as_ref()
+                .is_none_or(|f| file.ends_with(f) || file.to_string_lossy().ends_with(f.as_str()))
     }
 }
 
@@ -363,7 +427,11 @@ pub fn collect_inputs(paths: &[PathBuf]) -> Vec<PathBuf> {
             let is_dir = e.file_type().is_ok_and(|t| t.is_dir());
             if is_dir {
                 walk(&p, out);
-            } else if p.extension().and_then(|x| x.to_str()).is_some_and(|x| x.eq_ignore_ascii_case("gltf") || x.eq_ignore_ascii_case("glb")) {
+            } else if p
+                .extension()
+                .and_then(|x| x.to_str())
+                .is_some_and(|x| x.eq_ignore_ascii_case("gltf") || x.eq_ignore_ascii_case("glb"))
+            {
                 out.push(p);
             }
         }
@@ -430,7 +498,13 @@ fn finding_line(file: &str, f: &Finding) -> String {
     };
     let time = f.time.map(|t| format!("t = {} s", t as f32)).unwrap_or_default();
     let allowed = if f.allowed { " [allowed]" } else { "" };
-    format!("{file}: {}: {} {}: {} ({node}{time}){allowed}", f.pointer, f.severity.name(), f.code, f.message)
+    format!(
+        "{file}: {}: {} {}: {} ({node}{time}){allowed}",
+        f.pointer,
+        f.severity.name(),
+        f.code,
+        f.message
+    )
 }
 
 /// Text: one line per finding or error, then a summary line.
@@ -466,7 +540,11 @@ pub fn to_json(results: &[FileResult]) -> String {
 }
 
 fn xml(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;").replace('\'', "&apos;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+        .replace('\'', "&apos;")
 }
 
 /// JUnit XML: one test case per file; findings that fail it are its
@@ -484,7 +562,10 @@ pub fn to_junit(results: &[FileResult]) -> String {
         s.files, s.failed, s.errors
     ));
     for r in results {
-        out.push_str(&format!("    <testcase classname=\"keyslerp.check\" name=\"{}\">\n", xml(&r.file)));
+        out.push_str(&format!(
+            "    <testcase classname=\"keyslerp.check\" name=\"{}\">\n",
+            xml(&r.file)
+        ));
         if let Some(e) = &r.error {
             out.push_str(&format!("      <error message=\"{}\" type=\"unreadable\"/>\n", xml(e)));
         }

@@ -28,7 +28,8 @@ pub fn channel_svg(report: &Report, c: &ChannelReport) -> Result<String> {
     {
         let root = SVGBackend::with_string(&mut svg, (WIDTH, HEIGHT)).into_drawing_area();
         draw(&root, report, c).map_err(|e| Error::new(ErrorKind::Usage(format!("cannot draw {}: {e}", c.pointer))))?;
-        root.present().map_err(|e| Error::new(ErrorKind::Usage(format!("cannot draw {}: {e}", c.pointer))))?;
+        root.present()
+            .map_err(|e| Error::new(ErrorKind::Usage(format!("cannot draw {}: {e}", c.pointer))))?;
     }
     Ok(svg)
 }
@@ -37,7 +38,10 @@ type DrawResult = std::result::Result<(), Box<dyn std::error::Error>>;
 
 fn draw(root: &DrawingArea<SVGBackend, plotters::coord::Shift>, report: &Report, c: &ChannelReport) -> DrawResult {
     root.fill(&WHITE)?;
-    let (t0, t1) = (c.time_range[0].min(c.times.first().copied().unwrap_or(0.0)), c.time_range[1]);
+    let (t0, t1) = (
+        c.time_range[0].min(c.times.first().copied().unwrap_or(0.0)),
+        c.time_range[1],
+    );
     let (x0, x1) = if t1 > t0 { (t0, t1) } else { (t0 - 0.5, t0 + 0.5) };
     let mut ymax = c.speed_stats.max;
     if let Some(cmp) = &c.compare {
@@ -72,7 +76,11 @@ fn draw(root: &DrawingArea<SVGBackend, plotters::coord::Shift>, report: &Report,
         .label(primary)
         .legend(|(x, y)| PathElement::new([(x, y), (x + 18, y)], PRIMARY.stroke_width(4)));
     if let Some(cmp) = &c.compare {
-        let label = if cmp.space == "minkowski" { "Minkowski (auto axis)" } else { "Euclidean" };
+        let label = if cmp.space == "minkowski" {
+            "Minkowski (auto axis)"
+        } else {
+            "Euclidean"
+        };
         let points = c.times.iter().copied().zip(cmp.speed_deg_per_s.iter().copied());
         chart
             .draw_series(LineSeries::new(points, OTHER.stroke_width(1)))?
@@ -89,7 +97,10 @@ fn draw(root: &DrawingArea<SVGBackend, plotters::coord::Shift>, report: &Report,
 }
 
 fn escape(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
 }
 
 /// An HTML page with the summary table and every graph.
@@ -109,8 +120,15 @@ pub fn index_html(title: &str, report: &Report) -> String {
             Some(n) => format!("{} {}", c.node, escape(n)),
             None => c.node.to_string(),
         };
-        let class = if c.sign_flips > 0 || c.half_turn_segments > 0 { " class=\"warn\"" } else { "" };
-        let ratio = c.speed_stats.max_over_min.map_or("-".to_string(), |r| format!("{r:.3}"));
+        let class = if c.sign_flips > 0 || c.half_turn_segments > 0 {
+            " class=\"warn\""
+        } else {
+            ""
+        };
+        let ratio = c
+            .speed_stats
+            .max_over_min
+            .map_or("-".to_string(), |r| format!("{r:.3}"));
         let _ = writeln!(
             h,
             "<tr{class}><td><a href=\"#{id}\">{p}</a></td><td class=\"l\">{node}</td><td class=\"l\">{i}</td><td>{k}</td><td>{f}</td><td>{s:.2}</td><td>{ht}</td><td>{fr}</td><td>{a:.2}</td><td>{b:.2}</td><td>{c2:.2}</td><td>{ratio}</td></tr>",

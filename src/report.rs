@@ -6,7 +6,9 @@ use serde::Serialize;
 
 use crate::analysis::{KeyStats, Stats, key_norms, key_stats, velocity_profile};
 use crate::error::Result;
-use crate::gltf_io::{AnimationData, Asset, ChannelInfo, ResampleOptions, SamplerData, animation_frames, read_animations};
+use crate::gltf_io::{
+    AnimationData, Asset, ChannelInfo, ResampleOptions, SamplerData, animation_frames, read_animations,
+};
 use crate::resample::dense_frames;
 use crate::track::{AxisChoice, Interpolation, MinkowskiOptions, OnInvalid, Property, RotationReport, Space, Track};
 
@@ -223,8 +225,15 @@ fn channel_report(
     space: Space,
     compare: bool,
 ) -> Result<ChannelReport> {
-    let keys: Vec<DQuat> = (0..track.times().len()).map(|i| DQuat::from_slice(track.value(i))).collect();
-    let KeyStats { sign_flips, max_step_deg, half_turns, .. } = key_stats(&keys);
+    let keys: Vec<DQuat> = (0..track.times().len())
+        .map(|i| DQuat::from_slice(track.value(i)))
+        .collect();
+    let KeyStats {
+        sign_flips,
+        max_step_deg,
+        half_turns,
+        ..
+    } = key_stats(&keys);
     let (times, frames, rotation) = frames_of(info, sampler, track, seconds, space)?;
     let profile = velocity_profile(&times, &frames);
     let minkowski = match (space, rotation.axis) {
@@ -287,10 +296,18 @@ pub fn to_text(file: &str, report: &Report) -> String {
     use std::fmt::Write as _;
     let mut out = String::new();
     let space = match &report.minkowski {
-        Some(m) => format!("minkowski (timelike axis {}, hemisphere {}, on invalid {})", m.timelike_axis, m.hemisphere, m.on_invalid),
+        Some(m) => format!(
+            "minkowski (timelike axis {}, hemisphere {}, on invalid {})",
+            m.timelike_axis, m.hemisphere, m.on_invalid
+        ),
         None => "euclidean".to_string(),
     };
-    let _ = writeln!(out, "{file}: {} rotation channel(s) at {} fps, {space}", report.channels.len(), report.fps);
+    let _ = writeln!(
+        out,
+        "{file}: {} rotation channel(s) at {} fps, {space}",
+        report.channels.len(),
+        report.fps
+    );
     for c in &report.channels {
         let name = c.node_name.as_ref().map(|n| format!(" {n:?}")).unwrap_or_default();
         let _ = writeln!(out, "{} node {}{name} {}", c.pointer, c.node, c.interpolation);
@@ -315,8 +332,11 @@ pub fn to_text(file: &str, report: &Report) -> String {
         );
         if let Some(m) = &c.minkowski {
             let norms: Vec<String> = m.key_norms.iter().map(|n| format!("{n:.4}")).collect();
-            let ratios: Vec<String> =
-                m.segment_end_speed_ratio.iter().map(|r| r.map_or("euclidean".to_string(), |r| format!("{r:.4}"))).collect();
+            let ratios: Vec<String> = m
+                .segment_end_speed_ratio
+                .iter()
+                .map(|r| r.map_or("euclidean".to_string(), |r| format!("{r:.4}")))
+                .collect();
             let _ = writeln!(out, "  minkowski: axis {}, |N| at keys [{}]", m.axis, norms.join(", "));
             let _ = writeln!(out, "  end-speed ratio per segment: [{}]", ratios.join(", "));
         }

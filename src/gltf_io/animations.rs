@@ -8,7 +8,6 @@
 
 use serde_json::{Map, Value};
 
-
 use super::read::{Asset, ComponentType, array, opt_index};
 use crate::error::{Error, ErrorKind, Result};
 use crate::track::{Interpolation, Property, Track, TrackError, validate_times};
@@ -48,7 +47,11 @@ impl ChannelInfo {
             (Some(n), None) => format!("node {n}"),
             (None, _) => format!("path {:?}", self.path),
         };
-        let anim = self.animation_name.as_ref().map(|n| format!(", animation {n:?}")).unwrap_or_default();
+        let anim = self
+            .animation_name
+            .as_ref()
+            .map(|n| format!(", animation {n:?}"))
+            .unwrap_or_default();
         format!("{node}{anim}, sampler {}", self.sampler)
     }
 }
@@ -234,7 +237,10 @@ fn read_channels(
             (Some(_), "weights") => Some(Property::Weights),
             _ => None,
         };
-        let node_name = node.and_then(|n| nodes[n].get("name")).and_then(Value::as_str).map(str::to_string);
+        let node_name = node
+            .and_then(|n| nodes[n].get("name"))
+            .and_then(Value::as_str)
+            .map(str::to_string);
         out.push(ChannelInfo {
             animation: a,
             animation_name: animation_name.clone(),
@@ -334,7 +340,11 @@ fn read_track(
     };
     let mut norms = Vec::new();
     if property == Property::Rotation {
-        let (stride, offset) = if interp == Interpolation::CubicSpline { (12, 4) } else { (4, 0) };
+        let (stride, offset) = if interp == Interpolation::CubicSpline {
+            (12, 4)
+        } else {
+            (4, 0)
+        };
         norms = data
             .values
             .chunks_exact(stride)
@@ -404,4 +414,3 @@ pub(crate) fn track_error(e: TrackError, spath: &str) -> Error {
     };
     Error::new(ErrorKind::Track(Box::new(e))).at(format!("{spath}{member}"))
 }
-

@@ -89,7 +89,9 @@ pub fn resample(asset: &Asset, options: &ResampleOptions) -> Result<Resampled> {
             for sampler in resampled {
                 let track = sampler.valid_track().expect("key problems were rejected above");
                 let dense = dense_frames(track, &frames.seconds, options.space).map_err(|e| {
-                    let info = anim.channel_of(sampler.index).expect("a resampled sampler has a channel");
+                    let info = anim
+                        .channel_of(sampler.index)
+                        .expect("a resampled sampler has a channel");
                     channel_error(info, e)
                 })?;
                 summary.rotation.add(&dense.report);
@@ -126,7 +128,13 @@ fn check_output_size(animations: &[AnimationData], options: &ResampleOptions) ->
     let mut total = 0.0;
     for anim in animations {
         let Some((t0, t1)) = anim.span() else { continue };
-        let widths: usize = anim.samplers.iter().filter(|s| s.is_resampled()).filter_map(|s| s.valid_track()).map(|t| t.width()).sum();
+        let widths: usize = anim
+            .samplers
+            .iter()
+            .filter(|s| s.is_resampled())
+            .filter_map(|s| s.valid_track())
+            .map(|t| t.width())
+            .sum();
         if widths == 0 {
             continue;
         }

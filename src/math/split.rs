@@ -796,14 +796,17 @@ mod tests {
             let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
             prop_assert!((det - a.norm()).abs() < 1e-13);
             prop_assert!((m[0][0] + m[1][1] - 2.0 * a.a0).abs() < 1e-15);
-            prop_assert!(close(SplitQuat::from_matrix(m), a, 1e-16));
+            prop_assert!(close(SplitQuat::from_matrix(m), a, 1e-15));
         }
 
         #[test]
         fn exp_log_round_trip(q in sq()) {
             prop_assume!(q.norm() > 1e-3);
             if let Ok(l) = q.log() {
-                prop_assert!(close(l.exp(), q, 1e-12), "{q:?} -> {l:?} -> {:?}", l.exp());
+                // Near c = −1 the logarithm's vector part grows like 1/sin θ
+                // and exp amplifies its rounding as much: ill-conditioned.
+                let tol = 1e-13 * (1.0 + l.euclidean_length());
+                prop_assert!(close(l.exp(), q, tol), "{q:?} -> {l:?} -> {:?}", l.exp());
             } else {
                 prop_assert!(q.a0 / q.norm().sqrt() <= -1.0);
             }

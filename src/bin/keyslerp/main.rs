@@ -232,7 +232,10 @@ fn options(args: &FrameArgs) -> Result<ResampleOptions, String> {
 fn resample(args: ResampleArgs) -> Result<u8, String> {
     let options = options(&args.frames)?;
     if keyslerp::OutputFormat::from_path(&args.output).is_none() {
-        return Err(format!("{}: output file name must end in .glb or .gltf", args.output.display()));
+        return Err(format!(
+            "{}: output file name must end in .glb or .gltf",
+            args.output.display()
+        ));
     }
     let asset = Asset::open(&args.input).map_err(|e| e.to_string())?;
     let out = keyslerp::resample(&asset, &options).map_err(|e| with_hint(e.in_file(&args.input)))?;
@@ -263,14 +266,19 @@ fn report(args: ReportArgs) -> Result<u8, String> {
     let rep = report::report(&asset, &options).map_err(|e| with_hint(e.in_file(&args.input)))?;
     let file = args.input.display().to_string();
     if let Some(dir) = &args.plot {
-        let title = args.input.file_name().map_or(file.clone(), |n| n.to_string_lossy().into_owned());
+        let title = args
+            .input
+            .file_name()
+            .map_or(file.clone(), |n| n.to_string_lossy().into_owned());
         keyslerp::plot::write_plots(&title, &rep, dir).map_err(|e| e.to_string())?;
     }
     match args.format {
         ReportFormat::Text => emit(&report::to_text(&file, &rep))?,
         ReportFormat::Json => {
             let mut doc = serde_json::json!({ "keyslerp": env!("CARGO_PKG_VERSION"), "file": file });
-            if let (Some(map), serde_json::Value::Object(rest)) = (doc.as_object_mut(), serde_json::to_value(&rep).expect("plain data")) {
+            if let (Some(map), serde_json::Value::Object(rest)) =
+                (doc.as_object_mut(), serde_json::to_value(&rep).expect("plain data"))
+            {
                 map.extend(rest);
             }
             let mut text = serde_json::to_string_pretty(&doc).expect("plain data serializes");
@@ -291,8 +299,10 @@ fn check(args: CheckArgs) -> Result<u8, String> {
         FailOn::Error => Severity::Error,
     };
     let inputs = check::collect_inputs(&args.inputs);
-    let results: Vec<check::FileResult> =
-        inputs.iter().map(|p| check::check_file(p, &options, &args.allow, fail_on)).collect();
+    let results: Vec<check::FileResult> = inputs
+        .iter()
+        .map(|p| check::check_file(p, &options, &args.allow, fail_on))
+        .collect();
     let text = match args.format {
         CheckFormat::Text => check::to_text(&results),
         CheckFormat::Json => check::to_json(&results),

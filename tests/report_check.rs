@@ -1,0 +1,353 @@
+//! `report` and `check`: the report describes exactly the frames `resample`
+//! writes; golden files for one sample's JSON and SVG; the exit codes and
+//! formats of `check` over clean and broken inputs.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use common::*;
+use glam::DQuat;
+use gltf::animation::Property;
+use serde_json::{Value, json};
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn run(args: &[&str]) -> (i32, String, String) {
+    let out = keyslerp().current_dir(root()).args(args).output().unwrap();
+    (
+        out.status.code().expect("exited"),
+        String::from_utf8(out.stdout).unwrap(),
+        String::from_utf8(out.stderr).unwrap(),
+    )
+}
+
+fn report_json(input: &Path, extra: &[&str]) -> Value {
+    let mut args = vec!["report", input.to_str().unwrap(), "--format", "json"];
+    args.extend_from_slice(extra);
+    let (code, out, err) = run(&args);
+    assert_eq!(code, 0, "{}: {err}", input.display());
+    serde_json::from_str(&out).unwrap()
+}
+
+/// The paper's V written out again: (|q_i − q_{i−1}| + |q_i − q_{i+1}|)/2,
+/// one neighbour at the ends, on sign-aligned frames.
+fn paper_v(frames: &[DQuat]) -> Vec<f64> {
+    let mut f = frames.to_vec();
+    for i in 1..f.len() {
+        if f[i].dot(f[i - 1]) < 0.0 {
+            f[i] = -f[i];
+        }
+    }
+    let n = f.len();
+    (0..n)
+        .map(|i| {
+            let d: Vec<f64> = [i.checked_sub(1), (i + 1 < n).then_some(i + 1)]
+                .into_iter()
+                .flatten()
+                .map(|j| (f[i] - f[j]).length())
+                .collect();
+            if d.is_empty() {
+                0.0
+            } else {
+                d.iter().sum::<f64>() / d.len() as f64
+            }
+        })
+        .collect()
+}
+
+#[test]
+fn report_describes_the_frames_resample_writes() {
+    let mut inputs = vec![
+        root().join("samples/sign-flips.gltf"),
+        root().join("samples/step-and-cubic.glb"),
+    ];
+    if let Some(assets) = shared_assets() {
+        inputs.extend(gltf_files(&assets));
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let mut channels = 0;
+    for input in &inputs {
+        for space in [
+            &["--fps", "24"][..],
+            &[
+                "--fps",
+                "30000/1001",
+                "--space",
+                "minkowski",
+                "--on-invalid",
+                "euclidean",
+            ][..],
+        ] {
+            let out = dir.path().join("out.glb");
+            let mut args = vec!["resample", input.to_str().unwrap(), "-o", out.to_str().unwrap(), "-q"];
+            args.extend_from_slice(space);
+            let (code, _, err) = run(&args);
+            assert_eq!(code, 0, "{err}");
+            let report = report_json(input, space);
+            let written = load(&out);
+            for c in report["channels"].as_array().unwrap() {
+                let (a, ch) = (
+                    c["animation"].as_u64().unwrap() as usize,
+                    c["channel"].as_u64().unwrap() as usize,
+                );
+                let oc = &written.channels(a)[ch];
+                assert_eq!(oc.property, Property::Rotation);
+                let at = format!("{} {space:?} animations[{a}].channels[{ch}]", input.display());
+                let times: Vec<f64> = c["times"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|t| t.as_f64().unwrap())
+                    .collect();
+                assert_eq!(times, oc.times, "{at}: report times are not the written frame times");
+                let frames: Vec<DQuat> = (0..oc.times.len())
+                    .map(|i| DQuat::from_slice(oc.key(i)).normalize())
+                    .collect();
+                let want = paper_v(&frames);
+                let got: Vec<f64> = c["velocity"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|v| v.as_f64().unwrap())
+                    .collect();
+                assert_eq!(got.len(), want.len(), "{at}");
+                for (i, (g, w)) in got.iter().zip(&want).enumerate() {
+                    assert!((g - w).abs() < 1e-7, "{at}: V[{i}] = {g}, written frames give {w}");
+                }
+                assert_eq!(c["frames"].as_u64().unwrap() as usize, times.len());
+                channels += 1;
+            }
+        }
+    }
+    assert!(channels > 20, "{channels}");
+}
+
+fn golden(name: &str, actual: &str) {
+    let path = root().join("tests/golden").join(name);
+    if std::env::var("KEYSLERP_BLESS").is_ok_and(|v| v == "1") {
+        std::fs::write(&path, actual).unwrap();
+    }
+    let expected = std::fs::read_to_string(&path)
+        .unwrap_or_else(|e| panic!("{}: {e} (KEYSLERP_BLESS=1 writes it)", path.display()));
+    assert!(
+        expected == actual,
+        "{} differs from the output (KEYSLERP_BLESS=1 rewrites it after review)",
+        path.display()
+    );
+}
+
+#[test]
+fn golden_report_json_and_svg() {
+    let (code, json_out, err) = run(&["report", "samples/sign-flips.gltf", "--format", "json", "--compare"]);
+    assert_eq!(code, 0, "{err}");
+    golden("sign-flips.report.json", &json_out);
+    let dir = tempfile::tempdir().unwrap();
+    let plot = dir.path().to_str().unwrap();
+    let (code, text, err) = run(&["report", "samples/sign-flips.gltf", "--compare", "--plot", plot]);
+    assert_eq!(code, 0, "{err}");
+    golden("sign-flips.report.txt", &text);
+    let svg = std::fs::read_to_string(dir.path().join("anim0-channel0.svg")).unwrap();
+    golden("sign-flips.anim0-channel0.svg", &svg);
+    // Byte-identical on a second run.
+    let again = tempfile::tempdir().unwrap();
+    run(&[
+        "report",
+        "samples/sign-flips.gltf",
+        "--compare",
+        "--plot",
+        again.path().to_str().unwrap(),
+    ]);
+    for f in ["anim0-channel0.svg", "index.html"] {
+        assert_eq!(
+            std::fs::read(dir.path().join(f)).unwrap(),
+            std::fs::read(again.path().join(f)).unwrap(),
+            "{f}"
+        );
+    }
+}
+
+#[test]
+fn report_json_fields() {
+    let r = report_json(
+        &root().join("samples/sign-flips.gltf"),
+        &["--space", "minkowski", "--on-invalid", "euclidean"],
+    );
+    assert_eq!(r["space"], "minkowski");
+    assert_eq!(r["fps"], "30");
+    let c = &r["channels"][0];
+    assert_eq!(c["node_name"], "Spinner");
+    assert_eq!(c["keys"], 6);
+    assert_eq!(c["sign_flips"], 3);
+    assert_eq!(c["half_turn_segments"], 2);
+    assert_eq!(c["time_range"], json!([0.5, 2.5]));
+    let m = &c["minkowski"];
+    assert_eq!(m["axis"], "y");
+    assert_eq!(m["key_norms"].as_array().unwrap().len(), 6);
+    // The one segment with no path (170° about a tilted axis, opposite sheets) has no ratio.
+    let ratios = m["segment_end_speed_ratio"].as_array().unwrap();
+    assert_eq!(ratios.len(), 5);
+    assert_eq!(
+        ratios.iter().filter(|r| r.is_null()).count(),
+        m["euclidean_fallbacks"].as_u64().unwrap() as usize
+    );
+    assert!(c["speed_deg_per_s"].as_array().unwrap().len() == c["times"].as_array().unwrap().len());
+}
+
+fn check(args: &[&str]) -> (i32, String) {
+    let mut all = vec!["check"];
+    all.extend_from_slice(args);
+    let (code, out, _) = run(&all);
+    (code, out)
+}
+
+/// samples/sign-flips.gltf with its first rotation key's x set to NaN, in a
+/// folder of its own.
+fn broken_copy(dir: &Path) -> PathBuf {
+    let mut bin = std::fs::read(root().join("samples/sign-flips.bin")).unwrap();
+    bin[24..28].copy_from_slice(&f32::NAN.to_le_bytes());
+    std::fs::write(dir.join("sign-flips.bin"), bin).unwrap();
+    let json = std::fs::read(root().join("samples/sign-flips.gltf")).unwrap();
+    let path = dir.join("nan.gltf");
+    std::fs::write(&path, json).unwrap();
+    path
+}
+
+#[test]
+fn check_exit_codes() {
+    // Clean samples pass.
+    assert_eq!(
+        check(&["samples/step-and-cubic.glb", "samples/pointer-and-extras.gltf"]).0,
+        0
+    );
+    // Sign flips and half turns are warnings, which fail by default…
+    let (code, out) = check(&["samples/sign-flips.gltf"]);
+    assert_eq!(code, 1, "{out}");
+    assert!(
+        out.contains("warning sign-flip") && out.contains("warning half-turn"),
+        "{out}"
+    );
+    // …but not with --fail-on error, nor when allowed, for every file or one.
+    assert_eq!(check(&["samples/sign-flips.gltf", "--fail-on", "error"]).0, 0);
+    assert_eq!(
+        check(&[
+            "samples/sign-flips.gltf",
+            "--allow",
+            "sign-flip",
+            "--allow",
+            "half-turn"
+        ])
+        .0,
+        0
+    );
+    let (code, out) = check(&[
+        "samples/sign-flips.gltf",
+        "samples/quantized-sparse.glb",
+        "--allow",
+        "sign-flips.gltf=sign-flip",
+        "--allow",
+        "sign-flips.gltf=half-turn",
+    ]);
+    assert_eq!(
+        code, 1,
+        "quantized-sparse.glb has the same findings, not allowed: {out}"
+    );
+    assert!(out.contains("[allowed]"));
+    assert!(out.contains("1 passed, 1 failed"), "{out}");
+    // A speed limit turns a fast track into an error.
+    let (code, out) = check(&["samples/step-and-cubic.glb", "--max-deg-per-s", "90"]);
+    assert_eq!(code, 1, "{out}");
+    assert!(
+        out.contains("error over-speed") && out.contains("node 0 \"Morpher\""),
+        "{out}"
+    );
+    assert_eq!(check(&["samples/step-and-cubic.glb", "--max-deg-per-s", "100000"]).0, 0);
+    // Minkowski paths.
+    let (code, out) = check(&["samples/sign-flips.gltf", "--space", "minkowski", "--fail-on", "error"]);
+    assert_eq!(code, 1, "{out}");
+    assert!(
+        out.contains("error no-minkowski-path") && out.contains("opposite sides of the light cone"),
+        "{out}"
+    );
+    // Broken key data is a finding (1); an unreadable file is an error (2),
+    // reported, and the others are still checked.
+    let dir = tempfile::tempdir().unwrap();
+    let nan = broken_copy(dir.path());
+    let (code, out) = check(&[nan.to_str().unwrap()]);
+    assert_eq!(code, 1, "{out}");
+    assert!(
+        out.contains("error non-finite-value") && out.contains("animations[0].samplers[0].output"),
+        "{out}"
+    );
+    let junk = dir.path().join("junk.glb");
+    std::fs::write(&junk, b"glTF\x02\0\0\0").unwrap();
+    let (code, out) = check(&[
+        junk.to_str().unwrap(),
+        "samples/step-and-cubic.glb",
+        nan.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{out}");
+    assert!(out.contains("junk.glb: error:"), "{out}");
+    assert!(out.contains("1 passed, 1 failed, 1 could not be checked"), "{out}");
+    // Folders are searched for .gltf and .glb files; a missing path is an error.
+    let (code, out) = check(&["samples", "--fail-on", "error"]);
+    assert_eq!(code, 0, "{out}");
+    assert!(
+        out.starts_with("checked 4 file(s)") || out.contains("checked 4 file(s)"),
+        "{out}"
+    );
+    let (code, out) = check(&["samples", "does/not/exist.glb"]);
+    assert_eq!(code, 2, "{out}");
+    // Usage errors.
+    assert_eq!(check(&[]).0, 2);
+    assert_eq!(check(&["samples", "--allow", "no-such-code"]).0, 2);
+    assert_eq!(check(&["samples", "--max-deg-per-s", "-3"]).0, 2);
+}
+
+#[test]
+fn check_json_and_junit() {
+    let dir = tempfile::tempdir().unwrap();
+    let nan = broken_copy(dir.path());
+    let files = [
+        "samples/sign-flips.gltf",
+        "samples/step-and-cubic.glb",
+        nan.to_str().unwrap(),
+    ];
+    let (code, out) = check(&[&files[..], &["--format", "json"]].concat());
+    assert_eq!(code, 1);
+    let doc: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(doc["summary"]["files"], 3);
+    assert_eq!(doc["summary"]["failed"], 2);
+    let first = &doc["files"][0];
+    assert_eq!(first["status"], "fail");
+    let f = &first["findings"][0];
+    for key in [
+        "code",
+        "severity",
+        "pointer",
+        "node",
+        "node_name",
+        "time",
+        "message",
+        "allowed",
+    ] {
+        assert!(f.get(key).is_some(), "finding lacks {key}: {f}");
+    }
+    assert_eq!(f["node_name"], "Spinner");
+    assert_eq!(doc["files"][1]["status"], "pass");
+
+    let (code, out) = check(&[&files[..], &["--format", "junit"]].concat());
+    assert_eq!(code, 1);
+    let xml = roxmltree::Document::parse(&out).unwrap();
+    let suite = xml.descendants().find(|n| n.has_tag_name("testsuite")).unwrap();
+    assert_eq!(suite.attribute("tests"), Some("3"));
+    assert_eq!(suite.attribute("failures"), Some("2"));
+    let cases: Vec<_> = suite.children().filter(|n| n.has_tag_name("testcase")).collect();
+    assert_eq!(cases.len(), 3);
+    assert!(cases[0].children().any(|n| n.has_tag_name("failure")));
+    assert!(!cases[1].children().any(|n| n.has_tag_name("failure")));
+    let failure = cases[2].children().find(|n| n.has_tag_name("failure")).unwrap();
+    assert!(failure.text().unwrap().contains("non-finite-value"));
+}
