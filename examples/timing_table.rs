@@ -5,7 +5,7 @@
 
 use glam::{DQuat, DVec3};
 use keyslerp::math::Segment;
-use keyslerp::math::minkowski::{Axis, Hemisphere, arc_angle, split_norm};
+use keyslerp::math::minkowski::{Axis, Hemisphere, arc_angle, split_norm, time_at_arc_fraction};
 
 fn rot(axis: DVec3, deg: f64) -> DQuat {
     DQuat::from_axis_angle(axis.normalize(), deg.to_radians())
@@ -40,15 +40,7 @@ fn main() {
             .iter()
             .map(|&t| format!("{:.0}%", 100.0 * arc_angle(&s, t) / omega))
             .collect();
-        let (mut lo, mut hi) = (0.0, 1.0);
-        for _ in 0..60 {
-            let mid = 0.5 * (lo + hi);
-            if arc_angle(&s, mid) < 0.5 * omega {
-                lo = mid
-            } else {
-                hi = mid
-            }
-        }
+        let lo = time_at_arc_fraction(&s, 0.5);
         let (n0, n1) = (split_norm(h0, axis), split_norm(h1, axis));
         println!(
             "| {name} | {axis} | {n0:.3} → {n1:.3} | {} | {lo:.3} | {:.2} : 1 |",

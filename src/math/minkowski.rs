@@ -161,6 +161,22 @@ pub fn arc_angle(segment: &Segment, t: f64) -> f64 {
     (beta * sin).atan2(alpha + beta * cos)
 }
 
+/// The parameter t at which a segment has covered `fraction` of its arc
+/// (the inverse of [`arc_angle`], by bisection to full precision).
+pub fn time_at_arc_fraction(segment: &Segment, fraction: f64) -> f64 {
+    let target = fraction * arc_angle(segment, 1.0);
+    let (mut lo, mut hi) = (0.0, 1.0);
+    for _ in 0..64 {
+        let mid = 0.5 * (lo + hi);
+        if arc_angle(segment, mid) < target {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -210,17 +226,12 @@ mod tests {
         // identity → 80° about y, timelike x: half the arc is covered at t ≈ 0.313.
         let (h0, h1) = (DQuat::IDENTITY, rot(DVec3::Y, 80.0));
         let s = Segment::minkowski(h0, h1, Axis::X, Hemisphere::Euclidean).unwrap();
-        let omega = h0.dot(h1).acos();
-        let (mut lo, mut hi) = (0.0, 1.0);
-        for _ in 0..60 {
-            let mid = 0.5 * (lo + hi);
-            if arc_angle(&s, mid) < 0.5 * omega {
-                lo = mid
-            } else {
-                hi = mid
-            }
-        }
-        assert!((lo - 0.313).abs() < 1e-3, "{lo}");
+        assert!((arc_angle(&s, 1.0) - h0.dot(h1).acos()).abs() < 1e-15);
+        let half = time_at_arc_fraction(&s, 0.5);
+        assert!((half - 0.313).abs() < 1e-3, "{half}");
+        // Euclidean slerp covers half the arc at t = 0.5.
+        let e = Segment::euclidean(h0, h1).unwrap();
+        assert!((time_at_arc_fraction(&e, 0.5) - 0.5).abs() < 1e-12);
     }
 
     #[test]
