@@ -411,7 +411,7 @@ impl Track {
                 Err(reason) if options.on_invalid == OnInvalid::Error => {
                     let valid_axes = Axis::ALL
                         .into_iter()
-                        .filter(|&a| minkowski::minkowski_info(w[0], w[1], a, options.hemisphere).is_ok())
+                        .filter(|&a| minkowski::check_path(w[0], w[1], a, options.hemisphere).is_ok())
                         .collect();
                     return Err(TrackError::NoMinkowskiPath {
                         segment: i,
@@ -444,7 +444,7 @@ fn best_axis(keys: &[DQuat], hemisphere: Hemisphere) -> Axis {
     let score = |axis: Axis| {
         let valid = keys
             .windows(2)
-            .filter(|w| minkowski::minkowski_info(w[0], w[1], axis, hemisphere).is_ok())
+            .filter(|w| minkowski::check_path(w[0], w[1], axis, hemisphere).is_ok())
             .count();
         let min_n = keys
             .iter()

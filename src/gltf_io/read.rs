@@ -201,11 +201,20 @@ impl Asset {
                     ));
                 }
                 let mut out = Vec::with_capacity(count as usize * components);
-                for e in 0..count as usize {
-                    let start = offset as usize + e * stride as usize;
-                    for c in 0..components {
-                        let at = start + c * component.size() as usize;
-                        out.push(component.decode(&bytes[at..], normalized));
+                if component == ComponentType::F32 && stride == elem_size {
+                    // Tightly packed floats, the common case.
+                    let data = &bytes[offset as usize..(offset + count * elem_size) as usize];
+                    out.extend(
+                        data.chunks_exact(4)
+                            .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64),
+                    );
+                } else {
+                    for e in 0..count as usize {
+                        let start = offset as usize + e * stride as usize;
+                        for c in 0..components {
+                            let at = start + c * component.size() as usize;
+                            out.push(component.decode(&bytes[at..], normalized));
+                        }
                     }
                 }
                 out

@@ -19,6 +19,94 @@
 /// Below this |1 − c| the kernel sums the hypergeometric series.
 const SERIES_SWITCH: f64 = 1e-2;
 
+/// The kernel for one value of `c`, with the angle (θ or φ) computed once,
+/// so a segment evaluated at many `t` pays for it once.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Kernel {
+    form: Form,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Form {
+    /// |1 − c| < 1e−2: the series in z = (1 − c)/2.
+    Series { z: f64 },
+    /// −1 < c < 1: sin(tθ)/sin θ.
+    Elliptic { theta: f64, sin_theta: f64 },
+    /// c > 1: sinh(tφ)/sinh φ in overflow-free form; `denom` = expm1(−2φ).
+    Hyperbolic { phi: f64, denom: f64 },
+    /// c ≤ −1 or not finite: outside the domain.
+    Invalid,
+}
+
+impl Kernel {
+    /// Prepares the kernel for cosine `c`.
+    pub fn new(c: f64) -> Kernel {
+        let s = 1.0 - c;
+        let form = if !c.is_finite() {
+            Form::Invalid
+        } else if s.abs() < SERIES_SWITCH {
+            Form::Series { z: 0.5 * s }
+        } else if c < 1.0 {
+            if c <= -1.0 {
+                Form::Invalid
+            } else {
+                // sin θ = √((1 − c)(1 + c)) without cancellation near c = 1.
+                let sin_theta = (s * (1.0 + c)).sqrt();
+                Form::Elliptic {
+                    theta: sin_theta.atan2(c),
+                    sin_theta,
+                }
+            }
+        } else {
+            // φ = acosh c, by log1p near 1 and ln(2c) where c² would overflow.
+            let phi = if c > 1e8 {
+                c.ln() + std::f64::consts::LN_2
+            } else {
+                let cm1 = c - 1.0;
+                (cm1 + (cm1 * (c + 1.0)).sqrt()).ln_1p()
+            };
+            Form::Hyperbolic {
+                phi,
+                denom: (-2.0 * phi).exp_m1(),
+            }
+        };
+        Kernel { form }
+    }
+
+    /// `b(t; c)`; exactly 0 at t = 0 and 1 at t = 1.
+    pub fn coefficient(&self, t: f64) -> f64 {
+        if t == 0.0 {
+            return 0.0;
+        }
+        if t == 1.0 {
+            return 1.0;
+        }
+        match self.form {
+            Form::Series { z } => {
+                // t · ₂F₁(1 − t, 1 + t; 3/2; z), |z| < 5e−3: 12 terms are
+                // far more than the 7 needed for full f64 precision.
+                let mut term = 1.0;
+                let mut sum = 1.0;
+                for k in 1..=12 {
+                    let k = k as f64;
+                    term *= (k * k - t * t) / ((k + 0.5) * k) * z;
+                    sum += term;
+                }
+                t * sum
+            }
+            Form::Elliptic { theta, sin_theta } => (t * theta).sin() / sin_theta,
+            // sinh(tφ)/sinh φ = e^{(t−1)φ} (1 − e^{−2tφ}) / (1 − e^{−2φ}).
+            Form::Hyperbolic { phi, denom } => ((t - 1.0) * phi).exp() * (-2.0 * t * phi).exp_m1() / denom,
+            Form::Invalid => f64::NAN,
+        }
+    }
+
+    /// Both weights `(a(t), b(t)) = (b(1 − t; c), b(t; c))`.
+    pub fn weights(&self, t: f64) -> (f64, f64) {
+        (self.coefficient(1.0 - t), self.coefficient(t))
+    }
+}
+
 /// The slerp coefficient `b(t; c)`.
 ///
 /// Exact at the ends: `b(0; c) = 0` and `b(1; c) = 1` for every `c`.
@@ -31,49 +119,12 @@ const SERIES_SWITCH: f64 = 1e-2;
 /// the kernel returns NaN there, and callers reject such segments before
 /// evaluating (see [`crate::math::MathError::NoGeodesic`]).
 pub fn coefficient(t: f64, c: f64) -> f64 {
-    if t == 0.0 {
-        return 0.0;
-    }
-    if t == 1.0 {
-        return 1.0;
-    }
-    let s = 1.0 - c;
-    if s.abs() < SERIES_SWITCH {
-        // t · ₂F₁(1 − t, 1 + t; 3/2; z), z = s/2, |z| < 5e−3: 12 terms are
-        // far more than the 7 needed for full f64 precision.
-        let z = 0.5 * s;
-        let mut term = 1.0;
-        let mut sum = 1.0;
-        for k in 1..=12 {
-            let k = k as f64;
-            term *= (k * k - t * t) / ((k + 0.5) * k) * z;
-            sum += term;
-        }
-        return t * sum;
-    }
-    if c < 1.0 {
-        if c <= -1.0 {
-            return f64::NAN;
-        }
-        // Elliptic: sin θ = √((1 − c)(1 + c)) without cancellation near c = 1.
-        let sin_theta = (s * (1.0 + c)).sqrt();
-        let theta = sin_theta.atan2(c);
-        return (t * theta).sin() / sin_theta;
-    }
-    // Hyperbolic: φ = acosh c, by log1p near 1 and ln(2c) where c² would
-    // overflow; sinh(tφ)/sinh φ = e^{(t−1)φ} (1 − e^{−2tφ}) / (1 − e^{−2φ}).
-    let phi = if c > 1e8 {
-        c.ln() + std::f64::consts::LN_2
-    } else {
-        let cm1 = c - 1.0;
-        (cm1 + (cm1 * (c + 1.0)).sqrt()).ln_1p()
-    };
-    ((t - 1.0) * phi).exp() * (-2.0 * t * phi).exp_m1() / (-2.0 * phi).exp_m1()
+    Kernel::new(c).coefficient(t)
 }
 
 /// Both weights `(a(t), b(t)) = (b(1 − t; c), b(t; c))` of a slerp.
 pub fn weights(t: f64, c: f64) -> (f64, f64) {
-    (coefficient(1.0 - t, c), coefficient(t, c))
+    Kernel::new(c).weights(t)
 }
 
 #[cfg(test)]

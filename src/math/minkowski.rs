@@ -21,7 +21,7 @@
 use glam::DQuat;
 
 use super::quat::{Segment, align_sign, normalize};
-use super::split::{MinkowskiSegment, SplitHemisphere, SplitQuat};
+use super::split::{MinkowskiSegment, SplitHemisphere, SplitQuat, rescale_pair};
 use super::{MathError, kernel};
 
 /// The rotation axis that plays the timelike role.
@@ -124,25 +124,36 @@ impl Segment {
     }
 }
 
-/// [`Segment::minkowski`] with the segment's norms and hemisphere outcome.
-pub fn minkowski_info(h0: DQuat, h1: DQuat, axis: Axis, hemisphere: Hemisphere) -> Result<MinkowskiInfo, MathError> {
+/// The normalised first key, the representative of the second the
+/// hemisphere rule starts from, and the rule left for split space.
+fn representatives(
+    h0: DQuat,
+    h1: DQuat,
+    hemisphere: Hemisphere,
+) -> Result<(DQuat, DQuat, DQuat, SplitHemisphere), MathError> {
     let h0 = normalize(h0)?;
     let h1 = normalize(h1)?;
     let euclid = align_sign(h0, h1);
-    let (start, split_hemisphere) = match hemisphere {
-        Hemisphere::Euclidean => (euclid, SplitHemisphere::None),
-        Hemisphere::Lorentz => (h1, SplitHemisphere::Lorentz),
-    };
-    let seg = MinkowskiSegment::new(to_split(h0, axis), to_split(start, axis), split_hemisphere)?;
+    Ok(match hemisphere {
+        Hemisphere::Euclidean => (h0, euclid, euclid, SplitHemisphere::None),
+        Hemisphere::Lorentz => (h0, h1, euclid, SplitHemisphere::Lorentz),
+    })
+}
+
+/// Whether the segment from `h0` to `h1` has a Minkowski path for `axis`:
+/// the checks of [`Segment::minkowski`] without building the segment.
+pub fn check_path(h0: DQuat, h1: DQuat, axis: Axis, hemisphere: Hemisphere) -> Result<(), MathError> {
+    let (h0, start, _, rule) = representatives(h0, h1, hemisphere)?;
+    rescale_pair(to_split(h0, axis), to_split(start, axis), rule).map(|_| ())
+}
+
+/// [`Segment::minkowski`] with the segment's norms and hemisphere outcome.
+pub fn minkowski_info(h0: DQuat, h1: DQuat, axis: Axis, hemisphere: Hemisphere) -> Result<MinkowskiInfo, MathError> {
+    let (h0, start, euclid, rule) = representatives(h0, h1, hemisphere)?;
+    let seg = MinkowskiSegment::new(to_split(h0, axis), to_split(start, axis), rule)?;
     let q = if seg.flipped { -start } else { start };
     let (n0, n1) = (split_norm(h0, axis), split_norm(q, axis));
-    let segment = Segment {
-        p: h0,
-        q,
-        c: seg.c,
-        s0: 1.0 / n0.abs().sqrt(),
-        s1: 1.0 / n1.abs().sqrt(),
-    };
+    let segment = Segment::new(h0, q, seg.c, 1.0 / n0.abs().sqrt(), 1.0 / n1.abs().sqrt());
     Ok(MinkowskiInfo {
         segment,
         n0,

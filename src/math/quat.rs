@@ -60,6 +60,8 @@ pub struct Segment {
     pub s0: f64,
     /// Scale of the weight on `q`.
     pub s1: f64,
+    /// The kernel prepared for `c`.
+    kernel: kernel::Kernel,
 }
 
 impl Segment {
@@ -76,13 +78,20 @@ impl Segment {
         let q = align_sign(p, normalize(q)?);
         // Rounding can push the dot product of unit vectors past 1.
         let c = p.dot(q).min(1.0);
-        Ok(Segment {
+        Ok(Segment::new(p, q, c, 1.0, 1.0))
+    }
+
+    /// The segment `normalize(s0·b(1 − t; c)·p + s1·b(t; c)·q)` from its parts:
+    /// `p` and `q` unit, `c > −1`, `s0, s1 > 0`.
+    pub fn new(p: DQuat, q: DQuat, c: f64, s0: f64, s1: f64) -> Segment {
+        Segment {
             p,
             q,
             c,
-            s0: 1.0,
-            s1: 1.0,
-        })
+            s0,
+            s1,
+            kernel: kernel::Kernel::new(c),
+        }
     }
 
     /// The point at parameter `t ∈ [0, 1]`, unit length. Exact keys at
@@ -94,7 +103,7 @@ impl Segment {
         if t >= 1.0 {
             return self.q;
         }
-        let (a, b) = kernel::weights(t, self.c);
+        let (a, b) = self.kernel.weights(t);
         let x = self.p * (self.s0 * a) + self.q * (self.s1 * b);
         // a, b ≥ 0 and p, q lie within 90° of each other, so |x| ≥ a minimum
         // bounded away from 0: the division is safe.

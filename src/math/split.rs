@@ -504,6 +504,7 @@ pub struct MinkowskiSegment {
     pub sigma: f64,
     /// Whether `q` is the negated second key.
     pub flipped: bool,
+    kernel: kernel::Kernel,
 }
 
 impl MinkowskiSegment {
@@ -516,35 +517,20 @@ impl MinkowskiSegment {
     /// when `c ≤ −1 + TOL_ANTI` for the chosen representative (p⁻¹q has no
     /// real logarithm; `SplitHemisphere::Lorentz` never fails this way).
     pub fn new(p: SplitQuat, q: SplitQuat, hemisphere: SplitHemisphere) -> Result<MinkowskiSegment, MathError> {
-        let (n0, n1) = (checked_norm(p)?, checked_norm(q)?);
-        if n0 * n1 < 0.0 {
-            return Err(MathError::MixedSign { n0, n1 });
-        }
-        let sigma = n0.signum();
-        let p = p * (1.0 / n0.abs().sqrt());
-        let mut q = q * (1.0 / n1.abs().sqrt());
-        let mut c = sigma * p.bilinear(q);
-        let mut flipped = false;
-        if hemisphere == SplitHemisphere::Lorentz && c < 0.0 {
-            q = -q;
-            c = -c;
-            flipped = true;
-        }
-        if c <= -1.0 + TOL_ANTI {
-            return Err(MathError::NoGeodesic { c });
-        }
+        let (p, q, c, sigma, flipped) = rescale_pair(p, q, hemisphere)?;
         Ok(MinkowskiSegment {
             p,
             q,
             c,
             sigma,
             flipped,
+            kernel: kernel::Kernel::new(c),
         })
     }
 
     /// The weights `(a(t), b(t)) = (b(1 − t; c), b(t; c))`, both ≥ 0.
     pub fn weights(&self, t: f64) -> (f64, f64) {
-        kernel::weights(t, self.c)
+        self.kernel.weights(t)
     }
 
     /// `p (p⁻¹ q)^t = a(t) p + b(t) q`, on the sheet `N = sigma`; the keys
@@ -559,6 +545,33 @@ impl MinkowskiSegment {
         let (a, b) = self.weights(t);
         self.p * a + self.q * b
     }
+}
+
+/// The checks and rescaling of [`MinkowskiSegment::new`], without preparing
+/// the kernel: `(p, q, c, sigma, flipped)`.
+pub(crate) fn rescale_pair(
+    p: SplitQuat,
+    q: SplitQuat,
+    hemisphere: SplitHemisphere,
+) -> Result<(SplitQuat, SplitQuat, f64, f64, bool), MathError> {
+    let (n0, n1) = (checked_norm(p)?, checked_norm(q)?);
+    if n0 * n1 < 0.0 {
+        return Err(MathError::MixedSign { n0, n1 });
+    }
+    let sigma = n0.signum();
+    let p = p * (1.0 / n0.abs().sqrt());
+    let mut q = q * (1.0 / n1.abs().sqrt());
+    let mut c = sigma * p.bilinear(q);
+    let mut flipped = false;
+    if hemisphere == SplitHemisphere::Lorentz && c < 0.0 {
+        q = -q;
+        c = -c;
+        flipped = true;
+    }
+    if c <= -1.0 + TOL_ANTI {
+        return Err(MathError::NoGeodesic { c });
+    }
+    Ok((p, q, c, sigma, flipped))
 }
 
 /// N of a key, rejecting near-null and non-finite keys (|N|/|x|² ≤ TOL_NULL).
