@@ -170,8 +170,9 @@ pub fn check_asset(asset: &Asset, options: &CheckOptions) -> Result<Vec<Finding>
         .and_then(|a| a.as_array())
     {
         let codes: Vec<&str> = allow.iter().filter_map(|c| c.as_str()).collect();
+        // An asset may allow its own warnings, never its errors.
         for f in &mut findings {
-            f.allowed |= codes.contains(&f.code);
+            f.allowed |= f.severity < Severity::Error && codes.contains(&f.code);
         }
     }
     Ok(findings)
@@ -280,7 +281,15 @@ fn frame_findings(ctx: &mut Ctx, options: &CheckOptions) -> Result<()> {
         }),
         s => s,
     };
-    let Some(frames) = animation_frames(ctx.anim, options.resample.rate) else {
+    let needs_frames = ctx.anim.channels.iter().any(|c| {
+        c.property == Some(Property::Rotation)
+            && ctx.anim.samplers[c.sampler].is_resampled()
+            && ctx.anim.samplers[c.sampler].valid_track().is_some()
+    });
+    if !needs_frames {
+        return Ok(());
+    }
+    let Some(frames) = animation_frames(ctx.anim, options.resample.rate)? else {
         return Ok(());
     };
     let anim = ctx.anim;
@@ -334,7 +343,7 @@ fn frame_findings(ctx: &mut Ctx, options: &CheckOptions) -> Result<()> {
 }
 
 /// An allow rule: `CODE` for every file, or `FILE=CODE` for files whose
-/// path ends with `FILE`.
+/// path ends with the path components of `FILE`.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Allow {
     /// Path suffix the rule applies to, or `None` for all files.
@@ -363,11 +372,8 @@ impl std::str::FromStr for Allow {
 
 impl Allow {
     fn applies(&self, file: &Path, code: &str) -> bool {
-        self.code == code
-            && self
-                .file
-                .as_ref()
-                .is_none_or(|f| file.ends_with(f) || file.to_string_lossy().ends_with(f.as_str()))
+        // Whole path components only: `b.glb` matches `x/b.glb`, not `ab.glb`.
+        self.code == code && self.file.as_ref().is_none_or(|f| file.ends_with(f))
     }
 }
 

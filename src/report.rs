@@ -178,7 +178,15 @@ pub fn report(asset: &Asset, options: &ReportOptions) -> Result<Report> {
     }
     let mut channels = Vec::new();
     for anim in &animations {
-        let frames = animation_frames(anim, options.resample.rate);
+        let needs_frames = anim
+            .channels
+            .iter()
+            .any(|c| c.property == Some(Property::Rotation) && anim.samplers[c.sampler].is_resampled());
+        let frames = if needs_frames {
+            animation_frames(anim, options.resample.rate)?
+        } else {
+            None
+        };
         for info in anim.channels.iter().filter(|c| c.property == Some(Property::Rotation)) {
             let sampler = &anim.samplers[info.sampler];
             let Some(track) = sampler.valid_track() else { continue };

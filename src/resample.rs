@@ -125,6 +125,39 @@ fn parse_decimal(s: &str) -> Result<(u64, u64), FrameRateError> {
     Ok((num, 10u64.pow(frac.len() as u32)))
 }
 
+/// Most frames one animation may have: 2²⁴ (over 150 hours at 30 fps, 4.6
+/// hours at 1000 fps).
+pub const MAX_FRAMES: f64 = (1u64 << 24) as f64;
+
+/// A key time for messages: as float32 (they come from float32), in
+/// exponent form when large.
+pub(crate) fn seconds(t: f64) -> String {
+    let t = t as f32;
+    if t.abs() >= 1e6 {
+        format!("{t:e}")
+    } else {
+        format!("{t}")
+    }
+}
+
+/// A clip too long for its frame rate.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+#[error(
+    "a clip from {} s to {} s at {fps} fps would have {frames:.3e} frames, over the limit of {MAX_FRAMES} (use a lower --fps)",
+    seconds(*start),
+    seconds(*end)
+)]
+pub struct TooManyFrames {
+    /// First key time.
+    pub start: f64,
+    /// Last key time.
+    pub end: f64,
+    /// The frame rate.
+    pub fps: f64,
+    /// The number of frames it would take.
+    pub frames: f64,
+}
+
 /// The output times for a clip whose keys span `[start, end]`.
 ///
 /// Every frame time `k/rate` in `[start, end]`, plus `start` and `end`
@@ -136,9 +169,20 @@ fn parse_decimal(s: &str) -> Result<(u64, u64), FrameRateError> {
 /// frames that float32 cannot tell apart from their predecessor are dropped
 /// (only possible for clips far from t = 0 at very high rates).
 ///
-/// `start` and `end` must be finite with `start <= end`.
-pub fn time_grid(start: f64, end: f64, rate: FrameRate) -> Vec<f32> {
+/// `start` and `end` must be finite with `start <= end`. Fails, before
+/// allocating, when the clip would have more than [`MAX_FRAMES`] frames.
+pub fn time_grid(start: f64, end: f64, rate: FrameRate) -> Result<Vec<f32>, TooManyFrames> {
     let fps = rate.fps();
+    let frames = frame_count_bound(start, end, rate);
+    if frames.is_nan() || frames > MAX_FRAMES {
+        return Err(TooManyFrames {
+            start,
+            end,
+            fps,
+            frames,
+        });
+    }
+    // Both bounds are now within ±2⁵³ frames of each other and of zero.
     let first = ((start - SNAP_TOLERANCE) * fps).ceil() as i64;
     let last = ((end + SNAP_TOLERANCE) * fps).floor() as i64;
     let mut grid: Vec<f32> = Vec::with_capacity((last - first).max(0) as usize + 2);
@@ -160,13 +204,20 @@ pub fn time_grid(start: f64, end: f64, rate: FrameRate) -> Vec<f32> {
         grid.pop();
     }
     push(end, &mut grid);
-    grid
+    Ok(grid)
 }
 
-/// Number of frames [`time_grid`] returns, computed without allocating, for
-/// refusing absurd clips before any work.
+/// An upper bound on the number of frames [`time_grid`] returns, computed
+/// without allocating; infinite or NaN for absurd clips (which then fail
+/// every limit). Also bounds |start|·fps, so frame indices fit an `i64`.
 pub fn frame_count_bound(start: f64, end: f64, rate: FrameRate) -> f64 {
-    (end - start) * rate.fps() + 3.0
+    let n = (end - start) * rate.fps() + 3.0;
+    // Frame indices of clips far from t = 0 must also stay exact.
+    if start.abs().max(end.abs()) * rate.fps() > 9.0e15 {
+        f64::INFINITY
+    } else {
+        n
+    }
 }
 
 /// A track evaluated at output frames, as they are written.
@@ -192,6 +243,12 @@ pub fn dense_frames(track: &Track, frames: &[f64], space: Space) -> Result<Dense
         0
     };
     values.iter_mut().for_each(|v| *v = *v as f32 as f64);
+    if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+        let width = values.len() / frames.len().max(1);
+        return Err(TrackError::OutOfRange {
+            time: frames[i / width.max(1)],
+        });
+    }
     Ok(DenseTrack {
         values,
         report,
@@ -222,30 +279,39 @@ mod tests {
     #[test]
     fn grid_keeps_start_and_end_and_lands_on_frames() {
         let rate = FrameRate::new(10, 1).unwrap();
-        let g = time_grid(0.25, 0.62, rate);
+        let g = time_grid(0.25, 0.62, rate).unwrap();
         assert_eq!(g, vec![0.25f32, 0.3, 0.4, 0.5, 0.6, 0.62]);
         // On-grid ends are not duplicated.
-        assert_eq!(time_grid(0.0, 0.3, rate), vec![0.0f32, 0.1, 0.2, 0.3]);
+        assert_eq!(time_grid(0.0, 0.3, rate).unwrap(), vec![0.0f32, 0.1, 0.2, 0.3]);
         // Near-grid ends snap to the key time.
-        let g = time_grid(0.0, 0.3000004, rate);
+        let g = time_grid(0.0, 0.3000004, rate).unwrap();
         assert_eq!(g, vec![0.0f32, 0.1, 0.2, 0.3000004]);
         // A single key time gives one frame.
-        assert_eq!(time_grid(1.234, 1.234, rate), vec![1.234f32]);
+        assert_eq!(time_grid(1.234, 1.234, rate).unwrap(), vec![1.234f32]);
     }
 
     #[test]
     fn ntsc_grid_is_exact() {
         let rate: FrameRate = "30000/1001".parse().unwrap();
-        let g = time_grid(0.0, 1.0, rate);
+        let g = time_grid(0.0, 1.0, rate).unwrap();
         assert_eq!(g.len(), 31); // frames 0..=29 plus the end at 1.0 s
         assert_eq!(g[29], (29.0 * 1001.0 / 30000.0) as f32);
         assert_eq!(*g.last().unwrap(), 1.0);
     }
 
     #[test]
+    fn absurd_clips_are_refused_before_allocating() {
+        let rate = FrameRate::new(10000, 1).unwrap();
+        assert!(time_grid(0.0, 1e7, rate).is_err());
+        assert!(time_grid(-3e38, 3e38, rate).is_err());
+        assert!(time_grid(3e38, 3e38, rate).is_err());
+        assert!(time_grid(0.0, 1000.0, rate).is_ok());
+    }
+
+    #[test]
     fn grid_is_strictly_increasing_far_from_zero() {
         let rate = FrameRate::new(10000, 1).unwrap();
-        let g = time_grid(100000.0, 100000.01, rate);
+        let g = time_grid(100000.0, 100000.01, rate).unwrap();
         assert!(g.windows(2).all(|w| w[0] < w[1]));
         assert_eq!(g[0], 100000.0);
         assert_eq!(*g.last().unwrap(), 100000.01f64 as f32);

@@ -186,6 +186,12 @@ pub enum TrackError {
         /// The axes for which this segment does have a path.
         valid_axes: Vec<Axis>,
     },
+    /// An interpolated value does not fit float32.
+    #[error("the interpolated value at t = {time} s exceeds the float32 range")]
+    OutOfRange {
+        /// Time of the frame.
+        time: f64,
+    },
     /// A cubic rotation evaluates to a zero quaternion.
     #[error("cubic spline rotation has zero length at t = {time} s")]
     DegenerateSpline {

@@ -427,3 +427,153 @@ fn on_invalid_euclidean_reports_the_fallbacks() {
     let o = run_in(&b, &["--space", "minkowski", "-q"]);
     assert_eq!((o.code, o.stderr.as_str()), (0, ""));
 }
+
+/// Runs every command on the input and requires a clean one-line error
+/// with exit status 2 (never a panic, a hang or an abort) naming `needles`.
+fn all_commands_refuse(b: &Broken, extra: &[&str], needles: &[&str]) {
+    let input = b.input();
+    let out = b.dir.path().join("out.glb");
+    let mut runs: Vec<Vec<&std::ffi::OsStr>> = vec![
+        vec!["resample".as_ref(), input.as_os_str(), "-o".as_ref(), out.as_os_str()],
+        vec!["report".as_ref(), input.as_os_str()],
+    ];
+    for r in &mut runs {
+        r.extend(extra.iter().map(std::ffi::OsStr::new));
+    }
+    for args in &runs {
+        let o = run(args);
+        assert_error(&o, needles);
+    }
+    // check reports the file as not checkable: status 2, the reason on stdout.
+    let mut args: Vec<&std::ffi::OsStr> = vec![
+        "check".as_ref(),
+        input.as_os_str(),
+        "--max-deg-per-s".as_ref(),
+        "1000".as_ref(),
+    ];
+    args.extend(extra.iter().map(std::ffi::OsStr::new));
+    let o = keyslerp().args(&args).output().unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "check: {}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+    assert!(!out.exists());
+}
+
+#[test]
+fn absurd_clip_lengths_are_refused_before_allocating() {
+    // Key times from −3e38 s to 3e38 s, and a 1e7 s clip at 10000 fps.
+    let b = Broken::new(
+        |_| {},
+        |bin| {
+            put_f32(bin, 0, -3e38);
+            put_f32(bin, 20, 3e38);
+        },
+    );
+    all_commands_refuse(&b, &[], &["animations[0]", "limit"]);
+    let b = Broken::new(|_| {}, |bin| put_f32(bin, 20, 1e7));
+    all_commands_refuse(&b, &["--fps", "10000"], &["animations[0]", "limit"]);
+}
+
+#[test]
+fn buffers_must_be_regular_files() {
+    let b = Broken::json(|j| j["buffers"][0]["uri"] = json!("../../../../../../../../dev/zero"));
+    all_commands_refuse(&b, &[], &["buffers[0].uri", "not a regular file"]);
+    let b = Broken::json(|j| j["buffers"][0]["uri"] = json!("fifo.bin"));
+    let made = std::process::Command::new("mkfifo")
+        .arg(b.dir.path().join("fifo.bin"))
+        .status()
+        .unwrap();
+    assert!(made.success());
+    all_commands_refuse(&b, &[], &["buffers[0].uri", "not a regular file"]);
+}
+
+#[test]
+fn values_past_float32_are_an_error() {
+    // The translation track made CUBICSPLINE with values and tangents of
+    // 3.3e38: the spline overshoots the float32 range between keys. Its
+    // output (accessors[3], the last 36 bytes) grows to 9 VEC3 elements.
+    let b = Broken::new(
+        |j| {
+            j["animations"][0]["samplers"][1]["interpolation"] = json!("CUBICSPLINE");
+            j["accessors"][3]["count"] = json!(9);
+            j["bufferViews"][3]["byteLength"] = json!(108);
+            j["buffers"][0]["byteLength"] = json!(168 - 36 + 108);
+        },
+        |bin| {
+            bin.truncate(168 - 36);
+            bin.extend((0..27).flat_map(|_| 3.3e38f32.to_le_bytes()));
+        },
+    );
+    let o = resample(&b.input(), &b.dir.path().join("out.glb"), &["--fps", "4"]);
+    assert_error(&o, &["float32 range"]);
+    assert!(!b.dir.path().join("out.glb").exists());
+}
+
+#[test]
+fn out_of_range_references_anywhere_are_errors() {
+    let b = Broken::json(|j| {
+        j["meshes"] = json!([{ "primitives": [{ "attributes": { "POSITION": 9 } }] }]);
+    });
+    let o = resample(&b.input(), &b.dir.path().join("out.glb"), &[]);
+    assert_error(
+        &o,
+        &[
+            "meshes[0].primitives[0].attributes.POSITION",
+            "not a valid accessor index",
+        ],
+    );
+    let b = Broken::json(|j| j["images"] = json!([{ "bufferView": 12, "mimeType": "image/png" }]));
+    let o = resample(&b.input(), &b.dir.path().join("out.glb"), &[]);
+    assert_error(&o, &["images[0].bufferView", "not a valid bufferView index"]);
+}
+
+#[test]
+fn strides_shorter_than_an_element_and_wrong_component_types_are_errors() {
+    let b = Broken::json(|j| j["bufferViews"][1]["byteStride"] = json!(4));
+    assert_error(
+        &resample(&b.input(), &b.dir.path().join("o.glb"), &[]),
+        &["accessors[1]", "byteStride 4"],
+    );
+    // Rotations as plain (not normalized) shorts.
+    let b = Broken::json(|j| {
+        j["accessors"][1]["componentType"] = json!(5122);
+        j["accessors"][1]["count"] = json!(6);
+    });
+    assert_error(
+        &resample(&b.input(), &b.dir.path().join("o.glb"), &[]),
+        &["animations[0].samplers[0].output", "must be FLOAT or normalized"],
+    );
+    let b = Broken::json(|j| j["accessors"][1]["normalized"] = json!(true));
+    assert_error(
+        &resample(&b.input(), &b.dir.path().join("o.glb"), &[]),
+        &["accessors[1].normalized"],
+    );
+}
+
+#[test]
+fn one_accessor_decoded_for_many_samplers_has_a_budget() {
+    // A 2^24-element accessor with no bufferView, as the output of five
+    // single-key weights samplers: 5 × 128 MiB of f64 from a tiny file.
+    let b = Broken::json(|j| {
+        j["meshes"] = json!([{ "primitives": [{ "attributes": { "POSITION": 0 } }] }]);
+        let acc = j["accessors"].as_array_mut().unwrap();
+        acc.push(json!({ "componentType": 5126, "count": 1, "type": "SCALAR", "bufferView": 0 }));
+        acc.push(json!({ "componentType": 5126, "count": 1u64 << 24, "type": "SCALAR" }));
+        let anim = &mut j["animations"][0];
+        for n in 0..5 {
+            anim["samplers"]
+                .as_array_mut()
+                .unwrap()
+                .push(json!({ "input": 4, "output": 5 }));
+            anim["channels"]
+                .as_array_mut()
+                .unwrap()
+                .push(json!({ "sampler": 2 + n, "target": { "node": 0, "path": "weights" } }));
+        }
+    });
+    let o = resample(&b.input(), &b.dir.path().join("out.glb"), &[]);
+    assert_error(&o, &["accessors[5]", "exceed"]);
+}

@@ -178,6 +178,16 @@ fn pointer_channels_extras_and_unknown_extensions_survive() {
             "pointer sampler {key}"
         );
     }
+    // The asset uses an extension keyslerp does not know, which might refer
+    // to accessors or buffer views by index: nothing is removed or renumbered.
+    let (old, new) = (a["accessors"].as_array().unwrap(), b["accessors"].as_array().unwrap());
+    assert_eq!(new.len(), old.len() + 2, "one time accessor and one output appended");
+    for (i, acc) in old.iter().enumerate() {
+        assert_eq!(acc["count"], new[i]["count"], "accessors[{i}]");
+        assert_eq!(acc["type"], new[i]["type"], "accessors[{i}]");
+        assert_eq!(acc["bufferView"], new[i]["bufferView"], "accessors[{i}] keeps its view index");
+        assert_eq!(floats(&a, &input_bin, i), floats(&b, &output_bin, i), "accessors[{i}] data");
+    }
     // The node channel is dense: 0 to 1.25 s at 30 fps is 38 frames plus the end.
     let times = floats(&b, &output_bin, ba["samplers"][0]["input"].as_u64().unwrap() as usize);
     assert_eq!(times.len(), 39);

@@ -307,6 +307,27 @@ fn read_track(
             format!("accessors[{output}] must be of type {want_type} for {property:?} channels"),
         ));
     }
+    // Translation and scale outputs are float; rotations and weights may
+    // also be normalized integers (glTF 2.0 §5.2 "animation.sampler").
+    let component_ok = match property {
+        Property::Translation | Property::Scale => data.component_type == ComponentType::F32,
+        Property::Rotation | Property::Weights => {
+            data.component_type == ComponentType::F32 || (data.normalized && data.component_type != ComponentType::U32)
+        }
+    };
+    if !component_ok {
+        let allowed = match property {
+            Property::Translation | Property::Scale => "FLOAT",
+            _ => "FLOAT or normalized BYTE, UNSIGNED_BYTE, SHORT or UNSIGNED_SHORT",
+        };
+        return Err(Error::invalid(
+            &opath,
+            format!(
+                "accessors[{output}] has {:?} components; {property:?} outputs must be {allowed}",
+                data.component_type
+            ),
+        ));
+    }
     let per_key = if interp == Interpolation::CubicSpline { 3 } else { 1 };
     let keys = times.len();
     let width = match property {

@@ -83,7 +83,11 @@ pub fn resample(asset: &Asset, options: &ResampleOptions) -> Result<Resampled> {
             }
         }
         let resampled: Vec<&SamplerData> = anim.samplers.iter().filter(|s| s.is_resampled()).collect();
-        if let (Some(frames), false) = (animation_frames(anim, options.rate), resampled.is_empty()) {
+        if resampled.is_empty() {
+            summaries.push(summary);
+            continue;
+        }
+        if let Some(frames) = animation_frames(anim, options.rate)? {
             let time_accessor = builder.push_times(&frames.times);
             summary.frames = frames.times.len();
             for sampler in resampled {
@@ -116,11 +120,12 @@ pub struct AnimationFrames {
 
 /// The frame grid of `anim` at `rate` (see [`crate::resample::time_grid`]),
 /// over the samplers whose key times are valid; `None` when there are none.
-pub fn animation_frames(anim: &AnimationData, rate: FrameRate) -> Option<AnimationFrames> {
-    let (t0, t1) = anim.span()?;
-    let times = time_grid(t0, t1, rate);
+/// Fails for a clip with more than [`crate::resample::MAX_FRAMES`] frames.
+pub fn animation_frames(anim: &AnimationData, rate: FrameRate) -> Result<Option<AnimationFrames>> {
+    let Some((t0, t1)) = anim.span() else { return Ok(None) };
+    let times = time_grid(t0, t1, rate).map_err(|e| Error::new(ErrorKind::Usage(e.to_string())).at(anim.pointer()))?;
     let seconds = times.iter().map(|&t| t as f64).collect();
-    Some(AnimationFrames { times, seconds })
+    Ok(Some(AnimationFrames { times, seconds }))
 }
 
 /// Refuses, before any work, outputs over [`MAX_OUTPUT_SCALARS`] values.
@@ -139,10 +144,12 @@ fn check_output_size(animations: &[AnimationData], options: &ResampleOptions) ->
             continue;
         }
         total += frame_count_bound(t0, t1, options.rate) * (widths + 1) as f64;
-        if total > MAX_OUTPUT_SCALARS {
+        if total.is_nan() || total > MAX_OUTPUT_SCALARS {
             return Err(Error::new(ErrorKind::Usage(format!(
-                "resampling at {} fps would write over {MAX_OUTPUT_SCALARS} values (clip {t0} s to {t1} s); use a lower --fps",
-                options.rate
+                "resampling at {} fps would write over {MAX_OUTPUT_SCALARS} values, the limit (clip {} s to {} s); use a lower --fps",
+                options.rate,
+                crate::resample::seconds(t0),
+                crate::resample::seconds(t1)
             )))
             .at(anim.pointer()));
         }

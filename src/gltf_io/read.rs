@@ -28,6 +28,8 @@ pub struct Asset {
     pub(crate) base_dir: Option<PathBuf>,
     /// Files the asset references (external buffers), resolved.
     pub(crate) buffer_files: Vec<PathBuf>,
+    /// Scalars decoded so far, against [`Asset::decode_budget`].
+    decoded: std::cell::Cell<u64>,
 }
 
 impl Asset {
@@ -55,6 +57,7 @@ impl Asset {
             source: None,
             base_dir: base_dir.map(Path::to_path_buf),
             buffer_files: Vec::new(),
+            decoded: std::cell::Cell::new(0),
         };
         asset.check_version()?;
         asset.load_buffers(bin)?;
@@ -105,7 +108,7 @@ impl Asset {
                     }
                 },
                 Some(Value::String(uri)) => {
-                    let (data, file) = load_uri(uri, base_dir, &format!("{path}.uri"))?;
+                    let (data, file) = load_uri(uri, base_dir, byte_length, &format!("{path}.uri"))?;
                     files.extend(file);
                     data
                 }
@@ -123,6 +126,28 @@ impl Asset {
         }
         self.buffers = loaded;
         self.buffer_files = files;
+        Ok(())
+    }
+
+    /// How many scalars all accessor reads of this asset may decode
+    /// together: 2²⁴ plus four per byte of buffer data, so that a small file
+    /// cannot make many samplers decode one large accessor again and again.
+    pub fn decode_budget(&self) -> u64 {
+        MAX_UNBACKED_ELEMENTS + 4 * self.buffers.iter().map(|b| b.len() as u64).sum::<u64>()
+    }
+
+    fn charge(&self, scalars: u64, path: &str) -> Result<()> {
+        let total = self.decoded.get().saturating_add(scalars);
+        if total > self.decode_budget() {
+            return Err(Error::invalid(
+                path,
+                format!(
+                    "decoding it would exceed {} scalars for the whole asset (accessors reused too often?)",
+                    self.decode_budget()
+                ),
+            ));
+        }
+        self.decoded.set(total);
         Ok(())
     }
 
@@ -181,12 +206,33 @@ impl Asset {
             return Err(Error::invalid(format!("{path}.count"), "must be at least 1"));
         }
         let normalized = acc.get("normalized").and_then(Value::as_bool).unwrap_or(false);
+        if normalized && matches!(component, ComponentType::F32 | ComponentType::U32) {
+            return Err(Error::invalid(
+                format!("{path}.normalized"),
+                "must not be true for FLOAT or UNSIGNED_INT components",
+            ));
+        }
         let elem_size = components as u64 * component.size();
-        let mut values = match opt_index(acc, "bufferView", path)? {
+        let view = opt_index(acc, "bufferView", path)?;
+        if view.is_none() && count > MAX_UNBACKED_ELEMENTS {
+            return Err(Error::invalid(
+                format!("{path}.count"),
+                format!("{count} elements with no bufferView exceeds the limit of {MAX_UNBACKED_ELEMENTS}"),
+            ));
+        }
+        let mut values = match view {
             Some(view) => {
                 let offset = opt_u64(acc, "byteOffset", path)?.unwrap_or(0);
                 let (bytes, stride) = self.view_bytes(view)?;
                 let stride = stride.unwrap_or(elem_size);
+                if stride < elem_size {
+                    return Err(Error::invalid(
+                        path,
+                        format!(
+                            "bufferViews[{view}].byteStride {stride} is smaller than an element ({elem_size} bytes)"
+                        ),
+                    ));
+                }
                 let needed = offset
                     .checked_add(stride.saturating_mul(count - 1))
                     .and_then(|n| n.checked_add(elem_size))
@@ -200,6 +246,7 @@ impl Asset {
                         ),
                     ));
                 }
+                self.charge(count * components as u64, path)?;
                 let mut out = Vec::with_capacity(count as usize * components);
                 if component == ComponentType::F32 && stride == elem_size {
                     // Tightly packed floats, the common case.
@@ -220,12 +267,7 @@ impl Asset {
                 out
             }
             None => {
-                if count > MAX_UNBACKED_ELEMENTS {
-                    return Err(Error::invalid(
-                        format!("{path}.count"),
-                        format!("{count} elements with no bufferView exceeds the limit of {MAX_UNBACKED_ELEMENTS}"),
-                    ));
-                }
+                self.charge(count * components as u64, path)?;
                 vec![0.0; count as usize * components]
             }
         };
@@ -433,8 +475,10 @@ impl ComponentType {
     }
 }
 
-/// Loads a buffer URI: a base64 `data:` URI, or a file relative to `base_dir`.
-fn load_uri(uri: &str, base_dir: Option<&Path>, path: &str) -> Result<(Vec<u8>, Option<PathBuf>)> {
+/// Loads a buffer URI: a base64 `data:` URI, or a regular file relative to
+/// `base_dir`, of which at most `byte_length` bytes are read (devices,
+/// pipes and folders are refused).
+fn load_uri(uri: &str, base_dir: Option<&Path>, byte_length: u64, path: &str) -> Result<(Vec<u8>, Option<PathBuf>)> {
     if let Some(rest) = uri.strip_prefix("data:") {
         let (_, payload) = rest
             .split_once(";base64,")
@@ -450,8 +494,18 @@ fn load_uri(uri: &str, base_dir: Option<&Path>, path: &str) -> Result<(Vec<u8>, 
         )))
         .at(path)
     })?;
-    let data = std::fs::read(&file)
-        .map_err(|e| Error::invalid(path, format!("cannot read buffer file {}: {e}", file.display())))?;
+    let cannot = |e: std::io::Error| Error::invalid(path, format!("cannot read buffer file {}: {e}", file.display()));
+    // Look before opening: opening a named pipe would block.
+    let meta = std::fs::metadata(&file).map_err(cannot)?;
+    if !meta.is_file() {
+        return Err(Error::invalid(
+            path,
+            format!("buffer {} is not a regular file", file.display()),
+        ));
+    }
+    let f = std::fs::File::open(&file).map_err(cannot)?;
+    let mut data = Vec::with_capacity(meta.len().min(byte_length) as usize);
+    std::io::Read::read_to_end(&mut std::io::Read::take(f, byte_length), &mut data).map_err(cannot)?;
     Ok((data, Some(file)))
 }
 

@@ -108,94 +108,96 @@ impl<'a> Builder<'a> {
                 root.insert(k.clone(), v.clone());
             }
         }
+        // Every index reference must be valid before anything is renumbered.
+        let n_old = root.get("accessors").and_then(Value::as_array).map_or(0, Vec::len);
+        let n_views = root.get("bufferViews").and_then(Value::as_array).map_or(0, Vec::len);
+        check_refs(&mut root, visit_accessor_refs, "accessor", n_old)?;
+        check_refs(&mut root, visit_view_refs, "bufferView", n_views)?;
+        // An extension this module does not know may refer to accessors or
+        // buffer views by index: then nothing is removed or renumbered.
+        let keep_all = uses_index_unsafe_extension(&root);
         let old_accessors = take_array(&mut root, "accessors");
-        let n_old = old_accessors.len();
         let n_new = self.accessors.len();
 
-        // Point the replaced samplers at placeholder indices n_old + k for
-        // now, remembering the old accessors they used.
+        // The old accessors the replaced samplers used are candidates for
+        // removal; the samplers' references are cleared until the new
+        // accessors have their final indices.
         let mut candidates = vec![false; n_old];
         if let Some(animations) = root.get_mut("animations").and_then(Value::as_array_mut) {
-            for &(a, s, input, output) in &self.replaced {
-                let sampler = &mut animations[a]["samplers"][s];
+            for &(a, s, _, _) in &self.replaced {
+                let sampler = animations[a]["samplers"][s]
+                    .as_object_mut()
+                    .expect("sampler was read as an object");
                 for key in ["input", "output"] {
-                    if let Some(i) = sampler
-                        .get(key)
-                        .and_then(Value::as_u64)
-                        .filter(|&i| (i as usize) < n_old)
-                    {
+                    if let Some(i) = sampler.get(key).and_then(Value::as_u64) {
                         candidates[i as usize] = true;
                     }
+                    sampler.insert(key.into(), Value::Null);
                 }
-                let obj = sampler.as_object_mut().expect("sampler was read as an object");
-                obj.insert("input".into(), json!(n_old + input));
-                obj.insert("output".into(), json!(n_old + output));
-                obj.insert("interpolation".into(), json!("LINEAR"));
+                sampler.insert("interpolation".into(), json!("LINEAR"));
             }
         }
 
         // Old accessors nothing references any more are removed; new ones
         // take their slots, so other accessors keep their indices.
         let mut used = vec![false; n_old];
-        visit_accessor_refs(&mut root, &mut |v| {
-            if let Some(i) = v.as_u64().filter(|&i| (i as usize) < n_old) {
+        visit_accessor_refs(&mut root, &mut |_, v| {
+            if let Some(i) = v.as_u64() {
                 used[i as usize] = true;
             }
         });
-        let removed: Vec<bool> = (0..n_old).map(|i| candidates[i] && !used[i]).collect();
+        let removed: Vec<bool> = (0..n_old).map(|i| candidates[i] && !used[i] && !keep_all).collect();
         let slots = SlotPlan::new(&removed, n_new);
-        visit_accessor_refs(&mut root, &mut |v| {
-            if let Some(i) = v.as_u64().map(|i| i as usize) {
-                let to = if i < n_old {
-                    slots.old[i]
-                } else {
-                    slots.new.get(i - n_old).copied()
-                };
-                if let Some(to) = to {
-                    *v = json!(to);
-                }
+        visit_accessor_refs(&mut root, &mut |_, v| {
+            if let Some(to) = v.as_u64().and_then(|i| slots.old[i as usize]) {
+                *v = json!(to);
             }
         });
+        if let Some(animations) = root.get_mut("animations").and_then(Value::as_array_mut) {
+            for &(a, s, input, output) in &self.replaced {
+                let sampler = animations[a]["samplers"][s]
+                    .as_object_mut()
+                    .expect("sampler was read as an object");
+                sampler.insert("input".into(), json!(slots.new[input]));
+                sampler.insert("output".into(), json!(slots.new[output]));
+            }
+        }
         let mut view_candidates = Vec::new();
         let mut accessors: Vec<Option<Value>> = vec![None; slots.len];
         for (i, mut acc) in old_accessors.into_iter().enumerate() {
             match slots.old[i] {
                 Some(to) => accessors[to] = Some(acc),
-                None => visit_accessor_view_refs(&mut acc, &mut |v| view_candidates.extend(v.as_u64())),
+                None => visit_accessor_view_refs(&mut acc, "", &mut |_, v| view_candidates.extend(v.as_u64())),
             }
         }
 
         // Buffer views only the removed accessors used go too, and the new
         // accessors' views take their slots.
         let old_views = take_array(&mut root, "bufferViews");
-        let n_views = old_views.len();
         let mut view_used = vec![false; n_views];
-        let mut mark = |v: &mut Value| {
-            if let Some(i) = v.as_u64().filter(|&i| (i as usize) < n_views) {
+        let mut mark = |_: &str, v: &mut Value| {
+            if let Some(i) = v.as_u64() {
                 view_used[i as usize] = true;
             }
         };
         for acc in accessors.iter_mut().flatten() {
-            visit_accessor_view_refs(acc, &mut mark);
+            visit_accessor_view_refs(acc, "", &mut mark);
         }
         visit_view_refs(&mut root, &mut mark);
         let mut view_removed = vec![false; n_views];
         for i in view_candidates {
-            if (i as usize) < n_views && !view_used[i as usize] {
+            if !view_used[i as usize] {
                 view_removed[i as usize] = true;
             }
         }
         let view_slots = SlotPlan::new(&view_removed, n_new);
-        let mut remap_view = |v: &mut Value| {
-            if let Some(to) = v
-                .as_u64()
-                .and_then(|i| view_slots.old.get(i as usize).copied().flatten())
-            {
+        let mut remap_view = |_: &str, v: &mut Value| {
+            if let Some(to) = v.as_u64().and_then(|i| view_slots.old[i as usize]) {
                 *v = json!(to);
             }
         };
         for acc in accessors.iter_mut().flatten() {
-            visit_accessor_view_refs(acc, &mut remap_view);
+            visit_accessor_view_refs(acc, "", &mut remap_view);
         }
         visit_view_refs(&mut root, &mut remap_view);
         for (k, new) in self.accessors.iter().enumerate() {
@@ -402,75 +404,145 @@ fn each_mut(v: Option<&mut Value>) -> impl Iterator<Item = &mut Value> {
     v.and_then(Value::as_array_mut).into_iter().flatten()
 }
 
-fn each_member(v: Option<&mut Value>) -> impl Iterator<Item = &mut Value> {
-    v.and_then(Value::as_object_mut)
-        .into_iter()
-        .flat_map(|m| m.values_mut())
+/// A visitor of index references: the JSON path of the member, and its value.
+type RefVisitor<'f> = dyn FnMut(&str, &mut Value) + 'f;
+
+fn each_indexed(v: Option<&mut Value>) -> impl Iterator<Item = (usize, &mut Value)> {
+    each_mut(v).enumerate()
+}
+
+fn visit_members(v: Option<&mut Value>, path: &str, f: &mut RefVisitor) {
+    for (k, v) in v.and_then(Value::as_object_mut).into_iter().flatten() {
+        f(&format!("{path}.{k}"), v);
+    }
+}
+
+fn visit_member(obj: &mut Value, key: &str, path: &str, f: &mut RefVisitor) {
+    if let Some(v) = obj.get_mut(key) {
+        f(&format!("{path}.{key}"), v);
+    }
 }
 
 /// Calls `f` on every accessor index in the document: mesh attributes,
 /// indices and morph targets, skins, animation samplers and
 /// `EXT_mesh_gpu_instancing` attributes.
-fn visit_accessor_refs(root: &mut Map<String, Value>, f: &mut dyn FnMut(&mut Value)) {
-    for mesh in each_mut(root.get_mut("meshes")) {
-        for prim in each_mut(mesh.get_mut("primitives")) {
-            each_member(prim.get_mut("attributes")).for_each(&mut *f);
-            if let Some(v) = prim.get_mut("indices") {
-                f(v);
-            }
-            for target in each_mut(prim.get_mut("targets")) {
-                each_member(Some(target)).for_each(&mut *f);
-            }
-        }
-    }
-    for skin in each_mut(root.get_mut("skins")) {
-        if let Some(v) = skin.get_mut("inverseBindMatrices") {
-            f(v);
-        }
-    }
-    for anim in each_mut(root.get_mut("animations")) {
-        for sampler in each_mut(anim.get_mut("samplers")) {
-            for key in ["input", "output"] {
-                if let Some(v) = sampler.get_mut(key) {
-                    f(v);
-                }
+fn visit_accessor_refs(root: &mut Map<String, Value>, f: &mut RefVisitor) {
+    for (m, mesh) in each_indexed(root.get_mut("meshes")) {
+        for (p, prim) in each_indexed(mesh.get_mut("primitives")) {
+            let path = format!("meshes[{m}].primitives[{p}]");
+            visit_members(prim.get_mut("attributes"), &format!("{path}.attributes"), f);
+            visit_member(prim, "indices", &path, f);
+            for (t, target) in each_indexed(prim.get_mut("targets")) {
+                visit_members(Some(target), &format!("{path}.targets[{t}]"), f);
             }
         }
     }
-    for node in each_mut(root.get_mut("nodes")) {
+    for (i, skin) in each_indexed(root.get_mut("skins")) {
+        visit_member(skin, "inverseBindMatrices", &format!("skins[{i}]"), f);
+    }
+    for (a, anim) in each_indexed(root.get_mut("animations")) {
+        for (s, sampler) in each_indexed(anim.get_mut("samplers")) {
+            let path = format!("animations[{a}].samplers[{s}]");
+            visit_member(sampler, "input", &path, f);
+            visit_member(sampler, "output", &path, f);
+        }
+    }
+    for (n, node) in each_indexed(root.get_mut("nodes")) {
         let inst = node.pointer_mut("/extensions/EXT_mesh_gpu_instancing/attributes");
-        each_member(inst).for_each(&mut *f);
+        visit_members(
+            inst,
+            &format!("nodes[{n}].extensions.EXT_mesh_gpu_instancing.attributes"),
+            f,
+        );
     }
 }
 
 /// Calls `f` on the buffer view indices of one accessor (its own and its
-/// sparse parts').
-fn visit_accessor_view_refs(acc: &mut Value, f: &mut dyn FnMut(&mut Value)) {
-    for p in ["/bufferView", "/sparse/indices/bufferView", "/sparse/values/bufferView"] {
-        if let Some(v) = acc.pointer_mut(p) {
-            f(v);
+/// sparse parts'); `path` is the accessor's.
+fn visit_accessor_view_refs(acc: &mut Value, path: &str, f: &mut RefVisitor) {
+    visit_member(acc, "bufferView", path, f);
+    if let Some(sparse) = acc.get_mut("sparse") {
+        for part in ["indices", "values"] {
+            if let Some(p) = sparse.get_mut(part) {
+                visit_member(p, "bufferView", &format!("{path}.sparse.{part}"), f);
+            }
         }
     }
 }
 
 /// Calls `f` on every buffer view index: accessors, images and
 /// `KHR_draco_mesh_compression` primitives.
-fn visit_view_refs(root: &mut Map<String, Value>, f: &mut dyn FnMut(&mut Value)) {
-    for acc in each_mut(root.get_mut("accessors")) {
-        visit_accessor_view_refs(acc, f);
+fn visit_view_refs(root: &mut Map<String, Value>, f: &mut RefVisitor) {
+    for (i, acc) in each_indexed(root.get_mut("accessors")) {
+        visit_accessor_view_refs(acc, &format!("accessors[{i}]"), f);
     }
-    for image in each_mut(root.get_mut("images")) {
-        if let Some(v) = image.get_mut("bufferView") {
-            f(v);
-        }
+    for (i, image) in each_indexed(root.get_mut("images")) {
+        visit_member(image, "bufferView", &format!("images[{i}]"), f);
     }
-    for mesh in each_mut(root.get_mut("meshes")) {
-        for prim in each_mut(mesh.get_mut("primitives")) {
-            if let Some(v) = prim.pointer_mut("/extensions/KHR_draco_mesh_compression/bufferView") {
-                f(v);
+    for (m, mesh) in each_indexed(root.get_mut("meshes")) {
+        for (p, prim) in each_indexed(mesh.get_mut("primitives")) {
+            if let Some(d) = prim.pointer_mut("/extensions/KHR_draco_mesh_compression") {
+                visit_member(
+                    d,
+                    "bufferView",
+                    &format!("meshes[{m}].primitives[{p}].extensions.KHR_draco_mesh_compression"),
+                    f,
+                );
             }
         }
     }
+}
+
+/// Fails on the first index reference that is not an index below `len`.
+fn check_refs(
+    root: &mut Map<String, Value>,
+    visit: fn(&mut Map<String, Value>, &mut RefVisitor),
+    what: &str,
+    len: usize,
+) -> Result<()> {
+    let mut bad: Option<Error> = None;
+    visit(root, &mut |path, v| {
+        if bad.is_none() && v.as_u64().is_none_or(|i| i as usize >= len) {
+            bad = Some(Error::invalid(
+                path,
+                format!("{v} is not a valid {what} index ({len} {what}s)"),
+            ));
+        }
+    });
+    bad.map_or(Ok(()), Err)
+}
+
+/// Extensions that refer to no accessor or buffer view by index, or whose
+/// references this module rewrites. With any other extension in
+/// `extensionsUsed`, accessors and buffer views are never renumbered.
+const INDEX_SAFE_EXTENSIONS: &[&str] = &[
+    "KHR_animation_pointer",
+    "KHR_draco_mesh_compression",
+    "EXT_mesh_gpu_instancing",
+    "KHR_mesh_quantization",
+    "KHR_lights_punctual",
+    "KHR_texture_transform",
+    "KHR_texture_basisu",
+    "EXT_texture_webp",
+    "EXT_texture_avif",
+    "MSFT_texture_dds",
+    "KHR_xmp_json_ld",
+    "KHR_node_visibility",
+    "KHR_materials_variants",
+];
+
+/// Whether the document uses an extension that might refer to accessors or
+/// buffer views by index (see [`INDEX_SAFE_EXTENSIONS`]; every
+/// `KHR_materials_*` extension is safe too).
+fn uses_index_unsafe_extension(root: &Map<String, Value>) -> bool {
+    root.get("extensionsUsed")
+        .and_then(Value::as_array)
+        .into_iter()
+        .flatten()
+        .any(|e| {
+            e.as_str()
+                .is_some_and(|name| !name.starts_with("KHR_materials_") && !INDEX_SAFE_EXTENSIONS.contains(&name))
+        })
 }
 
 /// A resampled asset, ready to be written.
@@ -540,6 +612,14 @@ impl Resampled {
     fn write_glb(&self, out_dir: &Path, writer: &mut dyn std::io::Write) -> Result<()> {
         let root = self.document_for(out_dir, None)?;
         let json = serde_json::to_vec(&root).map_err(|e| ErrorKind::Json(e.to_string()))?;
+        // GLB lengths are 32-bit: header, two chunk headers, padding.
+        if (json.len() as u64 + self.bin.len() as u64 + 28 + 6) > u32::MAX as u64 {
+            return Err(ErrorKind::Usage(format!(
+                "the output would be {} bytes, more than a GLB can hold (4 GiB); write a .gltf instead",
+                json.len() + self.bin.len()
+            ))
+            .into());
+        }
         let glb = gltf::binary::Glb {
             header: gltf::binary::Header {
                 magic: *b"glTF",
