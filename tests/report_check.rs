@@ -257,10 +257,23 @@ fn check_exit_codes() {
     assert!(out.contains("[allowed]"));
     assert!(out.contains("1 passed, 1 failed"), "{out}");
     // FILE in FILE=CODE matches whole path components only.
-    let (code, out) = check(&["samples/sign-flips.gltf", "--allow", "flips.gltf=sign-flip", "--allow", "half-turn"]);
+    let (code, out) = check(&[
+        "samples/sign-flips.gltf",
+        "--allow",
+        "flips.gltf=sign-flip",
+        "--allow",
+        "half-turn",
+    ]);
     assert_eq!(code, 1, "{out}");
-    assert!(!out.contains("sign-flip: 3 pair(s) of consecutive keys lie in opposite hemispheres (first: keys 0→1); players that lerp components turn the long way there (node 0 \"Spinner\", t = 0.9 s) [allowed]"), "{out}");
-    let (code, _) = check(&["samples/sign-flips.gltf", "--allow", "samples/sign-flips.gltf=sign-flip", "--allow", "half-turn"]);
+    let line = |code: &str| out.lines().find(|l| l.contains(code)).unwrap_or_default().to_string();
+    assert!(!line(" sign-flip: ").ends_with("[allowed]"), "{out}");
+    let (code, _) = check(&[
+        "samples/sign-flips.gltf",
+        "--allow",
+        "samples/sign-flips.gltf=sign-flip",
+        "--allow",
+        "half-turn",
+    ]);
     assert_eq!(code, 0);
     // A speed limit turns a fast track into an error.
     let (code, out) = check(&["samples/step-and-cubic.glb", "--max-deg-per-s", "90"]);
@@ -304,7 +317,11 @@ fn check_exit_codes() {
     std::fs::write(&nan, serde_json::to_vec(&json).unwrap()).unwrap();
     let (code, out) = check(&[nan.to_str().unwrap()]);
     assert_eq!(code, 1, "{out}");
-    assert!(out.contains("error non-finite-value") && !out.contains("non-finite-value: output value of key 0 is not finite (node 0 \"Spinner\", t = 0.5 s) [allowed]"), "{out}");
+    let line = out
+        .lines()
+        .find(|l| l.contains("error non-finite-value"))
+        .unwrap_or_else(|| panic!("{out}"));
+    assert!(!line.ends_with("[allowed]"), "{out}");
     // Folders are searched for .gltf and .glb files; a missing path is an error.
     let (code, out) = check(&["samples", "--fail-on", "error"]);
     assert_eq!(code, 0, "{out}");

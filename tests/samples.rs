@@ -185,8 +185,15 @@ fn pointer_channels_extras_and_unknown_extensions_survive() {
     for (i, acc) in old.iter().enumerate() {
         assert_eq!(acc["count"], new[i]["count"], "accessors[{i}]");
         assert_eq!(acc["type"], new[i]["type"], "accessors[{i}]");
-        assert_eq!(acc["bufferView"], new[i]["bufferView"], "accessors[{i}] keeps its view index");
-        assert_eq!(floats(&a, &input_bin, i), floats(&b, &output_bin, i), "accessors[{i}] data");
+        assert_eq!(
+            acc["bufferView"], new[i]["bufferView"],
+            "accessors[{i}] keeps its view index"
+        );
+        assert_eq!(
+            floats(&a, &input_bin, i),
+            floats(&b, &output_bin, i),
+            "accessors[{i}] data"
+        );
     }
     // The node channel is dense: 0 to 1.25 s at 30 fps is 38 frames plus the end.
     let times = floats(&b, &output_bin, ba["samplers"][0]["input"].as_u64().unwrap() as usize);
