@@ -184,7 +184,8 @@ fn f32s<const N: usize>(v: &[[f64; N]]) -> Vec<f32> {
 
 /// The rotation keys shared by `sign-flips.gltf` and its quantized twin:
 /// non-uniform times starting at 0.5 s, a key stored with the opposite
-/// sign, two steps of exactly 180° and a 170° step.
+/// sign, two steps of exactly 180°, a 122° step and a 5° step to a key
+/// stored with the opposite sign.
 fn spinner_keys() -> (Vec<f32>, Vec<[f64; 4]>) {
     let y = [0.0, 1.0, 0.0];
     let d = [0.0, 0.6, 0.8];

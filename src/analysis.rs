@@ -91,6 +91,16 @@ pub fn velocity_profile(times: &[f64], frames: &[DQuat]) -> VelocityProfile {
     }
 }
 
+/// Rotation frames (x, y, z, w per 4 scalars) as unit quaternions: float32
+/// frames are unit only to about 6e−8, which would otherwise show in the
+/// angles between frames a small fraction of a degree apart.
+pub fn unit_frames(values: &[f64]) -> Vec<DQuat> {
+    values
+        .chunks_exact(4)
+        .map(|q| DQuat::from_slice(q).normalize())
+        .collect()
+}
+
 /// Keys closer than this to a half turn (180° rotation) count as one.
 pub const HALF_TURN_TOLERANCE_DEG: f64 = 1.0;
 

@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use glam::DQuat;
 use serde::Serialize;
 
-use crate::analysis::{key_stats, velocity_profile};
+use crate::analysis::{key_stats, unit_frames, velocity_profile};
 use crate::error::Result;
 use crate::gltf_io::{
     AnimationData, Asset, ChannelInfo, ResampleOptions, SamplerData, animation_frames, read_animations,
@@ -243,7 +243,7 @@ fn key_findings(ctx: &mut Ctx, sampler: &SamplerData) {
             "sign-flip",
             format!("{spath}.output"),
             channel,
-            key_time(first + 1),
+            key_time(first),
             format!(
                 "{} pair(s) of consecutive keys lie in opposite hemispheres (first: keys {first}→{}); players that lerp components turn the long way there",
                 stats.sign_flips.len(),
@@ -318,7 +318,7 @@ fn frame_findings(ctx: &mut Ctx, options: &CheckOptions) -> Result<()> {
             );
         }
         if let Some(limit) = options.max_deg_per_s {
-            let quats: Vec<DQuat> = dense.values.chunks_exact(4).map(DQuat::from_slice).collect();
+            let quats = unit_frames(&dense.values);
             let profile = velocity_profile(&frames.seconds, &quats);
             let over: Vec<usize> = (0..quats.len())
                 .filter(|&i| profile.speed_deg_per_s[i] > limit)

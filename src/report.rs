@@ -4,7 +4,7 @@
 use glam::DQuat;
 use serde::Serialize;
 
-use crate::analysis::{KeyStats, Stats, key_norms, key_stats, velocity_profile};
+use crate::analysis::{KeyStats, Stats, key_norms, key_stats, unit_frames, velocity_profile};
 use crate::error::Result;
 use crate::gltf_io::{
     AnimationData, Asset, ChannelInfo, ResampleOptions, SamplerData, animation_frames, read_animations,
@@ -202,10 +202,6 @@ pub fn report(asset: &Asset, options: &ReportOptions) -> Result<Report> {
     })
 }
 
-fn quats(values: &[f64]) -> Vec<DQuat> {
-    values.chunks_exact(4).map(DQuat::from_slice).collect()
-}
-
 /// The frames `resample` writes for this channel, their times, and the
 /// rotation report.
 fn frames_of(
@@ -219,10 +215,10 @@ fn frames_of(
         // Kept as it is: the frames are the keys, sign-aligned for V.
         let mut values: Vec<f64> = (0..track.times().len()).flat_map(|i| track.value(i).to_vec()).collect();
         crate::track::make_sign_continuous(&mut values);
-        return Ok((track.times().to_vec(), quats(&values), RotationReport::default()));
+        return Ok((track.times().to_vec(), unit_frames(&values), RotationReport::default()));
     }
     let dense = dense_frames(track, seconds, space).map_err(|e| crate::gltf_io::channel_error(info, e))?;
-    Ok((seconds.to_vec(), quats(&dense.values), dense.report))
+    Ok((seconds.to_vec(), unit_frames(&dense.values), dense.report))
 }
 
 fn channel_report(

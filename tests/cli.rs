@@ -577,3 +577,47 @@ fn one_accessor_decoded_for_many_samplers_has_a_budget() {
     let o = resample(&b.input(), &b.dir.path().join("out.glb"), &[]);
     assert_error(&o, &["accessors[5]", "exceed"]);
 }
+
+#[test]
+fn minkowski_warnings_near_the_light_cone_and_past_90_degrees() {
+    let mx = ["--space", "minkowski", "--timelike-axis", "x", "-q"];
+    // 89.97° about y: N = cos 89.97° ≈ 5e−4 for timelike x, within 1e−3 of the cone.
+    let b = with_rotations([
+        about_y(0.0),
+        about_y(60.0),
+        about_y(89.97),
+        about_y(89.97),
+        about_y(60.0),
+        about_y(0.0),
+    ]);
+    let o = run_in(&b, &mx);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let warning = o
+        .stderr
+        .lines()
+        .find(|l| l.contains("near the light cone"))
+        .unwrap_or_else(|| panic!("{}", o.stderr));
+    assert!(
+        warning.starts_with("keyslerp: warning: ") && warning.contains("in.gltf") && warning.contains("2 key(s)"),
+        "{warning}"
+    );
+    // (0, .6, 0, .8) → (.7, .3, 0, 0): c = −0.54 under the Euclidean rule (golden case).
+    let (h0, h1) = ([0.0, 0.6, 0.0, 0.8], [0.7, 0.3, 0.0, 0.0]);
+    let o = run_in(&with_rotations([h0, h0, h1, h1, h1, h1]), &mx);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    assert!(
+        o.stderr.lines().any(|l| l.contains("1 segment(s) have c < 0")),
+        "{}",
+        o.stderr
+    );
+    // Nothing to warn about for a spin about the timelike axis.
+    let x = |d: f64| {
+        let h = d.to_radians() / 2.0;
+        [h.sin(), 0.0, 0.0, h.cos()]
+    };
+    let o = run_in(
+        &with_rotations([x(0.0), x(40.0), x(80.0), x(120.0), x(160.0), x(200.0)]),
+        &mx,
+    );
+    assert_eq!((o.code, o.stderr.as_str()), (0, ""));
+}

@@ -58,6 +58,35 @@ fn paper_v(frames: &[DQuat]) -> Vec<f64> {
         .collect()
 }
 
+/// Angular speed in degrees per second written out again: the rotation
+/// angle to each neighbour over the time step, averaged over the neighbours
+/// (one at the ends). The angle is 4·asin(|q_a − q_b'|/2) from the chord
+/// between the unit quaternions (q_b' the sign nearer q_a): accurate for
+/// the tiny angles between frames, where 2·acos|q_a·q_b| is not.
+fn angular_speed(times: &[f64], frames: &[DQuat]) -> Vec<f64> {
+    let n = frames.len();
+    let step = |a: usize, b: usize| {
+        let (p, q) = (frames[a], frames[b]);
+        let q = if p.dot(q) < 0.0 { -q } else { q };
+        let chord = (p - q).length().min(2.0);
+        4.0 * (chord / 2.0).asin().to_degrees() / (times[b] - times[a]).abs()
+    };
+    (0..n)
+        .map(|i| {
+            let s: Vec<f64> = [i.checked_sub(1), (i + 1 < n).then_some(i + 1)]
+                .into_iter()
+                .flatten()
+                .map(|j| step(i.min(j), i.max(j)))
+                .collect();
+            if s.is_empty() {
+                0.0
+            } else {
+                s.iter().sum::<f64>() / s.len() as f64
+            }
+        })
+        .collect()
+}
+
 #[test]
 fn report_describes_the_frames_resample_writes() {
     let mut inputs = vec![
@@ -117,18 +146,35 @@ fn report_describes_the_frames_resample_writes() {
                 for (i, (g, w)) in got.iter().zip(&want).enumerate() {
                     assert!((g - w).abs() < 1e-7, "{at}: V[{i}] = {g}, written frames give {w}");
                 }
+                let want = angular_speed(&times, &frames);
+                let got: Vec<f64> = c["speed_deg_per_s"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|v| v.as_f64().unwrap())
+                    .collect();
+                for (i, (g, w)) in got.iter().zip(&want).enumerate() {
+                    assert!(
+                        (g - w).abs() <= 1e-6 * w.abs().max(1.0),
+                        "{at}: speed[{i}] = {g}, written frames give {w}"
+                    );
+                }
                 assert_eq!(c["frames"].as_u64().unwrap() as usize, times.len());
                 channels += 1;
             }
         }
     }
-    assert!(channels > 20, "{channels}");
+    let want = if inputs.len() > 2 { 20 } else { 1 };
+    assert!(channels > want, "{channels}");
 }
 
 fn golden(name: &str, actual: &str) {
     let path = root().join("tests/golden").join(name);
     if std::env::var("KEYSLERP_BLESS").is_ok_and(|v| v == "1") {
+        let ci = std::env::var("CI").is_ok_and(|v| v == "true");
+        assert!(!ci, "KEYSLERP_BLESS is for reviewing changes by hand, not for CI");
         std::fs::write(&path, actual).unwrap();
+        return;
     }
     let expected = std::fs::read_to_string(&path)
         .unwrap_or_else(|e| panic!("{}: {e} (KEYSLERP_BLESS=1 writes it)", path.display()));
@@ -186,7 +232,8 @@ fn report_json_fields() {
     let m = &c["minkowski"];
     assert_eq!(m["axis"], "y");
     assert_eq!(m["key_norms"].as_array().unwrap().len(), 6);
-    // The one segment with no path (170° about a tilted axis, opposite sheets) has no ratio.
+    // The one segment with no path (90° about y → 170° about a tilted axis,
+    // keys on opposite sheets for every axis) has no ratio.
     let ratios = m["segment_end_speed_ratio"].as_array().unwrap();
     assert_eq!(ratios.len(), 5);
     assert_eq!(
@@ -381,4 +428,102 @@ fn check_json_and_junit() {
     assert!(!cases[1].children().any(|n| n.has_tag_name("failure")));
     let failure = cases[2].children().find(|n| n.has_tag_name("failure")).unwrap();
     assert!(failure.text().unwrap().contains("non-finite-value"));
+}
+
+/// sign-flips.gltf, in `dir`, with its binary changed by `edit`.
+fn edited_copy(dir: &Path, name: &str, edit: impl FnOnce(&mut Vec<u8>)) -> PathBuf {
+    let sub = dir.join(name);
+    std::fs::create_dir_all(&sub).unwrap();
+    let mut bin = std::fs::read(root().join("samples/sign-flips.bin")).unwrap();
+    edit(&mut bin);
+    std::fs::write(sub.join("sign-flips.bin"), bin).unwrap();
+    let path = sub.join(format!("{name}.gltf"));
+    std::fs::copy(root().join("samples/sign-flips.gltf"), &path).unwrap();
+    path
+}
+
+fn put(bin: &mut [u8], at: usize, v: f32) {
+    bin[at..at + 4].copy_from_slice(&v.to_le_bytes());
+}
+
+#[test]
+fn key_findings_of_check() {
+    let dir = tempfile::tempdir().unwrap();
+    let quiet = ["--allow", "sign-flip", "--allow", "half-turn"];
+    // Key 0 (identity) stored with length 2: a warning at its time, 0.5 s.
+    let long = edited_copy(dir.path(), "long", |b| put(b, 24 + 12, 2.0));
+    let (code, out) = check(&[&[long.to_str().unwrap()][..], &quiet].concat());
+    assert_eq!(code, 1, "{out}");
+    let line = out
+        .lines()
+        .find(|l| l.contains("non-unit-key"))
+        .unwrap_or_else(|| panic!("{out}"));
+    assert!(
+        line.contains("warning non-unit-key")
+            && line.contains("animations[0].samplers[0].output")
+            && line.contains("t = 0.5 s"),
+        "{line}"
+    );
+    assert!(line.contains("1 of 6") && line.contains("length 2.000000"), "{line}");
+    // Within the tolerance (|q| = 1.0005) it is not a finding.
+    let near = edited_copy(dir.path(), "near", |b| put(b, 24 + 12, 1.0005));
+    assert_eq!(check(&[&[near.to_str().unwrap()][..], &quiet].concat()).0, 0);
+    // Key 3 of zero length: an error.
+    let zero = edited_copy(dir.path(), "zero", |b| {
+        (0..4).for_each(|c| put(b, 24 + 48 + 4 * c, 0.0))
+    });
+    let (code, out) = check(&[zero.to_str().unwrap()]);
+    assert_eq!(code, 1, "{out}");
+    let line = out
+        .lines()
+        .find(|l| l.contains("zero-length-key"))
+        .unwrap_or_else(|| panic!("{out}"));
+    assert!(
+        line.contains("error zero-length-key") && line.contains("t = 1.7 s"),
+        "{line}"
+    );
+    // Key 2 moved before key 1: non-increasing times, at the input accessor.
+    let order = edited_copy(dir.path(), "order", |b| put(b, 8, 0.7));
+    let (code, out) = check(&[order.to_str().unwrap()]);
+    assert_eq!(code, 1, "{out}");
+    let line = out
+        .lines()
+        .find(|l| l.contains("non-increasing-time"))
+        .unwrap_or_else(|| panic!("{out}"));
+    assert!(
+        line.contains("error non-increasing-time")
+            && line.contains("animations[0].samplers[0].input")
+            && line.contains("t = 0.7 s"),
+        "{line}"
+    );
+}
+
+#[test]
+fn speed_limit_is_exact() {
+    // The largest speed of the written frames, measured here, decides.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out.glb");
+    let (code, _, err) = run(&[
+        "resample",
+        "samples/step-and-cubic.glb",
+        "-o",
+        out.to_str().unwrap(),
+        "-q",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let written = load(&out);
+    let ch = written
+        .channels(0)
+        .into_iter()
+        .find(|c| c.property == Property::Rotation)
+        .unwrap();
+    let frames: Vec<DQuat> = (0..ch.times.len()).map(|i| DQuat::from_slice(ch.key(i))).collect();
+    let max = angular_speed(&ch.times, &frames).into_iter().fold(0.0, f64::max);
+    assert!(max > 100.0, "{max}");
+    let below = format!("{}", max * 0.999);
+    let above = format!("{}", max * 1.001);
+    let (code, text) = check(&["samples/step-and-cubic.glb", "--max-deg-per-s", &below]);
+    assert_eq!(code, 1, "{text}");
+    assert!(text.contains("error over-speed"), "{text}");
+    assert_eq!(check(&["samples/step-and-cubic.glb", "--max-deg-per-s", &above]).0, 0);
 }

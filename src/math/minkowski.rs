@@ -260,7 +260,9 @@ mod tests {
     proptest! {
         #[test]
         fn follows_the_euclidean_great_arc((h0, h1) in key_pair(), axis in axis(), t in 0.0f64..=1.0) {
-            let Ok(info) = minkowski_info(h0, h1, axis, Hemisphere::Euclidean) else { return Ok(()) };
+            let info = minkowski_info(h0, h1, axis, Hemisphere::Euclidean);
+            prop_assume!(info.is_ok());
+            let info = info.unwrap();
             let s = info.segment;
             let x = s.eval(t);
             prop_assert!((x.length() - 1.0).abs() < 1e-14);
@@ -281,7 +283,9 @@ mod tests {
 
         #[test]
         fn monotone_along_the_arc((h0, h1) in key_pair(), axis in axis()) {
-            let Ok(info) = minkowski_info(h0, h1, axis, Hemisphere::Euclidean) else { return Ok(()) };
+            let info = minkowski_info(h0, h1, axis, Hemisphere::Euclidean);
+            prop_assume!(info.is_ok());
+            let info = info.unwrap();
             let mut last = -1.0;
             for i in 0..=50 {
                 let psi = arc_angle(&info.segment, i as f64 / 50.0);
@@ -292,7 +296,9 @@ mod tests {
 
         #[test]
         fn end_speeds_are_in_the_ratio_of_the_norms((h0, h1) in key_pair(), axis in axis()) {
-            let Ok(info) = minkowski_info(h0, h1, axis, Hemisphere::Euclidean) else { return Ok(()) };
+            let info = minkowski_info(h0, h1, axis, Hemisphere::Euclidean);
+            prop_assume!(info.is_ok());
+            let info = info.unwrap();
             prop_assume!(info.n0.abs() > 0.05 && info.n1.abs() > 0.05 && h0.dot(info.segment.q) < 0.9999);
             // One-sided derivatives of the angle from h0 at t = 0 and t = 1.
             let h = 1e-6;
@@ -307,7 +313,9 @@ mod tests {
         fn only_the_split_into_pairs_matters((h0, h1) in key_pair(), t in 0.0f64..=1.0) {
             // Axis x with the two spacelike components swapped, (w, x, z, y),
             // gives the same path as (w, x, y, z).
-            let Ok(info) = minkowski_info(h0, h1, Axis::X, Hemisphere::Euclidean) else { return Ok(()) };
+            let info = minkowski_info(h0, h1, Axis::X, Hemisphere::Euclidean);
+            prop_assume!(info.is_ok());
+            let info = info.unwrap();
             let swap = |h: DQuat| SplitQuat::new(h.w, h.x, h.z, h.y);
             let seg = MinkowskiSegment::new(swap(h0), swap(info.segment.q), SplitHemisphere::None).unwrap();
             let x = seg.eval(t);

@@ -190,7 +190,6 @@ mod tests {
             assert!((got.length() - 1.0).abs() < 1e-15);
         }
         let s = Segment::euclidean(p, p).unwrap();
-        assert_eq!(s.eval(0.4), s.eval(0.4));
         assert!((s.eval(0.4) - p).length() < 1e-15);
     }
 

@@ -240,7 +240,7 @@ fn resample(args: ResampleArgs) -> Result<u8, String> {
     let asset = Asset::open(&args.input).map_err(|e| e.to_string())?;
     let out = keyslerp::resample(&asset, &options).map_err(|e| with_hint(e.in_file(&args.input)))?;
     out.write(&args.output).map_err(|e| e.to_string())?;
-    warn_about(&out, &args.output);
+    warn_about(&out, &args.input);
     if !args.quiet {
         let s = out.summaries();
         let channels: usize = s.iter().map(|a| a.resampled_channels).sum();
@@ -346,7 +346,8 @@ fn space(args: &FrameArgs) -> Result<Space, String> {
     }))
 }
 
-/// Warnings about the Minkowski interpolation, printed even with --quiet.
+/// Warnings about the Minkowski interpolation of the input `file`, printed
+/// even with --quiet.
 fn warn_about(out: &keyslerp::Resampled, file: &Path) {
     let mut total = keyslerp::RotationReport::default();
     for s in out.summaries() {
