@@ -171,7 +171,7 @@ pub enum TrackError {
         key: usize,
     },
     /// A LINEAR rotation segment has no Minkowski path.
-    #[error("{}", no_path_message(*segment, *t0, *t1, *axis, reason, valid_axes))]
+    #[error("{}", no_path_message(*segment, *t0, *t1, *axis, reason, valid_axes, cone_key))]
     NoMinkowskiPath {
         /// Index of the segment's first key.
         segment: usize,
@@ -185,6 +185,8 @@ pub enum TrackError {
         reason: MathError,
         /// The axes for which this segment does have a path.
         valid_axes: Vec<Axis>,
+        /// For a key on the light cone: its index, time and value (x, y, z, w).
+        cone_key: Option<Box<(usize, f64, [f64; 4])>>,
     },
     /// An interpolated value does not fit float32.
     #[error("the interpolated value at t = {time} s exceeds the float32 range")]
@@ -419,6 +421,14 @@ impl Track {
                         .into_iter()
                         .filter(|&a| minkowski::check_path(w[0], w[1], a, options.hemisphere).is_ok())
                         .collect();
+                    // Which key is on the cone: the first whose |N| is within tolerance.
+                    let cone_key = matches!(reason, MathError::LightlikeKey { .. })
+                        .then(|| {
+                            (i..=i + 1)
+                                .find(|&k| minkowski::split_norm(keys[k], axis).abs() <= crate::math::split::TOL_NULL)
+                        })
+                        .flatten()
+                        .map(|k| Box::new((k, self.times[k], keys[k].to_array())));
                     return Err(TrackError::NoMinkowskiPath {
                         segment: i,
                         t0: self.times[i],
@@ -426,6 +436,7 @@ impl Track {
                         axis,
                         reason,
                         valid_axes,
+                        cone_key,
                     });
                 }
                 Err(reason) => {
@@ -468,18 +479,30 @@ fn best_axis(keys: &[DQuat], hemisphere: Hemisphere) -> Axis {
     best.0
 }
 
-fn no_path_message(segment: usize, t0: f64, t1: f64, axis: Axis, reason: &MathError, valid: &[Axis]) -> String {
-    let why = match reason {
-        MathError::LightlikeKey { norm } => {
+fn no_path_message(
+    segment: usize,
+    t0: f64,
+    t1: f64,
+    axis: Axis,
+    reason: &MathError,
+    valid: &[Axis],
+    cone_key: &Option<Box<(usize, f64, [f64; 4])>>,
+) -> String {
+    let why = match (reason, cone_key.as_deref()) {
+        (MathError::LightlikeKey { norm }, Some((k, t, q))) => format!(
+            "key {k} (t = {} s, x,y,z,w = {:.6}, {:.6}, {:.6}, {:.6}) is on the light cone (N = {norm:.3e}: it turns the {axis} axis perpendicular to itself)",
+            *t as f32, q[0], q[1], q[2], q[3]
+        ),
+        (MathError::LightlikeKey { norm }, None) => {
             format!("a key is on the light cone (N = {norm:.3e}: it turns the {axis} axis perpendicular to itself)")
         }
-        MathError::MixedSign { n0, n1 } => format!(
+        (MathError::MixedSign { n0, n1 }, _) => format!(
             "keys lie on opposite sides of the light cone (N0 = {n0:+.4}, N1 = {n1:+.4}); no path with |N| = 1 joins them"
         ),
-        MathError::NoGeodesic { c } => format!(
+        (MathError::NoGeodesic { c }, _) => format!(
             "c = Re(p⁻¹q) = {c:.6} ≤ −1 for the shorter-arc representative: (p⁻¹q)^t has no real value; the other representative would turn the long way"
         ),
-        other => other.to_string(),
+        (other, _) => other.to_string(),
     };
     let axes = if valid.is_empty() {
         "no timelike axis has a path for this segment".to_string()
@@ -716,6 +739,7 @@ mod tests {
             valid_axes,
             t0,
             t1,
+            ..
         } = &err
         else {
             panic!("{err}")

@@ -373,7 +373,7 @@ fn minkowski_failures_name_the_channel_segment_reason_and_axes() {
         &run_in(&b, &mx),
         &[
             "segment 0→1",
-            "on the light cone",
+            "key 1 (t = 0.9 s, x,y,z,w = 0.000000, 0.707107, 0.000000, 0.707107) is on the light cone",
             "axes with a path for this segment: y",
         ],
     );
