@@ -11,7 +11,10 @@ fn rot(axis: DVec3, deg: f64) -> DQuat {
     DQuat::from_axis_angle(axis.normalize(), deg.to_radians())
 }
 
-fn main() {
+/// The table, as Markdown.
+pub fn table() -> String {
+    use std::fmt::Write as _;
+    let mut out = String::new();
     let cases = [
         ("identity → 80° about y", DQuat::IDENTITY, rot(DVec3::Y, 80.0), Axis::X),
         ("identity → 80° about y", DQuat::IDENTITY, rot(DVec3::Y, 80.0), Axis::Y),
@@ -29,10 +32,10 @@ fn main() {
             Axis::X,
         ),
     ];
-    println!(
-        "| segment | timelike axis | N0 → N1 | arc covered at t = 0.25 / 0.5 / 0.75 | t at half the arc | speed at start : end |"
+    out.push_str(
+        "| segment | timelike axis | N0 → N1 | arc covered at t = 0.25 / 0.5 / 0.75 | t at half the arc | speed at start : end |\n",
     );
-    println!("|---|---|---|---|---|---|");
+    out.push_str("|---|---|---|---|---|---|\n");
     for (name, h0, h1, axis) in cases {
         let s = Segment::minkowski(h0, h1, axis, Hemisphere::Euclidean).unwrap();
         let omega = arc_angle(&s, 1.0);
@@ -42,10 +45,20 @@ fn main() {
             .collect();
         let lo = time_at_arc_fraction(&s, 0.5);
         let (n0, n1) = (split_norm(h0, axis), split_norm(h1, axis));
-        println!(
+        // The speeds at the ends, measured by one-sided differences of the arc.
+        let h = 1e-7;
+        let ends = (arc_angle(&s, h) / h) / ((omega - arc_angle(&s, 1.0 - h)) / h);
+        let _ = writeln!(
+            out,
             "| {name} | {axis} | {n0:.3} → {n1:.3} | {} | {lo:.3} | {:.2} : 1 |",
             covered.join(" / "),
-            n0.abs() / n1.abs()
+            ends
         );
     }
+    out
+}
+
+#[allow(dead_code)]
+fn main() {
+    print!("{}", table());
 }

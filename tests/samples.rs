@@ -6,6 +6,9 @@ mod common;
 #[path = "../examples/make_samples.rs"]
 mod make_samples;
 
+#[path = "../examples/timing_table.rs"]
+mod timing_table;
+
 use std::path::{Path, PathBuf};
 
 use common::*;
@@ -199,4 +202,15 @@ fn pointer_channels_extras_and_unknown_extensions_survive() {
     let times = floats(&b, &output_bin, ba["samplers"][0]["input"].as_u64().unwrap() as usize);
     assert_eq!(times.len(), 39);
     assert_eq!((times[0], times[38]), (0.0, 1.25));
+}
+
+#[test]
+fn readme_timing_table_is_what_the_example_prints() {
+    // The README prints N with a typographic minus.
+    let table = timing_table::table().replace("| -", "| −").replace("→ -", "→ −");
+    let readme = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md")).unwrap();
+    assert!(
+        readme.contains(&table),
+        "README's timing table differs from cargo run --example timing_table:\n{table}"
+    );
 }
