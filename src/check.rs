@@ -281,24 +281,14 @@ fn frame_findings(ctx: &mut Ctx, options: &CheckOptions) -> Result<()> {
         }),
         s => s,
     };
-    let needs_frames = ctx.anim.channels.iter().any(|c| {
-        c.property == Some(Property::Rotation)
-            && ctx.anim.samplers[c.sampler].is_resampled()
-            && ctx.anim.samplers[c.sampler].valid_track().is_some()
-    });
-    if !needs_frames {
+    if ctx.anim.resampled_rotations().next().is_none() {
         return Ok(());
     }
     let Some(frames) = animation_frames(ctx.anim, options.resample.rate)? else {
         return Ok(());
     };
     let anim = ctx.anim;
-    for info in anim.channels.iter().filter(|c| c.property == Some(Property::Rotation)) {
-        let sampler = &anim.samplers[info.sampler];
-        let Some(track) = sampler.valid_track() else { continue };
-        if !sampler.is_resampled() {
-            continue;
-        }
+    for (info, _, track) in anim.resampled_rotations() {
         let dense = dense_frames(track, &frames.seconds, space).map_err(|e| crate::gltf_io::channel_error(info, e))?;
         for seg in &dense.report.invalid_segments {
             ctx.push(

@@ -178,11 +178,7 @@ pub fn report(asset: &Asset, options: &ReportOptions) -> Result<Report> {
     }
     let mut channels = Vec::new();
     for anim in &animations {
-        let needs_frames = anim
-            .channels
-            .iter()
-            .any(|c| c.property == Some(Property::Rotation) && anim.samplers[c.sampler].is_resampled());
-        let frames = if needs_frames {
+        let frames = if anim.resampled_rotations().next().is_some() {
             animation_frames(anim, options.resample.rate)?
         } else {
             None

@@ -134,6 +134,19 @@ impl AnimationData {
         })
     }
 
+    /// The rotation channels whose samplers `resample` replaces by dense
+    /// frames and whose keys are valid, with the sampler and its track.
+    pub fn resampled_rotations(&self) -> impl Iterator<Item = (&ChannelInfo, &SamplerData, &Track)> {
+        self.channels
+            .iter()
+            .filter(|c| c.property == Some(Property::Rotation))
+            .filter_map(|c| {
+                let sampler = &self.samplers[c.sampler];
+                let track = sampler.valid_track().filter(|_| sampler.is_resampled())?;
+                Some((c, sampler, track))
+            })
+    }
+
     /// The first channel that uses sampler `s`.
     pub fn channel_of(&self, s: usize) -> Option<&ChannelInfo> {
         self.channels.iter().find(|c| c.sampler == s)

@@ -353,31 +353,29 @@ fn warn_about(out: &keyslerp::Resampled, file: &Path) {
     for s in out.summaries() {
         total.add(&s.rotation);
     }
-    let file = file.display();
-    if total.euclidean_fallbacks > 0 {
-        eprintln!(
-            "keyslerp: warning: {file}: {} segment(s) had no Minkowski path and were interpolated by Euclidean slerp",
-            total.euclidean_fallbacks
-        );
-    }
-    if total.near_null_keys > 0 {
-        eprintln!(
-            "keyslerp: warning: {file}: {} key(s) lie near the light cone (|N| < {}): strong timing distortion",
-            total.near_null_keys,
-            keyslerp::track::NEAR_NULL_WARNING
-        );
-    }
-    if total.obtuse_segments > 0 {
-        eprintln!(
-            "keyslerp: warning: {file}: {} segment(s) have c < 0 (an elliptic arc past 90°; --hemisphere lorentz would turn the other way)",
-            total.obtuse_segments
-        );
-    }
-    if total.long_way_segments > 0 {
-        eprintln!(
-            "keyslerp: warning: {file}: {} segment(s) turn the long way in SO(3) under --hemisphere lorentz",
-            total.long_way_segments
-        );
+    let near_null = format!(
+        "key(s) lie near the light cone (|N| < {}): strong timing distortion",
+        keyslerp::track::NEAR_NULL_WARNING
+    );
+    let warnings = [
+        (
+            total.euclidean_fallbacks,
+            "segment(s) had no Minkowski path and were interpolated by Euclidean slerp",
+        ),
+        (total.near_null_keys, near_null.as_str()),
+        (
+            total.obtuse_segments,
+            "segment(s) have c < 0 (an elliptic arc past 90°; --hemisphere lorentz would turn the other way)",
+        ),
+        (
+            total.long_way_segments,
+            "segment(s) turn the long way in SO(3) under --hemisphere lorentz",
+        ),
+    ];
+    for (count, what) in warnings {
+        if count > 0 {
+            eprintln!("keyslerp: warning: {}: {count} {what}", file.display());
+        }
     }
 }
 
