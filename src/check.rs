@@ -1,9 +1,11 @@
-//! The `check` gate: findings about an asset's rotation animations, for CI.
+//! The `check` gate: findings about an asset's animations, for CI.
 //!
-//! Findings come from the keys as stored (non-finite values, non-increasing
-//! times, non-unit or zero rotations, sign flips, half turns) and from the
-//! frames `resample` would write (angular speed over a limit, segments with
-//! no Minkowski path). Each names the JSON path, the node and a time.
+//! Every problem of the asset's [`Model`] (everything `resample` refuses
+//! with the same options) is an error finding with the same JSON path and
+//! message, so a check that passes means `resample` succeeds. Warnings come
+//! from the keys as stored (non-unit rotations, sign flips, half turns) and
+//! from the frames `resample` would write (Minkowski segments interpolated
+//! by Euclidean slerp); `over-speed` is the gate's own limit.
 
 use std::path::{Path, PathBuf};
 
@@ -11,80 +13,10 @@ use glam::DQuat;
 use serde::Serialize;
 
 use crate::analysis::{key_stats, unit_frames, velocity_profile};
-use crate::error::Result;
-use crate::gltf_io::{
-    AnimationData, Asset, ChannelInfo, ResampleOptions, SamplerData, animation_frames, read_animations,
-};
-use crate::resample::dense_frames;
-use crate::track::{MinkowskiOptions, OnInvalid, Property, Space, TrackError};
-
-/// How serious a finding is.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Severity {
-    /// Worth knowing; never fails a check.
-    Info,
-    /// Likely to play wrong somewhere.
-    Warning,
-    /// Broken.
-    Error,
-}
-
-impl Severity {
-    /// Lower-case name.
-    pub fn name(self) -> &'static str {
-        match self {
-            Severity::Info => "info",
-            Severity::Warning => "warning",
-            Severity::Error => "error",
-        }
-    }
-}
-
-/// Every finding code, its severity and what it means.
-pub const CODES: &[(&str, Severity, &str)] = &[
-    (
-        "non-finite-value",
-        Severity::Error,
-        "a key time or value is NaN or infinite",
-    ),
-    (
-        "non-increasing-time",
-        Severity::Error,
-        "key times do not strictly increase",
-    ),
-    ("zero-length-key", Severity::Error, "a rotation key has zero length"),
-    (
-        "non-unit-key",
-        Severity::Warning,
-        "rotation keys are not unit length (beyond 1e-3)",
-    ),
-    (
-        "sign-flip",
-        Severity::Warning,
-        "consecutive rotation keys lie in opposite hemispheres (negative dot product)",
-    ),
-    (
-        "half-turn",
-        Severity::Warning,
-        "consecutive rotation keys are 180° ± 1° apart: the direction hangs on their signs",
-    ),
-    (
-        "over-speed",
-        Severity::Error,
-        "the resampled rotation turns faster than --max-deg-per-s",
-    ),
-    (
-        "no-minkowski-path",
-        Severity::Error,
-        "a LINEAR rotation segment has no Minkowski path (Minkowski space)",
-    ),
-];
-
-/// The severity of a finding code.
-pub fn severity_of(code: &str) -> Severity {
-    CODES.iter().find(|c| c.0 == code).map_or(Severity::Error, |c| c.1)
-}
+pub use crate::code::{Code, Severity};
+use crate::gltf_io::{AnimationData, Asset, ChannelInfo, Model, Problem, ResampleOptions, SamplerData};
+use crate::json_path::JsonPath;
+use crate::track::{Interpolation, Property};
 
 /// Tolerance on |q| − 1 for `non-unit-key`.
 pub const UNIT_TOLERANCE: f64 = 1e-3;
@@ -92,76 +24,72 @@ pub const UNIT_TOLERANCE: f64 = 1e-3;
 /// One finding.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Finding {
-    /// One of [`CODES`].
-    pub code: &'static str,
+    /// What was found.
+    pub code: Code,
     /// Its severity.
     pub severity: Severity,
-    /// JSON path of the sampler or channel concerned.
-    pub pointer: String,
+    /// JSON path of the member, sampler or channel concerned.
+    pub pointer: JsonPath,
     /// The node animated, if any.
     pub node: Option<usize>,
     /// Its name.
     pub node_name: Option<String>,
     /// Time of the (first) occurrence, seconds.
     pub time: Option<f64>,
-    /// What was found.
+    /// What was found; for errors, the message `resample` gives.
     pub message: String,
     /// Allowed for this file by an allow rule: listed, but does not fail.
     pub allowed: bool,
 }
 
-/// Options for [`check_asset`].
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct CheckOptions {
-    /// Frame rate and space of the frames checked for speed and paths.
-    pub resample: ResampleOptions,
-    /// Angular speed limit, degrees per second.
-    pub max_deg_per_s: Option<f64>,
-}
-
-struct Ctx<'a> {
-    anim: &'a AnimationData,
-    findings: Vec<Finding>,
-}
-
-impl Ctx<'_> {
-    fn push(
-        &mut self,
-        code: &'static str,
-        pointer: String,
-        channel: Option<&ChannelInfo>,
-        time: Option<f64>,
-        message: String,
-    ) {
-        self.findings.push(Finding {
+impl Finding {
+    fn new(code: Code, pointer: JsonPath, channel: Option<&ChannelInfo>, time: Option<f64>, message: String) -> Finding {
+        Finding {
             code,
-            severity: severity_of(code),
+            severity: code.severity(),
             pointer,
             node: channel.and_then(|c| c.node),
             node_name: channel.and_then(|c| c.node_name.clone()),
             time,
             message,
             allowed: false,
-        });
+        }
+    }
+
+    /// The error finding of one of the model's problems.
+    fn of_problem(p: &Problem) -> Finding {
+        Finding {
+            code: p.code,
+            severity: p.code.severity(),
+            pointer: p.error.pointer.clone().unwrap_or_default(),
+            node: p.node,
+            node_name: p.node_name.clone(),
+            time: p.time,
+            message: p.error.message(),
+            allowed: false,
+        }
     }
 }
 
-/// Checks every animation of `asset`. Fails only when the asset cannot be
-/// read as glTF at all (structure, indices, accessor ranges); problems with
-/// key values are findings.
-pub fn check_asset(asset: &Asset, options: &CheckOptions) -> Result<Vec<Finding>> {
-    let animations = read_animations(asset)?;
-    let mut findings = Vec::new();
-    for anim in &animations {
-        let mut ctx = Ctx {
-            anim,
-            findings: Vec::new(),
-        };
+/// Options for [`check_asset`].
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct CheckOptions {
+    /// Frame rate and space, as for `resample`.
+    pub resample: ResampleOptions,
+    /// Angular speed limit, degrees per second.
+    pub max_deg_per_s: Option<f64>,
+}
+
+/// Checks every animation of `asset`: the model's problems as error
+/// findings, then warnings and speed limits per animation.
+pub fn check_asset(asset: &Asset, options: &CheckOptions) -> Vec<Finding> {
+    let model = Model::new(asset, &options.resample);
+    let mut findings: Vec<Finding> = model.problems().iter().map(Finding::of_problem).collect();
+    for (a, anim) in model.animations().iter().enumerate() {
         for sampler in &anim.samplers {
-            key_findings(&mut ctx, sampler);
+            key_findings(&mut findings, anim, sampler);
         }
-        frame_findings(&mut ctx, options)?;
-        findings.append(&mut ctx.findings);
+        frame_findings(&mut findings, &model, a, options);
     }
     if let Some(allow) = asset
         .json()
@@ -169,79 +97,50 @@ pub fn check_asset(asset: &Asset, options: &CheckOptions) -> Result<Vec<Finding>
         .and_then(|e| e.pointer("/keyslerp/allow"))
         .and_then(|a| a.as_array())
     {
-        let codes: Vec<&str> = allow.iter().filter_map(|c| c.as_str()).collect();
+        let codes: Vec<Code> = allow.iter().filter_map(|c| c.as_str()?.parse().ok()).collect();
         // An asset may allow its own warnings, never its errors.
         for f in &mut findings {
             f.allowed |= f.severity < Severity::Error && codes.contains(&f.code);
         }
     }
-    Ok(findings)
+    findings
 }
 
-fn key_findings(ctx: &mut Ctx, sampler: &SamplerData) {
-    let spath = format!("{}.samplers[{}]", ctx.anim.pointer(), sampler.index);
-    let channel = ctx.anim.channel_of(sampler.index);
-    let key_time = |k: usize| sampler.times.get(k).copied().filter(|t| t.is_finite());
-    if let Some(problem) = &sampler.times_problem {
-        let (code, time) = match problem {
-            TrackError::NonFiniteTime { index } => ("non-finite-value", key_time(index.saturating_sub(1))),
-            TrackError::NotIncreasing { time, .. } => ("non-increasing-time", Some(*time)),
-            _ => ("non-increasing-time", None),
-        };
-        ctx.push(code, format!("{spath}.input"), channel, time, problem.to_string());
+/// Warnings about the keys of a sampler as stored.
+fn key_findings(findings: &mut Vec<Finding>, anim: &AnimationData, sampler: &SamplerData) {
+    let Some(track) = sampler.track().filter(|t| t.property() == Property::Rotation) else {
         return;
-    }
-    let track = match &sampler.track {
-        Some(Ok(track)) => track,
-        Some(Err(problem)) => {
-            let (code, key) = match problem {
-                TrackError::NonFiniteValue { key } => ("non-finite-value", *key),
-                TrackError::ZeroRotation { key } => ("zero-length-key", *key),
-                _ => ("non-finite-value", 0),
-            };
-            ctx.push(
-                code,
-                format!("{spath}.output"),
-                channel,
-                key_time(key),
-                problem.to_string(),
-            );
-            return;
-        }
-        None => return,
     };
-    if track.property() != Property::Rotation {
-        return;
-    }
-    let off: Vec<usize> = (0..sampler.rotation_norms.len())
-        .filter(|&k| (sampler.rotation_norms[k] - 1.0).abs() > UNIT_TOLERANCE)
+    let output = anim.pointer().field("samplers").index(sampler.index).field("output");
+    let channel = anim.channel_of(sampler.index);
+    let key_time = |k: usize| sampler.times.get(k).copied();
+    let norms = &sampler.rotation_norms;
+    let off: Vec<usize> = (0..norms.len())
+        .filter(|&k| (norms[k] - 1.0).abs() > UNIT_TOLERANCE)
         .collect();
     if let Some(&first) = off.first() {
-        let worst = off
-            .iter()
-            .map(|&k| (sampler.rotation_norms[k] - 1.0).abs())
-            .fold(0.0, f64::max);
-        ctx.push(
-            "non-unit-key",
-            format!("{spath}.output"),
+        let worst = off.iter().map(|&k| (norms[k] - 1.0).abs()).fold(0.0, f64::max);
+        findings.push(Finding::new(
+            Code::NonUnitKey,
+            output.clone(),
             channel,
             key_time(first),
             format!(
                 "{} of {} rotation keys are not unit length (first: key {first}, length {:.6}; largest deviation {worst:.3e})",
                 off.len(),
-                sampler.rotation_norms.len(),
-                sampler.rotation_norms[first]
+                norms.len(),
+                norms[first]
             ),
-        );
+        ));
     }
     let keys: Vec<DQuat> = (0..track.times().len())
         .map(|i| DQuat::from_slice(track.value(i)))
         .collect();
     let stats = key_stats(&keys);
     if let Some(&first) = stats.sign_flips.first() {
-        ctx.push(
-            "sign-flip",
-            format!("{spath}.output"),
+        findings.push(Finding::new(
+            Code::SignFlip,
+            output.clone(),
             channel,
             key_time(first),
             format!(
@@ -249,13 +148,13 @@ fn key_findings(ctx: &mut Ctx, sampler: &SamplerData) {
                 stats.sign_flips.len(),
                 first + 1
             ),
-        );
+        ));
     }
-    if track.interpolation() == crate::track::Interpolation::Linear {
+    if track.interpolation() == Interpolation::Linear {
         for &i in &stats.half_turns {
-            ctx.push(
-                "half-turn",
-                format!("{spath}.output"),
+            findings.push(Finding::new(
+                Code::HalfTurn,
+                output.clone(),
                 channel,
                 key_time(i),
                 format!(
@@ -263,73 +162,53 @@ fn key_findings(ctx: &mut Ctx, sampler: &SamplerData) {
                     i + 1,
                     stats.step_deg[i]
                 ),
-            );
+            ));
         }
     }
 }
 
-fn frame_findings(ctx: &mut Ctx, options: &CheckOptions) -> Result<()> {
-    let minkowski = matches!(options.resample.space, Space::Minkowski(_));
-    if options.max_deg_per_s.is_none() && !minkowski {
-        return Ok(());
-    }
-    // Segments with no path are findings here, not errors.
-    let space = match options.resample.space {
-        Space::Minkowski(m) => Space::Minkowski(MinkowskiOptions {
-            on_invalid: OnInvalid::Euclidean,
-            ..m
-        }),
-        s => s,
-    };
-    if ctx.anim.resampled_rotations().next().is_none() {
-        return Ok(());
-    }
-    let Some(frames) = animation_frames(ctx.anim, options.resample.rate)? else {
-        return Ok(());
-    };
-    let anim = ctx.anim;
-    for (info, _, track) in anim.resampled_rotations() {
-        let dense = dense_frames(track, &frames.seconds, space).map_err(|e| crate::gltf_io::channel_error(info, e))?;
-        for seg in &dense.report.invalid_segments {
-            ctx.push(
-                "no-minkowski-path",
-                info.pointer(),
-                Some(info),
-                Some(seg.t0),
-                format!(
-                    "segment {}→{} (t = {} s to {} s), timelike axis {}: {}",
-                    seg.segment,
-                    seg.segment + 1,
-                    seg.t0 as f32,
-                    seg.t1 as f32,
-                    dense.report.axis.map_or("-", |a| a.name()),
-                    seg.reason
-                ),
-            );
-        }
-        if let Some(limit) = options.max_deg_per_s {
-            let quats = unit_frames(&dense.values);
-            let profile = velocity_profile(&frames.seconds, &quats);
-            let over: Vec<usize> = (0..quats.len())
-                .filter(|&i| profile.speed_deg_per_s[i] > limit)
-                .collect();
-            if let Some(&first) = over.first() {
-                ctx.push(
-                    "over-speed",
+/// Findings about the frames `resample` writes for animation `a`.
+fn frame_findings(findings: &mut Vec<Finding>, model: &Model, a: usize, options: &CheckOptions) {
+    let anim = &model.animations()[a];
+    for (info, sampler, _) in anim.resampled_rotations() {
+        if let Some(report) = model.rotation_report(a, sampler.index)
+            && report.euclidean_fallbacks > 0
+        {
+            for seg in &report.invalid_segments {
+                findings.push(Finding::new(
+                    Code::EuclideanFallback,
                     info.pointer(),
                     Some(info),
-                    Some(frames.seconds[first]),
-                    format!(
-                        "angular speed reaches {:.1}°/s (limit {limit}°/s) at {} of {} frames",
-                        profile.speed_stats.max,
-                        over.len(),
-                        quats.len()
-                    ),
-                );
+                    Some(seg.t0),
+                    format!("{}; interpolated by Euclidean slerp", seg.error()),
+                ));
             }
         }
+        let Some(limit) = options.max_deg_per_s else { continue };
+        // A track that cannot be evaluated is an error finding already.
+        let (Some(Ok(dense)), Some(frames)) = (model.dense(a, sampler.index), model.frames(a)) else {
+            continue;
+        };
+        let quats = unit_frames(&dense.values);
+        let profile = velocity_profile(&frames.seconds, &quats);
+        let over: Vec<usize> = (0..quats.len())
+            .filter(|&i| profile.speed_deg_per_s[i] > limit)
+            .collect();
+        if let Some(&first) = over.first() {
+            findings.push(Finding::new(
+                Code::OverSpeed,
+                info.pointer(),
+                Some(info),
+                Some(frames.seconds[first]),
+                format!(
+                    "angular speed reaches {:.1}°/s (limit {limit}°/s) at {} of {} frames",
+                    profile.speed_stats.max,
+                    over.len(),
+                    quats.len()
+                ),
+            ));
+        }
     }
-    Ok(())
 }
 
 /// An allow rule: `CODE` for every file, or `FILE=CODE` for files whose
@@ -339,7 +218,7 @@ pub struct Allow {
     /// Path suffix the rule applies to, or `None` for all files.
     pub file: Option<String>,
     /// The finding code allowed.
-    pub code: String,
+    pub code: Code,
 }
 
 impl std::str::FromStr for Allow {
@@ -349,22 +228,30 @@ impl std::str::FromStr for Allow {
             Some((f, c)) => (Some(f.to_string()), c),
             None => (None, s),
         };
-        if !CODES.iter().any(|c| c.0 == code) {
-            let known: Vec<&str> = CODES.iter().map(|c| c.0).collect();
-            return Err(format!("unknown finding code {code:?} (known: {})", known.join(", ")));
-        }
         Ok(Allow {
             file,
-            code: code.to_string(),
+            code: code.parse().map_err(|e: crate::code::UnknownCode| e.to_string())?,
         })
     }
 }
 
 impl Allow {
-    fn applies(&self, file: &Path, code: &str) -> bool {
+    fn applies(&self, file: &Path, code: Code) -> bool {
         // Whole path components only: `b.glb` matches `x/b.glb`, not `ab.glb`.
         self.code == code && self.file.as_ref().is_none_or(|f| file.ends_with(f))
     }
+}
+
+/// How a file came out of the check.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FileStatus {
+    /// No finding fails it: `resample` succeeds with the same options.
+    Pass,
+    /// A finding at or above the failing severity is not allowed.
+    Fail,
+    /// The file could not be read as glTF at all.
+    Error,
 }
 
 /// The outcome for one input file.
@@ -372,8 +259,8 @@ impl Allow {
 pub struct FileResult {
     /// The file, as found.
     pub file: String,
-    /// `pass`, `fail` or `error`.
-    pub status: &'static str,
+    /// How it came out.
+    pub status: FileStatus,
     /// Why the file could not be checked.
     pub error: Option<String>,
     /// What was found.
@@ -384,11 +271,10 @@ pub struct FileResult {
 /// (`fail` when a finding at or above `fail_on` is not allowed).
 pub fn check_file(path: &Path, options: &CheckOptions, allow: &[Allow], fail_on: Severity) -> FileResult {
     let file = path.display().to_string();
-    let result = Asset::open(path).and_then(|asset| check_asset(&asset, options).map_err(|e| e.in_file(path)));
-    match result {
+    match Asset::open(path).map(|asset| check_asset(&asset, options)) {
         Err(e) => FileResult {
             file,
-            status: "error",
+            status: FileStatus::Error,
             error: Some(e.to_string()),
             findings: Vec::new(),
         },
@@ -399,7 +285,7 @@ pub fn check_file(path: &Path, options: &CheckOptions, allow: &[Allow], fail_on:
             let failed = findings.iter().any(|f| !f.allowed && f.severity >= fail_on);
             FileResult {
                 file,
-                status: if failed { "fail" } else { "pass" },
+                status: if failed { FileStatus::Fail } else { FileStatus::Pass },
                 error: None,
                 findings,
             }
@@ -466,9 +352,9 @@ pub fn summarize(results: &[FileResult]) -> Summary {
     };
     for r in results {
         match r.status {
-            "pass" => s.passed += 1,
-            "fail" => s.failed += 1,
-            _ => s.errors += 1,
+            FileStatus::Pass => s.passed += 1,
+            FileStatus::Fail => s.failed += 1,
+            FileStatus::Error => s.errors += 1,
         }
         s.findings += r.findings.len();
     }
@@ -566,7 +452,7 @@ pub fn to_junit(results: &[FileResult]) -> String {
             out.push_str(&format!("      <error message=\"{}\" type=\"unreadable\"/>\n", xml(e)));
         }
         let lines: Vec<String> = r.findings.iter().map(|f| finding_line(&r.file, f)).collect();
-        if r.status == "fail" {
+        if r.status == FileStatus::Fail {
             let failing = r.findings.iter().filter(|f| !f.allowed).count();
             out.push_str(&format!(
                 "      <failure message=\"{} finding(s)\" type=\"findings\">{}</failure>\n",

@@ -3,6 +3,8 @@
 use std::fmt;
 use std::path::{Path, PathBuf};
 
+use crate::json_path::JsonPath;
+
 /// An error reading, resampling or writing an asset.
 ///
 /// Displays as one line: `FILE: JSON.PATH: message`, for example
@@ -12,7 +14,7 @@ pub struct Error {
     /// The file concerned, when known.
     pub file: Option<PathBuf>,
     /// The JSON path inside the asset, when the problem is inside it.
-    pub pointer: Option<String>,
+    pub pointer: Option<JsonPath>,
     /// What went wrong.
     pub kind: ErrorKind,
 }
@@ -51,6 +53,9 @@ pub enum ErrorKind {
     /// The asset uses something this tool does not handle.
     #[error("unsupported: {0}")]
     Unsupported(String),
+    /// The output would pass a size limit at the chosen frame rate.
+    #[error("{0}")]
+    OutputTooLarge(String),
     /// The requested operation or output is not possible.
     #[error("{0}")]
     Usage(String),
@@ -67,12 +72,12 @@ impl Error {
     }
 
     /// An [`ErrorKind::Invalid`] at JSON path `pointer`.
-    pub fn invalid(pointer: impl Into<String>, message: impl Into<String>) -> Error {
+    pub fn invalid(pointer: impl Into<JsonPath>, message: impl Into<String>) -> Error {
         Error::new(ErrorKind::Invalid(message.into())).at(pointer)
     }
 
     /// Sets the JSON path if none is set yet.
-    pub fn at(mut self, pointer: impl Into<String>) -> Error {
+    pub fn at(mut self, pointer: impl Into<JsonPath>) -> Error {
         if self.pointer.is_none() {
             self.pointer = Some(pointer.into());
         }
@@ -93,26 +98,55 @@ impl fmt::Display for Error {
         if let Some(file) = &self.file {
             write!(f, "{}: ", file.display())?;
         }
-        if let Some(pointer) = &self.pointer {
+        if let Some(pointer) = self.pointer.as_ref().filter(|p| !p.is_root()) {
             write!(f, "{pointer}: ")?;
         }
+        f.write_str(&self.message())
+    }
+}
+
+impl Error {
+    /// What went wrong, on one line, without the file and the JSON path.
+    pub fn message(&self) -> String {
         // Keep the message on one line whatever the source said.
         let msg = self.kind.to_string();
-        let mut first = true;
-        for line in msg.lines().map(str::trim).filter(|l| !l.is_empty()) {
-            if !first {
-                f.write_str(" ")?;
-            }
-            f.write_str(line)?;
-            first = false;
-        }
-        Ok(())
+        msg.lines()
+            .map(str::trim)
+            .filter(|l| !l.is_empty())
+            .collect::<Vec<_>>()
+            .join(" ")
     }
 }
 
 impl std::error::Error for Error {
     fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
         self.kind.source()
+    }
+}
+
+/// Copies every kind; an I/O error is copied as its kind and message.
+impl Clone for Error {
+    fn clone(&self) -> Error {
+        let kind = match &self.kind {
+            ErrorKind::Io(e) => ErrorKind::Io(std::io::Error::new(e.kind(), e.to_string())),
+            ErrorKind::NotGltf(s) => ErrorKind::NotGltf(s.clone()),
+            ErrorKind::Glb(s) => ErrorKind::Glb(s.clone()),
+            ErrorKind::Json(s) => ErrorKind::Json(s.clone()),
+            ErrorKind::Invalid(s) => ErrorKind::Invalid(s.clone()),
+            ErrorKind::Track(e) => ErrorKind::Track(e.clone()),
+            ErrorKind::Channel { context, source } => ErrorKind::Channel {
+                context: context.clone(),
+                source: source.clone(),
+            },
+            ErrorKind::Unsupported(s) => ErrorKind::Unsupported(s.clone()),
+            ErrorKind::OutputTooLarge(s) => ErrorKind::OutputTooLarge(s.clone()),
+            ErrorKind::Usage(s) => ErrorKind::Usage(s.clone()),
+        };
+        Error {
+            file: self.file.clone(),
+            pointer: self.pointer.clone(),
+            kind,
+        }
     }
 }
 

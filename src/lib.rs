@@ -27,15 +27,19 @@
 
 pub mod analysis;
 pub mod check;
+pub mod code;
 pub mod error;
 pub mod gltf_io;
+pub mod json_path;
 pub mod math;
+pub mod names;
 pub mod plot;
 pub mod report;
 pub mod resample;
 pub mod track;
 
 pub use error::{Error, ErrorKind, Result};
+pub use json_path::JsonPath;
 pub use gltf_io::{AnimationSummary, Asset, OutputFormat, ResampleOptions, Resampled, resample};
 pub use math::{Axis, Hemisphere};
 pub use resample::FrameRate;

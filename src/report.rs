@@ -6,11 +6,9 @@ use serde::Serialize;
 
 use crate::analysis::{KeyStats, Stats, key_norms, key_stats, unit_frames, velocity_profile};
 use crate::error::Result;
-use crate::gltf_io::{
-    AnimationData, Asset, ChannelInfo, ResampleOptions, SamplerData, animation_frames, read_animations,
-};
-use crate::resample::dense_frames;
-use crate::track::{AxisChoice, Interpolation, MinkowskiOptions, OnInvalid, Property, RotationReport, Space, Track};
+use crate::gltf_io::{Asset, ChannelInfo, Model, ResampleOptions, SamplerData};
+use crate::resample::{DenseTrack, dense_frames};
+use crate::track::{Interpolation, MinkowskiOptions, OnInvalid, Property, RotationReport, Space, Track};
 
 /// Options for [`report`].
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -124,36 +122,12 @@ pub struct Comparison {
     pub speed_stats: Stats,
 }
 
-fn space_name(space: Space) -> &'static str {
-    match space {
-        Space::Euclidean => "euclidean",
-        Space::Minkowski(_) => "minkowski",
-    }
-}
-
-fn interpolation_name(i: Interpolation) -> &'static str {
-    match i {
-        Interpolation::Linear => "LINEAR",
-        Interpolation::Step => "STEP",
-        Interpolation::CubicSpline => "CUBICSPLINE",
-    }
-}
-
 fn settings(space: Space) -> Option<MinkowskiSettings> {
     let Space::Minkowski(m) = space else { return None };
     Some(MinkowskiSettings {
-        timelike_axis: match m.axis {
-            AxisChoice::Fixed(a) => a.name(),
-            AxisChoice::Auto => "auto",
-        },
-        hemisphere: match m.hemisphere {
-            crate::math::Hemisphere::Euclidean => "euclidean",
-            crate::math::Hemisphere::Lorentz => "lorentz",
-        },
-        on_invalid: match m.on_invalid {
-            OnInvalid::Error => "error",
-            OnInvalid::Euclidean => "euclidean",
-        },
+        timelike_axis: m.axis.name(),
+        hemisphere: m.hemisphere.name(),
+        on_invalid: m.on_invalid.name(),
     })
 }
 
@@ -169,126 +143,135 @@ fn other_space(space: Space) -> Space {
     }
 }
 
-/// Builds the report of `asset`. Fails where `resample` would.
+/// Builds the report of `asset`. Fails where `resample` would, with the
+/// same error.
 pub fn report(asset: &Asset, options: &ReportOptions) -> Result<Report> {
     let space = options.resample.space;
-    let animations = read_animations(asset)?;
-    if let Some(e) = animations.iter().find_map(AnimationData::first_key_problem) {
-        return Err(e);
-    }
+    let model = Model::new(asset, &options.resample);
+    model.ensure_ok()?;
     let mut channels = Vec::new();
-    for anim in &animations {
-        let frames = if anim.resampled_rotations().next().is_some() {
-            animation_frames(anim, options.resample.rate)?
-        } else {
-            None
-        };
+    for (a, anim) in model.animations().iter().enumerate() {
+        let seconds = model.frames(a).map(|f| f.seconds.as_slice()).unwrap_or(&[]);
         for info in anim.channels.iter().filter(|c| c.property == Some(Property::Rotation)) {
             let sampler = &anim.samplers[info.sampler];
-            let Some(track) = sampler.valid_track() else { continue };
-            let seconds = frames.as_ref().map(|f| f.seconds.as_slice()).unwrap_or(&[]);
-            channels.push(channel_report(info, sampler, track, seconds, space, options.compare)?);
+            let Some(track) = sampler.track() else { continue };
+            let dense = model.dense(a, info.sampler).transpose()?;
+            let ctx = ChannelContext {
+                info,
+                sampler,
+                track,
+                seconds,
+            };
+            channels.push(ctx.report(dense, space, options.compare)?);
         }
     }
     Ok(Report {
         fps: options.resample.rate.to_string(),
-        space: space_name(space),
+        space: space.name(),
         minkowski: settings(space),
         channels,
     })
 }
 
-/// The frames `resample` writes for this channel, their times, and the
-/// rotation report.
-fn frames_of(
-    info: &ChannelInfo,
-    sampler: &SamplerData,
-    track: &Track,
-    seconds: &[f64],
-    space: Space,
-) -> Result<(Vec<f64>, Vec<DQuat>, RotationReport)> {
-    if !sampler.is_resampled() {
-        // Kept as it is: the frames are the keys, sign-aligned for V.
-        let mut values: Vec<f64> = (0..track.times().len()).flat_map(|i| track.value(i).to_vec()).collect();
-        crate::track::make_sign_continuous(&mut values);
-        return Ok((track.times().to_vec(), unit_frames(&values), RotationReport::default()));
-    }
-    let dense = dense_frames(track, seconds, space).map_err(|e| crate::gltf_io::channel_error(info, e))?;
-    Ok((seconds.to_vec(), unit_frames(&dense.values), dense.report))
+/// One rotation channel and the frame times of its animation.
+struct ChannelContext<'a> {
+    info: &'a ChannelInfo,
+    sampler: &'a SamplerData,
+    track: &'a Track,
+    seconds: &'a [f64],
 }
 
-fn channel_report(
-    info: &ChannelInfo,
-    sampler: &SamplerData,
-    track: &Track,
-    seconds: &[f64],
-    space: Space,
-    compare: bool,
-) -> Result<ChannelReport> {
-    let keys: Vec<DQuat> = (0..track.times().len())
-        .map(|i| DQuat::from_slice(track.value(i)))
-        .collect();
-    let KeyStats {
-        sign_flips,
-        max_step_deg,
-        half_turns,
-        ..
-    } = key_stats(&keys);
-    let (times, frames, rotation) = frames_of(info, sampler, track, seconds, space)?;
-    let profile = velocity_profile(&times, &frames);
-    let minkowski = match (space, rotation.axis) {
-        (Space::Minkowski(_), Some(axis)) if track.interpolation() == Interpolation::Linear => {
-            let norms = key_norms(&keys, axis);
-            let ratio = (0..keys.len().saturating_sub(1))
-                .map(|i| (!rotation.invalid_segments.iter().any(|s| s.segment == i)).then(|| norms[i] / norms[i + 1]))
-                .collect();
-            Some(MinkowskiChannel {
-                axis: axis.name(),
-                key_norms: norms,
-                segment_end_speed_ratio: ratio,
-                euclidean_fallbacks: rotation.euclidean_fallbacks,
-            })
+impl ChannelContext<'_> {
+    /// The frames `resample` writes for this channel given its `dense`
+    /// frames (`None` for a channel kept as it is), their times, and the
+    /// rotation report.
+    fn frames(&self, dense: Option<DenseTrack>) -> (Vec<f64>, Vec<DQuat>, RotationReport) {
+        match dense {
+            Some(dense) => (self.seconds.to_vec(), unit_frames(&dense.values), dense.report),
+            None => {
+                // Kept as it is: the frames are the keys, sign-aligned for V.
+                let track = self.track;
+                let mut values: Vec<f64> = (0..track.times().len()).flat_map(|i| track.value(i).to_vec()).collect();
+                crate::track::make_sign_continuous(&mut values);
+                (track.times().to_vec(), unit_frames(&values), RotationReport::default())
+            }
         }
-        _ => None,
-    };
-    let compare = if compare {
-        let other = other_space(space);
-        let (t, f, _) = frames_of(info, sampler, track, seconds, other)?;
-        let p = velocity_profile(&t, &f);
-        Some(Comparison {
-            space: space_name(other),
-            speed_stats: p.speed_stats,
-            velocity: p.velocity,
-            speed_deg_per_s: p.speed_deg_per_s,
+    }
+
+    fn report(&self, dense: Option<DenseTrack>, space: Space, compare: bool) -> Result<ChannelReport> {
+        let (info, track) = (self.info, self.track);
+        let keys: Vec<DQuat> = (0..track.times().len())
+            .map(|i| DQuat::from_slice(track.value(i)))
+            .collect();
+        let KeyStats {
+            sign_flips,
+            max_step_deg,
+            half_turns,
+            ..
+        } = key_stats(&keys);
+        let (times, frames, rotation) = self.frames(dense);
+        let profile = velocity_profile(&times, &frames);
+        let minkowski = match (space, rotation.axis) {
+            (Space::Minkowski(_), Some(axis)) if track.interpolation() == Interpolation::Linear => {
+                let norms = key_norms(&keys, axis);
+                let ratio = (0..keys.len().saturating_sub(1))
+                    .map(|i| (!rotation.invalid_segments.iter().any(|s| s.segment == i)).then(|| norms[i] / norms[i + 1]))
+                    .collect();
+                Some(MinkowskiChannel {
+                    axis: axis.name(),
+                    key_norms: norms,
+                    segment_end_speed_ratio: ratio,
+                    euclidean_fallbacks: rotation.euclidean_fallbacks,
+                })
+            }
+            _ => None,
+        };
+        let compare = if compare {
+            let other = other_space(space);
+            let dense = match self.sampler.resampled() {
+                Some(track) => Some(
+                    dense_frames(track, self.seconds, other)
+                        .map_err(|e| crate::gltf_io::channel_error(info, e))?,
+                ),
+                None => None,
+            };
+            let (t, f, _) = self.frames(dense);
+            let p = velocity_profile(&t, &f);
+            Some(Comparison {
+                space: other.name(),
+                speed_stats: p.speed_stats,
+                velocity: p.velocity,
+                speed_deg_per_s: p.speed_deg_per_s,
+            })
+        } else {
+            None
+        };
+        let key_times = track.times().to_vec();
+        Ok(ChannelReport {
+            animation: info.animation,
+            animation_name: info.animation_name.clone(),
+            channel: info.channel,
+            pointer: info.pointer().to_string(),
+            node: info.node.unwrap_or_default(),
+            node_name: info.node_name.clone(),
+            sampler: info.sampler,
+            interpolation: track.interpolation().name(),
+            keys: key_times.len(),
+            time_range: [key_times[0], key_times[key_times.len() - 1]],
+            sign_flips: sign_flips.len(),
+            max_key_step_deg: max_step_deg,
+            half_turn_segments: half_turns.len(),
+            frames: times.len(),
+            velocity: profile.velocity,
+            speed_deg_per_s: profile.speed_deg_per_s,
+            velocity_stats: profile.velocity_stats,
+            speed_stats: profile.speed_stats,
+            times,
+            key_times,
+            minkowski,
+            compare,
         })
-    } else {
-        None
-    };
-    let key_times = track.times().to_vec();
-    Ok(ChannelReport {
-        animation: info.animation,
-        animation_name: info.animation_name.clone(),
-        channel: info.channel,
-        pointer: info.pointer(),
-        node: info.node.unwrap_or_default(),
-        node_name: info.node_name.clone(),
-        sampler: info.sampler,
-        interpolation: interpolation_name(track.interpolation()),
-        keys: key_times.len(),
-        time_range: [key_times[0], key_times[key_times.len() - 1]],
-        sign_flips: sign_flips.len(),
-        max_key_step_deg: max_step_deg,
-        half_turn_segments: half_turns.len(),
-        frames: times.len(),
-        velocity: profile.velocity,
-        speed_deg_per_s: profile.speed_deg_per_s,
-        velocity_stats: profile.velocity_stats,
-        speed_stats: profile.speed_stats,
-        times,
-        key_times,
-        minkowski,
-        compare,
-    })
+    }
 }
 
 /// The report as text: one block per rotation channel.

@@ -6,6 +6,7 @@
 use std::fmt;
 use std::str::FromStr;
 
+use crate::math::Segment;
 use crate::track::{Property, RotationReport, Space, Track, TrackError, make_sign_continuous};
 
 /// Highest accepted frame rate, frames per second.
@@ -143,7 +144,7 @@ pub(crate) fn seconds(t: f64) -> String {
 /// A clip too long for its frame rate.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
 #[error(
-    "a clip from {} s to {} s at {fps} fps would have {frames:.3e} frames, over the limit of {MAX_FRAMES} (use a lower --fps)",
+    "a clip from {} s to {} s at {fps} fps would have {frames:.3e} frames, over the limit of {MAX_FRAMES}",
     seconds(*start),
     seconds(*end)
 )]
@@ -235,8 +236,20 @@ pub struct DenseTrack {
 /// Evaluates `track` at `frames` (seconds, non-decreasing) in `space`: the
 /// one place where output frames are made, for writing and for reports.
 pub fn dense_frames(track: &Track, frames: &[f64], space: Space) -> Result<DenseTrack, TrackError> {
+    let (segments, report) = track.rotation_segments(space)?;
+    dense_with(track, &segments, report, frames)
+}
+
+/// [`dense_frames`] with the slerp segments of a LINEAR rotation track
+/// already prepared ([`Track::rotation_plan`]) and what happened to them.
+pub fn dense_with(
+    track: &Track,
+    segments: &[Segment],
+    report: RotationReport,
+    frames: &[f64],
+) -> Result<DenseTrack, TrackError> {
     let mut values = Vec::new();
-    let report = track.sample_into(frames, space, &mut values)?;
+    track.sample_segments(segments, frames, &mut values)?;
     let sign_flips = if track.property() == Property::Rotation {
         make_sign_continuous(&mut values)
     } else {

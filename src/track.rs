@@ -22,6 +22,12 @@ pub enum Interpolation {
     CubicSpline,
 }
 
+crate::names::named!(Interpolation {
+    Linear = "LINEAR",
+    Step = "STEP",
+    CubicSpline = "CUBICSPLINE",
+});
+
 /// What a track animates; decides the value width and how to interpolate.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Property {
@@ -79,11 +85,80 @@ pub enum OnInvalid {
     Euclidean,
 }
 
+crate::names::named!(OnInvalid { Error = "error", Euclidean = "euclidean" });
+
+impl AxisChoice {
+    /// Every name: `x`, `y`, `z`, `auto`.
+    pub const NAMES: &'static [&'static str] = &["x", "y", "z", "auto"];
+
+    /// `x`, `y`, `z` or `auto`.
+    pub fn name(self) -> &'static str {
+        match self {
+            AxisChoice::Fixed(a) => a.name(),
+            AxisChoice::Auto => "auto",
+        }
+    }
+}
+
+impl std::fmt::Display for AxisChoice {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for AxisChoice {
+    type Err = crate::names::UnknownName;
+    fn from_str(s: &str) -> Result<AxisChoice, Self::Err> {
+        match s {
+            "auto" => Ok(AxisChoice::Auto),
+            _ => s.parse().map(AxisChoice::Fixed).map_err(|_| crate::names::UnknownName {
+                given: s.to_string(),
+                expected: AxisChoice::NAMES,
+            }),
+        }
+    }
+}
+
+impl Space {
+    /// Every name: `euclidean`, `minkowski`.
+    pub const NAMES: &'static [&'static str] = &["euclidean", "minkowski"];
+
+    /// `euclidean` or `minkowski`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Space::Euclidean => "euclidean",
+            Space::Minkowski(_) => "minkowski",
+        }
+    }
+}
+
+/// Prints the space's name only, not its Minkowski options.
+impl std::fmt::Display for Space {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// `euclidean`, or `minkowski` with the default [`MinkowskiOptions`].
+impl std::str::FromStr for Space {
+    type Err = crate::names::UnknownName;
+    fn from_str(s: &str) -> Result<Space, Self::Err> {
+        match s {
+            "euclidean" => Ok(Space::Euclidean),
+            "minkowski" => Ok(Space::Minkowski(MinkowskiOptions::default())),
+            _ => Err(crate::names::UnknownName {
+                given: s.to_string(),
+                expected: Space::NAMES,
+            }),
+        }
+    }
+}
+
 /// Keys with |N| below this get a warning: strong timing distortion.
 pub const NEAR_NULL_WARNING: f64 = 1e-3;
 
 /// A LINEAR rotation segment with no Minkowski path.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct InvalidSegment {
     /// Index of the segment's first key.
     pub segment: usize,
@@ -93,6 +168,27 @@ pub struct InvalidSegment {
     pub t1: f64,
     /// Why there is no path.
     pub reason: MathError,
+    /// The timelike axis in use.
+    pub axis: Axis,
+    /// The axes for which this segment does have a path.
+    pub valid_axes: Vec<Axis>,
+    /// For a key on the light cone: its index, time and value (x, y, z, w).
+    pub cone_key: Option<Box<(usize, f64, [f64; 4])>>,
+}
+
+impl InvalidSegment {
+    /// The error that refuses this segment under [`OnInvalid::Error`].
+    pub fn error(&self) -> TrackError {
+        TrackError::NoMinkowskiPath {
+            segment: self.segment,
+            t0: self.t0,
+            t1: self.t1,
+            axis: self.axis,
+            reason: self.reason,
+            valid_axes: self.valid_axes.clone(),
+            cone_key: self.cone_key.clone(),
+        }
+    }
 }
 
 /// What happened to the segments of a LINEAR rotation track.
@@ -110,8 +206,9 @@ pub struct RotationReport {
     pub obtuse_segments: usize,
     /// Segments where the Lorentz hemisphere rule takes the long way in SO(3).
     pub long_way_segments: usize,
-    /// The segments that fell back to Euclidean slerp, in order (not summed
-    /// by [`RotationReport::add`]).
+    /// The segments with no Minkowski path, in order (not summed by
+    /// [`RotationReport::add`]). Under [`OnInvalid::Euclidean`] they are
+    /// interpolated by Euclidean slerp and counted in `euclidean_fallbacks`.
     pub invalid_segments: Vec<InvalidSegment>,
 }
 
@@ -324,13 +421,27 @@ impl Track {
     /// `space`), lerp, the previous key (STEP) or the Hermite spline
     /// (CUBICSPLINE, rotations renormalised).
     ///
-    /// Fails only for a cubic rotation whose spline passes through zero.
+    /// Fails for a LINEAR rotation segment with no Minkowski path under
+    /// [`OnInvalid::Error`], and for a cubic rotation whose spline passes
+    /// through zero at one of `times`.
     pub fn sample_into(&self, times: &[f64], space: Space, out: &mut Vec<f64>) -> Result<RotationReport, TrackError> {
-        let (segments, report) = if (self.interpolation, self.property) == (Interpolation::Linear, Property::Rotation) {
-            self.rotation_segments(space)?
-        } else {
-            (Vec::new(), RotationReport::default())
-        };
+        let (segments, report) = self.rotation_segments(space)?;
+        self.sample_segments(&segments, times, out)?;
+        Ok(report)
+    }
+
+    /// Whether the track is a LINEAR rotation, interpolated by slerp
+    /// segments ([`Track::rotation_segments`]).
+    pub fn is_slerp(&self) -> bool {
+        (self.interpolation, self.property) == (Interpolation::Linear, Property::Rotation)
+    }
+
+    /// [`Track::sample_into`] with the slerp segments already prepared by
+    /// [`Track::rotation_plan`] (ignored unless [`Track::is_slerp`]).
+    ///
+    /// Fails only for a cubic rotation whose spline passes through zero at
+    /// one of `times`.
+    pub fn sample_segments(&self, segments: &[Segment], times: &[f64], out: &mut Vec<f64>) -> Result<(), TrackError> {
         out.reserve(times.len() * self.width);
         let keys = &self.times;
         let last = keys.len() - 1;
@@ -380,23 +491,102 @@ impl Track {
                 }
             }
         }
-        Ok(report)
+        Ok(())
+    }
+
+    /// Finds, without evaluating the whole track, whether sampling it at
+    /// `frames` (non-decreasing) fails or leaves the float32 range, with
+    /// the error [`Track::sample_into`] or the float32 conversion would give
+    /// for the first such frame.
+    ///
+    /// Only CUBICSPLINE segments can fail: their tangents may carry the
+    /// spline past float32 or, for rotations, through zero length. A
+    /// segment is evaluated only when the bound below does not exclude
+    /// that. With `s = h01(u) ∈ [0, 1]` the spline is
+    /// `(1 − s)·v0 + s·v1 + h10·b0 + h11·a1`, with `|h10|, |h11| ≤ (4/27)·Δt`;
+    /// so each component is at most `max(|v0|, |v1|) + (4/27)·Δt·(|b0| + |a1|)`
+    /// and, for unit keys with `v0·v1 = d`, the length is at least
+    /// `√((1 + d)/2) − (4/27)·Δt·(‖b0‖ + ‖a1‖)`.
+    pub fn check_frames(&self, frames: &[f64]) -> Result<(), TrackError> {
+        if self.interpolation != Interpolation::CubicSpline {
+            return Ok(());
+        }
+        let mut at = Vec::new();
+        for i in 0..self.times.len() - 1 {
+            if self.cubic_segment_is_safe(i) {
+                continue;
+            }
+            let (t0, t1) = (self.times[i], self.times[i + 1]);
+            let lo = frames.partition_point(|&t| t <= t0);
+            let hi = frames.partition_point(|&t| t < t1);
+            at.extend_from_slice(&frames[lo..hi.max(lo)]);
+        }
+        if at.is_empty() {
+            return Ok(());
+        }
+        let mut out = Vec::new();
+        self.sample_segments(&[], &at, &mut out)?;
+        match out.iter().position(|&v| !(v as f32).is_finite()) {
+            Some(i) => Err(TrackError::OutOfRange {
+                time: at[i / self.width],
+            }),
+            None => Ok(()),
+        }
+    }
+
+    /// The bound of [`Track::check_frames`] for cubic segment `i`.
+    fn cubic_segment_is_safe(&self, i: usize) -> bool {
+        const H: f64 = 4.0 / 27.0;
+        let dt = self.times[i + 1] - self.times[i];
+        let (v0, v1) = (self.value(i), self.value(i + 1));
+        let (b0, a1) = (self.out_tangent(i), self.in_tangent(i + 1));
+        let limit = f32::MAX as f64 * (1.0 - 1e-9);
+        let in_range = (0..self.width).all(|k| v0[k].abs().max(v1[k].abs()) + H * dt * (b0[k].abs() + a1[k].abs()) < limit);
+        if !in_range {
+            return false;
+        }
+        if self.property != Property::Rotation {
+            return true;
+        }
+        let dot: f64 = v0.iter().zip(v1).map(|(a, b)| a * b).sum();
+        let norm = |v: &[f64]| v.iter().map(|c| c * c).sum::<f64>().sqrt();
+        let lerp_min = ((1.0 + dot) / 2.0).max(0.0).sqrt();
+        lerp_min - H * dt * (norm(b0) + norm(a1)) > 1e-6
     }
 
     /// The slerp segment between every pair of consecutive keys of a
-    /// rotation track, in `space`, with what happened to them.
+    /// rotation track, in `space`, with what happened to them; empty for
+    /// any other track.
     ///
     /// Every segment is checked, also those no output frame falls in, so
-    /// whether a track fails does not depend on the frame rate.
+    /// whether a track fails does not depend on the frame rate. Fails for
+    /// the first segment with no Minkowski path under [`OnInvalid::Error`].
     pub fn rotation_segments(&self, space: Space) -> Result<(Vec<Segment>, RotationReport), TrackError> {
+        let (segments, report) = self.rotation_plan(space);
+        if let (Space::Minkowski(m), Some(first)) = (space, report.invalid_segments.first())
+            && m.on_invalid == OnInvalid::Error
+        {
+            return Err(first.error());
+        }
+        Ok((segments, report))
+    }
+
+    /// [`Track::rotation_segments`] that never fails: segments with no
+    /// Minkowski path are interpolated by Euclidean slerp and listed in the
+    /// report's `invalid_segments` whatever the [`OnInvalid`] policy (which
+    /// decides only whether they count as `euclidean_fallbacks`).
+    pub fn rotation_plan(&self, space: Space) -> (Vec<Segment>, RotationReport) {
+        let mut report = RotationReport::default();
+        if !self.is_slerp() {
+            return (Vec::new(), report);
+        }
         let n = self.times.len();
         let keys: Vec<DQuat> = (0..n).map(|i| self.rotation(i)).collect();
-        let mut report = RotationReport::default();
         let Space::Minkowski(options) = space else {
             let segments = keys
                 .windows(2)
                 .map(|w| Segment::euclidean(w[0], w[1]).expect("keys are validated"));
-            return Ok((segments.collect(), report));
+            return (segments.collect(), report);
         };
         let axis = match options.axis {
             AxisChoice::Fixed(axis) => axis,
@@ -416,7 +606,7 @@ impl Track {
                     report.long_way_segments += usize::from(info.long_way);
                     segments.push(info.segment);
                 }
-                Err(reason) if options.on_invalid == OnInvalid::Error => {
+                Err(reason) => {
                     let valid_axes = Axis::ALL
                         .into_iter()
                         .filter(|&a| minkowski::check_path(w[0], w[1], a, options.hemisphere).is_ok())
@@ -429,29 +619,21 @@ impl Track {
                         })
                         .flatten()
                         .map(|k| Box::new((k, self.times[k], keys[k].to_array())));
-                    return Err(TrackError::NoMinkowskiPath {
-                        segment: i,
-                        t0: self.times[i],
-                        t1: self.times[i + 1],
-                        axis,
-                        reason,
-                        valid_axes,
-                        cone_key,
-                    });
-                }
-                Err(reason) => {
-                    report.euclidean_fallbacks += 1;
+                    report.euclidean_fallbacks += usize::from(options.on_invalid == OnInvalid::Euclidean);
                     report.invalid_segments.push(InvalidSegment {
                         segment: i,
                         t0: self.times[i],
                         t1: self.times[i + 1],
                         reason,
+                        axis,
+                        valid_axes,
+                        cone_key,
                     });
                     segments.push(Segment::euclidean(w[0], w[1]).expect("keys are validated"));
                 }
             }
         }
-        Ok((segments, report))
+        (segments, report)
     }
 }
 

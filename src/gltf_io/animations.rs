@@ -1,15 +1,18 @@
 //! Reading the animations of an asset: channels, samplers and their keys.
 //!
-//! Structural problems (indices out of range, wrong accessor types, key
-//! counts that do not match) are errors. Problems with the key values
-//! themselves (non-finite or non-increasing times, non-finite values,
-//! zero-length rotations) are kept with the sampler, so a checker can report
-//! them as findings and a resampler can refuse them.
+//! Nothing here fails: every problem (a member of the wrong type, an index
+//! out of range, an accessor that cannot be decoded or does not fit its
+//! sampler, keys that cannot be evaluated) is recorded as a [`Problem`] and
+//! the part concerned is left out or marked, so that a checker sees every
+//! problem and a resampler refuses the first.
 
 use serde_json::{Map, Value};
 
-use super::read::{Asset, ComponentType, array, opt_index};
-use crate::error::{Error, ErrorKind, Result};
+use super::model::{Problem, Problems};
+use super::read::{Asset, ComponentType, DecodeBudget, array, opt_index};
+use crate::code::Code;
+use crate::error::{Error, ErrorKind};
+use crate::json_path::JsonPath;
 use crate::track::{Interpolation, Property, Track, TrackError, validate_times};
 
 /// A channel of an animation, with what reports and errors name it by.
@@ -36,8 +39,10 @@ pub struct ChannelInfo {
 
 impl ChannelInfo {
     /// The JSON path of the channel, `animations[a].channels[c]`.
-    pub fn pointer(&self) -> String {
-        format!("animations[{}].channels[{}]", self.animation, self.channel)
+    pub fn pointer(&self) -> JsonPath {
+        JsonPath::item("animations", self.animation)
+            .field("channels")
+            .index(self.channel)
     }
 
     /// `node 3 "Arm", animation "Walk", sampler 2`, for messages.
@@ -56,6 +61,22 @@ impl ChannelInfo {
     }
 }
 
+/// What becomes of a sampler.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SamplerState {
+    /// Replaced by dense frames: a LINEAR or CUBICSPLINE sampler of a node's
+    /// translation, rotation, scale or weights.
+    Resampled(Track),
+    /// Kept as it is: STEP samplers (with their track, so reports can show
+    /// them), and samplers of pointer channels, of channels that drive
+    /// different properties, or of no channel (no track).
+    Kept(Option<Track>),
+    /// Its keys cannot be evaluated, for this reason.
+    BadKeys(TrackError),
+    /// Its accessors could not be read; the problem is recorded.
+    Unreadable,
+}
+
 /// One sampler and its keys.
 #[derive(Debug, Clone)]
 pub struct SamplerData {
@@ -63,32 +84,30 @@ pub struct SamplerData {
     pub index: usize,
     /// Its interpolation.
     pub interpolation: Interpolation,
-    /// Key times in seconds, as stored.
+    /// Key times in seconds, as stored (empty when unreadable).
     pub times: Vec<f64>,
-    /// What is wrong with the key times, if anything.
-    pub times_problem: Option<TrackError>,
-    /// The node property its channels drive, when they all drive the same
-    /// one; `None` for unused samplers and pointer or mixed channels.
-    pub property: Option<Property>,
-    /// The validated track (rotations normalised), for samplers with a
-    /// property; `Err` holds what is wrong with the key values.
-    pub track: Option<std::result::Result<Track, TrackError>>,
     /// For rotation samplers: the Euclidean length of each key as stored.
     pub rotation_norms: Vec<f64>,
+    /// What becomes of it.
+    pub state: SamplerState,
 }
 
 impl SamplerData {
-    /// The valid track of a sampler that drives a node property.
-    pub fn valid_track(&self) -> Option<&Track> {
-        match (&self.times_problem, &self.track) {
-            (None, Some(Ok(track))) => Some(track),
+    /// The evaluable track of a sampler that drives a node property,
+    /// resampled or kept.
+    pub fn track(&self) -> Option<&Track> {
+        match &self.state {
+            SamplerState::Resampled(track) | SamplerState::Kept(Some(track)) => Some(track),
             _ => None,
         }
     }
 
-    /// Whether resampling replaces this sampler by dense frames.
-    pub fn is_resampled(&self) -> bool {
-        self.property.is_some() && self.interpolation != Interpolation::Step
+    /// The track, when resampling replaces this sampler by dense frames.
+    pub fn resampled(&self) -> Option<&Track> {
+        match &self.state {
+            SamplerState::Resampled(track) => Some(track),
+            _ => None,
+        }
     }
 }
 
@@ -101,49 +120,34 @@ pub struct AnimationData {
     pub name: Option<String>,
     /// Its samplers, in order.
     pub samplers: Vec<SamplerData>,
-    /// Its channels, in order.
+    /// Its channels, in order; channels that could not be read are left out.
     pub channels: Vec<ChannelInfo>,
 }
 
 impl AnimationData {
     /// JSON path of the animation.
-    pub fn pointer(&self) -> String {
-        format!("animations[{}]", self.index)
+    pub fn pointer(&self) -> JsonPath {
+        JsonPath::item("animations", self.index)
     }
 
     /// First and last key time over the samplers whose times are valid.
     pub fn span(&self) -> Option<(f64, f64)> {
         self.samplers
             .iter()
-            .filter(|s| s.times_problem.is_none() && !s.times.is_empty())
+            .filter(|s| validate_times(&s.times).is_ok())
             .map(|s| (s.times[0], s.times[s.times.len() - 1]))
             .reduce(|(a, b), (c, d)| (a.min(c), b.max(d)))
     }
 
-    /// The first problem with any sampler's keys, as an error at its JSON path.
-    pub fn first_key_problem(&self) -> Option<Error> {
-        self.samplers.iter().find_map(|s| {
-            let spath = format!("{}.samplers[{}]", self.pointer(), s.index);
-            if let Some(e) = &s.times_problem {
-                return Some(track_error(e.clone(), &spath));
-            }
-            match &s.track {
-                Some(Err(e)) => Some(track_error(e.clone(), &spath)),
-                _ => None,
-            }
-        })
-    }
-
     /// The rotation channels whose samplers `resample` replaces by dense
-    /// frames and whose keys are valid, with the sampler and its track.
+    /// frames, with the sampler and its track.
     pub fn resampled_rotations(&self) -> impl Iterator<Item = (&ChannelInfo, &SamplerData, &Track)> {
         self.channels
             .iter()
             .filter(|c| c.property == Some(Property::Rotation))
             .filter_map(|c| {
                 let sampler = &self.samplers[c.sampler];
-                let track = sampler.valid_track().filter(|_| sampler.is_resampled())?;
-                Some((c, sampler, track))
+                Some((c, sampler, sampler.resampled()?))
             })
     }
 
@@ -153,54 +157,38 @@ impl AnimationData {
     }
 }
 
-/// Reads every animation of `asset`.
-pub fn read_animations(asset: &Asset) -> Result<Vec<AnimationData>> {
+/// Reads every animation of `asset`, recording what is wrong in `problems`.
+pub(crate) fn read_animations(asset: &Asset, budget: &mut DecodeBudget, problems: &mut Problems) -> Vec<AnimationData> {
     let root = &asset.root;
-    let animations = array(root, "animations")?;
-    let nodes = array(root, "nodes")?;
+    let (Some(animations), Some(nodes)) = (
+        problems.ok(Code::InvalidDocument, array(root, "animations")),
+        problems.ok(Code::InvalidDocument, array(root, "nodes")),
+    ) else {
+        return Vec::new();
+    };
+    let n_accessors = array(root, "accessors").map_or(0, <[Value]>::len);
     let mut out = Vec::with_capacity(animations.len());
     for (a, anim) in animations.iter().enumerate() {
-        let apath = format!("animations[{a}]");
-        let samplers = member_array(anim, "samplers", &apath)?;
-        let channel_values = member_array(anim, "channels", &apath)?;
+        let apath = JsonPath::item("animations", a);
+        let (Some(samplers), Some(channel_values)) = (
+            problems.ok(Code::InvalidDocument, member_array(anim, "samplers", &apath)),
+            problems.ok(Code::InvalidDocument, member_array(anim, "channels", &apath)),
+        ) else {
+            continue;
+        };
         let name = anim.get("name").and_then(Value::as_str).map(str::to_string);
-        let channels = read_channels(a, &name, channel_values, samplers.len(), nodes, &apath)?;
+        let channels = read_channels(a, &name, channel_values, samplers.len(), nodes, &apath, problems);
         let mut data = Vec::with_capacity(samplers.len());
         for (s, sampler) in samplers.iter().enumerate() {
-            let spath = format!("{apath}.samplers[{s}]");
-            let interp = interpolation(sampler, &spath)?;
-            let input = required_index(sampler, "input", &spath)?;
-            let ipath = format!("{spath}.input");
-            let times = asset.read_accessor(input, &ipath)?;
-            if times.component_type != ComponentType::F32 || times.components != 1 {
-                return Err(Error::invalid(
-                    &ipath,
-                    format!("accessors[{input}] must be a FLOAT SCALAR accessor of key times"),
-                ));
-            }
-            let times = times.values;
-            let times_problem = validate_times(&times).err();
-            let mut uses = channels.iter().filter(|c| c.sampler == s).map(|c| c.property);
-            let property = match uses.next() {
-                Some(Some(p)) if uses.all(|q| q == Some(p)) => Some(p),
-                _ => None,
-            };
-            let (track, rotation_norms) = match property {
-                Some(property) => {
-                    let (track, norms) = read_track(asset, anim, s, &spath, property, interp, &times)?;
-                    (Some(track), norms)
-                }
-                None => (None, Vec::new()),
-            };
-            data.push(SamplerData {
+            let reader = SamplerReader {
+                asset,
+                anim,
+                channels: &channels,
                 index: s,
-                interpolation: interp,
-                times,
-                times_problem,
-                property,
-                track,
-                rotation_norms,
-            });
+                path: apath.field("samplers").index(s),
+                n_accessors,
+            };
+            data.push(reader.read(sampler, budget, problems));
         }
         out.push(AnimationData {
             index: a,
@@ -209,7 +197,7 @@ pub fn read_animations(asset: &Asset) -> Result<Vec<AnimationData>> {
             channels,
         });
     }
-    Ok(out)
+    out
 }
 
 fn read_channels(
@@ -218,29 +206,44 @@ fn read_channels(
     channels: &[Value],
     samplers: usize,
     nodes: &[Value],
-    apath: &str,
-) -> Result<Vec<ChannelInfo>> {
+    apath: &JsonPath,
+    problems: &mut Problems,
+) -> Vec<ChannelInfo> {
     let mut out = Vec::with_capacity(channels.len());
     for (c, channel) in channels.iter().enumerate() {
-        let cpath = format!("{apath}.channels[{c}]");
-        let s = required_index(channel, "sampler", &cpath)?;
+        let cpath = apath.field("channels").index(c);
+        let Some(s) = problems.ok(Code::InvalidDocument, required_index(channel, "sampler", &cpath)) else {
+            continue;
+        };
         if s >= samplers {
-            return Err(Error::invalid(
-                format!("{cpath}.sampler"),
-                format!("index {s} out of range ({samplers} samplers)"),
+            problems.push(Problem::new(
+                Code::InvalidReference,
+                Error::invalid(
+                    cpath.field("sampler"),
+                    format!("index {s} out of range ({samplers} samplers)"),
+                ),
             ));
+            continue;
         }
-        let target = channel
-            .get("target")
-            .ok_or_else(|| Error::invalid(format!("{cpath}.target"), "missing"))?;
-        let node = opt_index(target, "node", &format!("{cpath}.target"))?;
+        let tpath = cpath.field("target");
+        let Some(target) = channel.get("target").filter(|t| t.is_object()) else {
+            problems.push(Problem::new(Code::InvalidDocument, Error::invalid(tpath, "missing")));
+            continue;
+        };
+        let Some(node) = problems.ok(Code::InvalidDocument, opt_index(target, "node", &tpath)) else {
+            continue;
+        };
         if let Some(n) = node
             && n >= nodes.len()
         {
-            return Err(Error::invalid(
-                format!("{cpath}.target.node"),
-                format!("index {n} out of range ({} nodes)", nodes.len()),
+            problems.push(Problem::new(
+                Code::InvalidReference,
+                Error::invalid(
+                    tpath.field("node"),
+                    format!("index {n} out of range ({} nodes)", nodes.len()),
+                ),
             ));
+            continue;
         }
         let path = target.get("path").and_then(Value::as_str).unwrap_or("").to_string();
         let property = match (node, path.as_str()) {
@@ -265,170 +268,263 @@ fn read_channels(
             property,
         });
     }
-    Ok(out)
+    out
 }
 
-fn member_array<'a>(obj: &'a Value, key: &str, path: &str) -> Result<&'a [Value]> {
+/// Reads one sampler.
+struct SamplerReader<'a> {
+    asset: &'a Asset,
+    anim: &'a Value,
+    channels: &'a [ChannelInfo],
+    index: usize,
+    path: JsonPath,
+    n_accessors: usize,
+}
+
+impl SamplerReader<'_> {
+    fn read(&self, sampler: &Value, budget: &mut DecodeBudget, problems: &mut Problems) -> SamplerData {
+        let channel = self.channels.iter().find(|c| c.sampler == self.index);
+        let mut data = SamplerData {
+            index: self.index,
+            interpolation: Interpolation::Linear,
+            times: Vec::new(),
+            rotation_norms: Vec::new(),
+            state: SamplerState::Unreadable,
+        };
+        let mut uses = self.channels.iter().filter(|c| c.sampler == self.index).map(|c| c.property);
+        let property = match uses.next() {
+            Some(Some(p)) if uses.all(|q| q == Some(p)) => Some(p),
+            _ => None,
+        };
+        match self.read_keys(sampler, property, &mut data, budget) {
+            Ok(state) => data.state = state,
+            Err(Some((code, e))) => problems.push(Problem::new(code, e).on(channel)),
+            Err(None) => {}
+        }
+        let key_time = |k: usize| data.times.get(k).copied().filter(|t| t.is_finite());
+        if let SamplerState::BadKeys(e) = &data.state {
+            let time = match e {
+                TrackError::NonFiniteTime { index } => key_time(index.saturating_sub(1)),
+                TrackError::NotIncreasing { time, .. } => Some(*time),
+                TrackError::NonFiniteValue { key } | TrackError::ZeroRotation { key } => key_time(*key),
+                _ => None,
+            };
+            let error = track_error(e.clone(), &self.path);
+            problems.push(Problem::new(key_code(e), error).on(channel).at_time(time));
+        }
+        data
+    }
+
+    /// The sampler's state, filling in its times and rotation norms; `Err`
+    /// with the problem, or `Err(None)` for an accessor whose index the
+    /// reference check already reported.
+    fn read_keys(
+        &self,
+        sampler: &Value,
+        property: Option<Property>,
+        data: &mut SamplerData,
+        budget: &mut DecodeBudget,
+    ) -> Result<SamplerState, Option<(Code, Error)>> {
+        let spath = &self.path;
+        let doc = |e: Error| Some((Code::InvalidDocument, e));
+        let accessor = |e: Error| Some((Code::InvalidAccessor, e));
+        data.interpolation = interpolation(sampler, spath).map_err(doc)?;
+        let input = required_index(sampler, "input", spath).map_err(doc)?;
+        let output = required_index(sampler, "output", spath).map_err(doc)?;
+        if input >= self.n_accessors || output >= self.n_accessors {
+            return Err(None);
+        }
+        let ipath = spath.field("input");
+        let times = self.asset.read_accessor_within(input, &ipath, budget).map_err(accessor)?;
+        if times.component_type != ComponentType::F32 || times.components != 1 {
+            return Err(accessor(Error::invalid(
+                &ipath,
+                format!("accessors[{input}] must be a FLOAT SCALAR accessor of key times"),
+            )));
+        }
+        data.times = times.values;
+        let times_problem = validate_times(&data.times).err();
+        let Some(property) = property else {
+            return Ok(times_problem.map_or(SamplerState::Kept(None), SamplerState::BadKeys));
+        };
+        let (values, width) = self
+            .read_output(output, property, data.interpolation, data.times.len(), budget)
+            .map_err(accessor)?;
+        if let Some(e) = times_problem {
+            return Ok(SamplerState::BadKeys(e));
+        }
+        if property == Property::Rotation {
+            let (stride, offset) = match data.interpolation {
+                Interpolation::CubicSpline => (12, 4),
+                _ => (4, 0),
+            };
+            data.rotation_norms = values
+                .chunks_exact(stride)
+                .map(|k| k[offset..offset + 4].iter().map(|c| c * c).sum::<f64>().sqrt())
+                .collect();
+        }
+        Ok(
+            match Track::new(property, data.interpolation, width, data.times.clone(), values) {
+                Err(e) => SamplerState::BadKeys(e),
+                Ok(track) if data.interpolation == Interpolation::Step => SamplerState::Kept(Some(track)),
+                Ok(track) => SamplerState::Resampled(track),
+            },
+        )
+    }
+
+    /// The output accessor's values and the number of scalars per key value,
+    /// checked against the property and the key count.
+    fn read_output(
+        &self,
+        output: usize,
+        property: Property,
+        interp: Interpolation,
+        keys: usize,
+        budget: &mut DecodeBudget,
+    ) -> Result<(Vec<f64>, usize), Error> {
+        let opath = self.path.field("output");
+        let data = self.asset.read_accessor_within(output, &opath, budget)?;
+        let (want_type, want) = match property {
+            Property::Translation | Property::Scale => ("VEC3", 3),
+            Property::Rotation => ("VEC4", 4),
+            Property::Weights => ("SCALAR", 1),
+        };
+        if data.components != want {
+            return Err(Error::invalid(
+                &opath,
+                format!("accessors[{output}] must be of type {want_type} for {property:?} channels"),
+            ));
+        }
+        // Translation and scale outputs are float; rotations and weights may
+        // also be normalized integers (glTF 2.0 §5.2 "animation.sampler").
+        let component_ok = match property {
+            Property::Translation | Property::Scale => data.component_type == ComponentType::F32,
+            Property::Rotation | Property::Weights => {
+                data.component_type == ComponentType::F32 || (data.normalized && data.component_type != ComponentType::U32)
+            }
+        };
+        if !component_ok {
+            let allowed = match property {
+                Property::Translation | Property::Scale => "FLOAT",
+                _ => "FLOAT or normalized BYTE, UNSIGNED_BYTE, SHORT or UNSIGNED_SHORT",
+            };
+            return Err(Error::invalid(
+                &opath,
+                format!(
+                    "accessors[{output}] has {:?} components; {property:?} outputs must be {allowed}",
+                    data.component_type
+                ),
+            ));
+        }
+        let per_key = if interp == Interpolation::CubicSpline { 3 } else { 1 };
+        let width = match property {
+            Property::Weights => {
+                if data.count % (keys * per_key) != 0 {
+                    return Err(Error::invalid(
+                        &opath,
+                        format!(
+                            "accessors[{output}] has {} values, not a multiple of {} keys × {per_key}",
+                            data.count, keys
+                        ),
+                    ));
+                }
+                let targets = data.count / (keys * per_key);
+                self.check_morph_targets(targets, &opath)?;
+                targets
+            }
+            _ => {
+                if data.count != keys * per_key {
+                    return Err(Error::invalid(
+                        &opath,
+                        format!(
+                            "accessors[{output}] has {} elements but the sampler has {keys} keys; expected {}",
+                            data.count,
+                            keys * per_key
+                        ),
+                    ));
+                }
+                want
+            }
+        };
+        Ok((data.values, width))
+    }
+
+    /// For weights: the number of values per key must match the morph
+    /// target count of the animated node's mesh, when it has one.
+    fn check_morph_targets(&self, targets: usize, opath: &JsonPath) -> Result<(), Error> {
+        let root: &Map<String, Value> = &self.asset.root;
+        let nodes = root.get("nodes").and_then(Value::as_array);
+        let meshes = root.get("meshes").and_then(Value::as_array);
+        let channels = self
+            .anim
+            .get("channels")
+            .and_then(Value::as_array)
+            .map(Vec::as_slice)
+            .unwrap_or(&[]);
+        for channel in channels
+            .iter()
+            .filter(|c| c.get("sampler").and_then(Value::as_u64) == Some(self.index as u64))
+        {
+            let mesh_targets = channel
+                .pointer("/target/node")
+                .and_then(Value::as_u64)
+                .and_then(|n| nodes?.get(n as usize)?.get("mesh")?.as_u64())
+                .and_then(|m| {
+                    meshes?
+                        .get(m as usize)?
+                        .pointer("/primitives/0/targets")?
+                        .as_array()
+                        .map(Vec::len)
+                });
+            if let Some(n) = mesh_targets
+                && n != targets
+            {
+                return Err(Error::invalid(
+                    opath,
+                    format!("{targets} weights per key but the node's mesh has {n} morph targets"),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+fn member_array<'a>(obj: &'a Value, key: &str, path: &JsonPath) -> Result<&'a [Value], Error> {
     match obj.get(key) {
         None => Ok(&[]),
         Some(Value::Array(a)) => Ok(a),
-        Some(_) => Err(Error::invalid(format!("{path}.{key}"), "must be an array")),
+        Some(_) => Err(Error::invalid(path.field(key), "must be an array")),
     }
 }
 
-fn required_index(obj: &Value, key: &str, path: &str) -> Result<usize> {
-    opt_index(obj, key, path)?.ok_or_else(|| Error::invalid(format!("{path}.{key}"), "missing"))
+fn required_index(obj: &Value, key: &str, path: &JsonPath) -> Result<usize, Error> {
+    opt_index(obj, key, path)?.ok_or_else(|| Error::invalid(path.field(key), "missing"))
 }
 
-fn interpolation(sampler: &Value, spath: &str) -> Result<Interpolation> {
+fn interpolation(sampler: &Value, spath: &JsonPath) -> Result<Interpolation, Error> {
     match sampler.get("interpolation") {
         None => Ok(Interpolation::Linear),
-        Some(Value::String(s)) => match s.as_str() {
-            "LINEAR" => Ok(Interpolation::Linear),
-            "STEP" => Ok(Interpolation::Step),
-            "CUBICSPLINE" => Ok(Interpolation::CubicSpline),
-            other => Err(Error::invalid(
-                format!("{spath}.interpolation"),
-                format!("unknown interpolation {other:?}"),
-            )),
-        },
-        Some(_) => Err(Error::invalid(format!("{spath}.interpolation"), "must be a string")),
+        Some(Value::String(s)) => s.parse().map_err(|_| {
+            Error::invalid(
+                spath.field("interpolation"),
+                format!("unknown interpolation {s:?}"),
+            )
+        }),
+        Some(_) => Err(Error::invalid(spath.field("interpolation"), "must be a string")),
     }
 }
 
-#[allow(clippy::too_many_arguments)]
-fn read_track(
-    asset: &Asset,
-    anim: &Value,
-    s: usize,
-    spath: &str,
-    property: Property,
-    interp: Interpolation,
-    times: &[f64],
-) -> Result<(std::result::Result<Track, TrackError>, Vec<f64>)> {
-    let output = required_index(&anim["samplers"][s], "output", spath)?;
-    let opath = format!("{spath}.output");
-    let data = asset.read_accessor(output, &opath)?;
-    let (want_type, want) = match property {
-        Property::Translation | Property::Scale => ("VEC3", 3),
-        Property::Rotation => ("VEC4", 4),
-        Property::Weights => ("SCALAR", 1),
-    };
-    if data.components != want {
-        return Err(Error::invalid(
-            &opath,
-            format!("accessors[{output}] must be of type {want_type} for {property:?} channels"),
-        ));
+/// The finding code of a problem with a track's keys.
+pub(crate) fn key_code(e: &TrackError) -> Code {
+    match e {
+        TrackError::NonFiniteTime { .. } | TrackError::NonFiniteValue { .. } => Code::NonFiniteValue,
+        TrackError::Empty | TrackError::NotIncreasing { .. } => Code::NonIncreasingTime,
+        TrackError::ZeroRotation { .. } => Code::ZeroLengthKey,
+        TrackError::OutOfRange { .. } => Code::Float32Overflow,
+        TrackError::DegenerateSpline { .. } => Code::DegenerateSpline,
+        TrackError::NoMinkowskiPath { .. } => Code::NoMinkowskiPath,
+        _ => Code::InvalidAccessor,
     }
-    // Translation and scale outputs are float; rotations and weights may
-    // also be normalized integers (glTF 2.0 §5.2 "animation.sampler").
-    let component_ok = match property {
-        Property::Translation | Property::Scale => data.component_type == ComponentType::F32,
-        Property::Rotation | Property::Weights => {
-            data.component_type == ComponentType::F32 || (data.normalized && data.component_type != ComponentType::U32)
-        }
-    };
-    if !component_ok {
-        let allowed = match property {
-            Property::Translation | Property::Scale => "FLOAT",
-            _ => "FLOAT or normalized BYTE, UNSIGNED_BYTE, SHORT or UNSIGNED_SHORT",
-        };
-        return Err(Error::invalid(
-            &opath,
-            format!(
-                "accessors[{output}] has {:?} components; {property:?} outputs must be {allowed}",
-                data.component_type
-            ),
-        ));
-    }
-    let per_key = if interp == Interpolation::CubicSpline { 3 } else { 1 };
-    let keys = times.len();
-    let width = match property {
-        Property::Weights => {
-            if data.count % (keys * per_key) != 0 {
-                return Err(Error::invalid(
-                    &opath,
-                    format!(
-                        "accessors[{output}] has {} values, not a multiple of {} keys × {per_key}",
-                        data.count, keys
-                    ),
-                ));
-            }
-            let targets = data.count / (keys * per_key);
-            check_morph_targets(&asset.root, anim, s, targets, &opath)?;
-            targets
-        }
-        _ => {
-            if data.count != keys * per_key {
-                return Err(Error::invalid(
-                    &opath,
-                    format!(
-                        "accessors[{output}] has {} elements but the sampler has {keys} keys; expected {}",
-                        data.count,
-                        keys * per_key
-                    ),
-                ));
-            }
-            want
-        }
-    };
-    let mut norms = Vec::new();
-    if property == Property::Rotation {
-        let (stride, offset) = if interp == Interpolation::CubicSpline {
-            (12, 4)
-        } else {
-            (4, 0)
-        };
-        norms = data
-            .values
-            .chunks_exact(stride)
-            .map(|k| k[offset..offset + 4].iter().map(|c| c * c).sum::<f64>().sqrt())
-            .collect();
-    }
-    Ok((Track::new(property, interp, width, times.to_vec(), data.values), norms))
-}
-
-/// For weights: the number of values per key must match the morph target
-/// count of the animated node's mesh, when it has one.
-fn check_morph_targets(
-    root: &Map<String, Value>,
-    anim: &Value,
-    sampler: usize,
-    targets: usize,
-    opath: &str,
-) -> Result<()> {
-    let nodes = root.get("nodes").and_then(Value::as_array);
-    let meshes = root.get("meshes").and_then(Value::as_array);
-    let channels = anim
-        .get("channels")
-        .and_then(Value::as_array)
-        .map(Vec::as_slice)
-        .unwrap_or(&[]);
-    for channel in channels
-        .iter()
-        .filter(|c| c.get("sampler").and_then(Value::as_u64) == Some(sampler as u64))
-    {
-        let mesh_targets = channel
-            .pointer("/target/node")
-            .and_then(Value::as_u64)
-            .and_then(|n| nodes?.get(n as usize)?.get("mesh")?.as_u64())
-            .and_then(|m| {
-                meshes?
-                    .get(m as usize)?
-                    .pointer("/primitives/0/targets")?
-                    .as_array()
-                    .map(Vec::len)
-            });
-        if let Some(n) = mesh_targets
-            && n != targets
-        {
-            return Err(Error::invalid(
-                opath,
-                format!("{targets} weights per key but the node's mesh has {n} morph targets"),
-            ));
-        }
-    }
-    Ok(())
 }
 
 /// A track error about a channel, at the channel's JSON path, naming its node.
@@ -441,10 +537,10 @@ pub(crate) fn channel_error(info: &ChannelInfo, e: TrackError) -> Error {
 }
 
 /// Places a track error at the sampler member it concerns.
-pub(crate) fn track_error(e: TrackError, spath: &str) -> Error {
+pub(crate) fn track_error(e: TrackError, spath: &JsonPath) -> Error {
     let member = match e {
-        TrackError::Empty | TrackError::NonFiniteTime { .. } | TrackError::NotIncreasing { .. } => ".input",
-        _ => ".output",
+        TrackError::Empty | TrackError::NonFiniteTime { .. } | TrackError::NotIncreasing { .. } => "input",
+        _ => "output",
     };
-    Error::new(ErrorKind::Track(Box::new(e))).at(format!("{spath}{member}"))
+    Error::new(ErrorKind::Track(Box::new(e))).at(spath.field(member))
 }

@@ -15,24 +15,20 @@
 //!   file beside a `.gltf`).
 
 mod animations;
+mod model;
 mod read;
+mod refs;
 mod write;
 
-pub use animations::{AnimationData, ChannelInfo, SamplerData, read_animations};
-pub use read::{AccessorData, Asset, ComponentType, MAX_UNBACKED_ELEMENTS};
+pub use animations::{AnimationData, ChannelInfo, SamplerData, SamplerState};
+pub(crate) use animations::channel_error;
+pub use model::{AnimationFrames, MAX_OUTPUT_SCALARS, Model, Problem};
+pub use read::{AccessorData, Asset, ComponentType, DecodeBudget, MAX_UNBACKED_ELEMENTS};
 pub use write::{OutputFormat, Resampled};
 
-use serde_json::{Map, Value};
-
-use crate::error::{Error, ErrorKind, Result};
-use crate::resample::{FrameRate, dense_frames, frame_count_bound, time_grid};
+use crate::error::Result;
+use crate::resample::FrameRate;
 use crate::track::{RotationReport, Space};
-pub(crate) use animations::channel_error;
-use read::array;
-
-/// Largest number of output scalars (frames × components, over all channels
-/// of the asset) one run may produce: 2²⁸, 1 GiB of float32.
-pub const MAX_OUTPUT_SCALARS: f64 = (1u64 << 28) as f64;
 
 /// Options for [`resample`].
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -59,45 +55,40 @@ pub struct AnimationSummary {
     pub rotation: RotationReport,
 }
 
-/// Resamples every animation of `asset` at `options.rate`.
+/// Resamples every animation of `asset` at `options.rate`: [`Model::new`]
+/// then [`resample_model`].
 ///
-/// Fails on the first problem with an asset's keys (as a checker would
-/// report them), on a Minkowski segment with no path under
-/// [`crate::OnInvalid::Error`], and on absurd output sizes.
+/// Fails with the first of the model's [`Model::problems`]: everything a
+/// checker reports as an error (bad references, unsupported extensions,
+/// broken accessors, bad keys, absurd output sizes, Minkowski segments with
+/// no path under [`crate::OnInvalid::Error`]).
 pub fn resample(asset: &Asset, options: &ResampleOptions) -> Result<Resampled> {
-    reject_unsupported(&asset.root)?;
-    let animations = read_animations(asset)?;
-    if let Some(e) = animations.iter().find_map(AnimationData::first_key_problem) {
-        return Err(e);
-    }
-    check_output_size(&animations, options)?;
-    let mut builder = write::Builder::new(asset);
-    let mut summaries = Vec::with_capacity(animations.len());
-    for anim in &animations {
+    resample_model(&Model::new(asset, options))
+}
+
+/// Evaluates the dense frames of a checked model and assembles the output.
+/// Fails with the model's first problem, if it has any.
+pub fn resample_model(model: &Model) -> Result<Resampled> {
+    model.ensure_ok()?;
+    let mut builder = write::Builder::new(model.asset());
+    let mut summaries = Vec::with_capacity(model.animations().len());
+    for (a, anim) in model.animations().iter().enumerate() {
         let mut summary = AnimationSummary::default();
         for c in &anim.channels {
-            if anim.samplers[c.sampler].is_resampled() {
+            if anim.samplers[c.sampler].resampled().is_some() {
                 summary.resampled_channels += 1;
             } else {
                 summary.kept_channels += 1;
             }
         }
-        let resampled: Vec<&SamplerData> = anim.samplers.iter().filter(|s| s.is_resampled()).collect();
-        if resampled.is_empty() {
-            summaries.push(summary);
-            continue;
-        }
-        if let Some(frames) = animation_frames(anim, options.rate)? {
+        if let Some(frames) = model.frames(a) {
             let time_accessor = builder.push_times(&frames.times);
             summary.frames = frames.times.len();
-            for sampler in resampled {
-                let track = sampler.valid_track().expect("key problems were rejected above");
-                let dense = dense_frames(track, &frames.seconds, options.space).map_err(|e| {
-                    let info = anim
-                        .channel_of(sampler.index)
-                        .expect("a resampled sampler has a channel");
-                    channel_error(info, e)
-                })?;
+            for sampler in &anim.samplers {
+                let (Some(track), Some(dense)) = (sampler.resampled(), model.dense(a, sampler.index)) else {
+                    continue;
+                };
+                let dense = dense?;
                 summary.rotation.add(&dense.report);
                 summary.sign_flips_repaired += dense.sign_flips;
                 let output = builder.push_values(track.property(), &dense.values);
@@ -107,66 +98,6 @@ pub fn resample(asset: &Asset, options: &ResampleOptions) -> Result<Resampled> {
         summaries.push(summary);
     }
     builder.finish(summaries)
-}
-
-/// The output frame times of one animation.
-#[derive(Debug, Clone, PartialEq)]
-pub struct AnimationFrames {
-    /// As stored, float32.
-    pub times: Vec<f32>,
-    /// The same times in f64, as the frames are evaluated.
-    pub seconds: Vec<f64>,
-}
-
-/// The frame grid of `anim` at `rate` (see [`crate::resample::time_grid`]),
-/// over the samplers whose key times are valid; `None` when there are none.
-/// Fails for a clip with more than [`crate::resample::MAX_FRAMES`] frames.
-pub fn animation_frames(anim: &AnimationData, rate: FrameRate) -> Result<Option<AnimationFrames>> {
-    let Some((t0, t1)) = anim.span() else { return Ok(None) };
-    let times = time_grid(t0, t1, rate).map_err(|e| Error::new(ErrorKind::Usage(e.to_string())).at(anim.pointer()))?;
-    let seconds = times.iter().map(|&t| t as f64).collect();
-    Ok(Some(AnimationFrames { times, seconds }))
-}
-
-/// Refuses, before any work, outputs over [`MAX_OUTPUT_SCALARS`] values.
-fn check_output_size(animations: &[AnimationData], options: &ResampleOptions) -> Result<()> {
-    let mut total = 0.0;
-    for anim in animations {
-        let Some((t0, t1)) = anim.span() else { continue };
-        let widths: usize = anim
-            .samplers
-            .iter()
-            .filter(|s| s.is_resampled())
-            .filter_map(|s| s.valid_track())
-            .map(|t| t.width())
-            .sum();
-        if widths == 0 {
-            continue;
-        }
-        total += frame_count_bound(t0, t1, options.rate) * (widths + 1) as f64;
-        if total.is_nan() || total > MAX_OUTPUT_SCALARS {
-            return Err(Error::new(ErrorKind::Usage(format!(
-                "resampling at {} fps would write over {MAX_OUTPUT_SCALARS} values, the limit (clip {} s to {} s); use a lower --fps",
-                options.rate,
-                crate::resample::seconds(t0),
-                crate::resample::seconds(t1)
-            )))
-            .at(anim.pointer()));
-        }
-    }
-    Ok(())
-}
-
-fn reject_unsupported(root: &Map<String, Value>) -> Result<()> {
-    for (i, ext) in array(root, "extensionsUsed")?.iter().enumerate() {
-        if let Some(name @ ("EXT_meshopt_compression" | "KHR_meshopt_compression")) = ext.as_str() {
-            return Err(Error::new(ErrorKind::Unsupported(format!(
-                "{name} (compressed buffer views would not survive repacking)"
-            )))
-            .at(format!("extensionsUsed[{i}]")));
-        }
-    }
-    Ok(())
 }
 
 #[cfg(test)]
@@ -230,22 +161,22 @@ mod tests {
         });
         let a = asset(doc, &bin);
         assert_eq!(
-            a.read_accessor(1, "t").unwrap().values,
+            a.read_accessor(1, &"t".into()).unwrap().values,
             vec![0.0, 0.0, 0.0, 1.0, 2.0, 3.0]
         );
         assert_eq!(
-            a.read_accessor(2, "t").unwrap().values,
+            a.read_accessor(2, &"t".into()).unwrap().values,
             vec![1.0, 1.0, 1.0, 2.0, 1.0, 1.0]
         );
         let out = round_trip(&a, "2");
         let s = &out.root["animations"][0]["samplers"];
         let t = out
-            .read_accessor(s[0]["output"].as_u64().unwrap() as usize, "t")
+            .read_accessor(s[0]["output"].as_u64().unwrap() as usize, &"t".into())
             .unwrap()
             .values;
         assert_eq!(t, vec![0.0, 0.0, 0.0, 0.5, 1.0, 1.5, 1.0, 2.0, 3.0]);
         let sc = out
-            .read_accessor(s[1]["output"].as_u64().unwrap() as usize, "s")
+            .read_accessor(s[1]["output"].as_u64().unwrap() as usize, &"s".into())
             .unwrap()
             .values;
         assert_eq!(sc, vec![1.0, 1.0, 1.0, 1.5, 1.0, 1.0, 2.0, 1.0, 1.0]);
@@ -273,8 +204,8 @@ mod tests {
             ],
         });
         let a = asset(doc, &bin);
-        assert_eq!(a.read_accessor(1, "r").unwrap().values, vec![0.0, 0.0, -1.0, 1.0]);
-        let w = a.read_accessor(2, "w").unwrap().values;
+        assert_eq!(a.read_accessor(1, &"r".into()).unwrap().values, vec![0.0, 0.0, -1.0, 1.0]);
+        let w = a.read_accessor(2, &"w".into()).unwrap().values;
         assert_eq!(w[0], 1.0);
         assert_eq!(w[1], 32768.0 / 65535.0);
     }
@@ -301,8 +232,8 @@ mod tests {
         let out = round_trip(&a, "1");
         assert_eq!(out.root["meshes"][0]["primitives"][0]["attributes"]["POSITION"], 1);
         assert_eq!(
-            out.read_accessor(1, "p").unwrap().values,
-            a.read_accessor(1, "p").unwrap().values
+            out.read_accessor(1, &"p".into()).unwrap().values,
+            a.read_accessor(1, &"p".into()).unwrap().values
         );
         // The old time accessor was the animation's alone: its slot now holds the new times.
         assert_eq!(out.root["accessors"].as_array().unwrap().len(), 3);
@@ -321,7 +252,7 @@ mod tests {
                 "sparse": { "count": 2, "indices": { "bufferView": 1, "componentType": 5121 }, "values": { "bufferView": 2 } },
             }],
         });
-        let e = asset(doc, &bin).read_accessor(0, "x").unwrap_err();
-        assert_eq!(e.pointer.as_deref(), Some("accessors[0].sparse.indices"));
+        let e = asset(doc, &bin).read_accessor(0, &"x".into()).unwrap_err();
+        assert_eq!(e.pointer.unwrap().to_string(), "accessors[0].sparse.indices");
     }
 }

@@ -14,6 +14,7 @@ use base64::Engine as _;
 use serde_json::{Map, Value};
 
 use crate::error::{Error, ErrorKind, Result};
+use crate::json_path::JsonPath;
 
 /// Largest number of elements accepted for an accessor that has no
 /// bufferView (all zeros plus sparse substitutions), since no data bounds it.
@@ -28,8 +29,38 @@ pub struct Asset {
     pub(crate) base_dir: Option<PathBuf>,
     /// Files the asset references (external buffers), resolved.
     pub(crate) buffer_files: Vec<PathBuf>,
-    /// Scalars decoded so far, against [`Asset::decode_budget`].
-    decoded: std::cell::Cell<u64>,
+}
+
+/// How many more scalars accessor reads may decode, shared by the reads
+/// of one pass over an asset so that a small file cannot make many
+/// samplers decode one large accessor again and again.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct DecodeBudget {
+    left: u64,
+    total: u64,
+}
+
+impl DecodeBudget {
+    /// The budget for one pass over `asset`: 2²⁴ plus four scalars per byte
+    /// of its buffer data.
+    pub fn for_asset(asset: &Asset) -> DecodeBudget {
+        let total = MAX_UNBACKED_ELEMENTS + 4 * asset.buffers.iter().map(|b| b.len() as u64).sum::<u64>();
+        DecodeBudget { left: total, total }
+    }
+
+    fn charge(&mut self, scalars: u64, path: &JsonPath) -> Result<()> {
+        if scalars > self.left {
+            return Err(Error::invalid(
+                path,
+                format!(
+                    "decoding it would exceed {} scalars for the whole asset (accessors reused too often?)",
+                    self.total
+                ),
+            ));
+        }
+        self.left -= scalars;
+        Ok(())
+    }
 }
 
 impl Asset {
@@ -57,7 +88,6 @@ impl Asset {
             source: None,
             base_dir: base_dir.map(Path::to_path_buf),
             buffer_files: Vec::new(),
-            decoded: std::cell::Cell::new(0),
         };
         asset.check_version()?;
         asset.load_buffers(bin)?;
@@ -80,10 +110,11 @@ impl Asset {
             .get("asset")
             .and_then(|a| a.get("version"))
             .and_then(Value::as_str)
-            .ok_or_else(|| Error::invalid("asset.version", "missing; not a glTF 2.0 document"))?;
+            .ok_or_else(|| Error::invalid(JsonPath::from("asset").field("version"), "missing; not a glTF 2.0 document"))?;
         if !version.starts_with("2.") {
             return Err(
-                Error::new(ErrorKind::Unsupported(format!("glTF version {version:?} (only 2.x)"))).at("asset.version"),
+                Error::new(ErrorKind::Unsupported(format!("glTF version {version:?} (only 2.x)")))
+                    .at(JsonPath::from("asset").field("version")),
             );
         }
         Ok(())
@@ -95,7 +126,7 @@ impl Asset {
         let mut files = Vec::new();
         let mut loaded = Vec::with_capacity(buffers.len());
         for (i, buffer) in buffers.iter().enumerate() {
-            let path = format!("buffers[{i}]");
+            let path = JsonPath::item("buffers", i);
             let byte_length = req_u64(buffer, "byteLength", &path)?;
             let data = match buffer.get("uri") {
                 None => match (i, bin.take()) {
@@ -108,15 +139,15 @@ impl Asset {
                     }
                 },
                 Some(Value::String(uri)) => {
-                    let (data, file) = load_uri(uri, base_dir, byte_length, &format!("{path}.uri"))?;
+                    let (data, file) = load_uri(uri, base_dir, byte_length, &path.field("uri"))?;
                     files.extend(file);
                     data
                 }
-                Some(_) => return Err(Error::invalid(format!("{path}.uri"), "must be a string")),
+                Some(_) => return Err(Error::invalid(path.field("uri"), "must be a string")),
             };
             if (data.len() as u64) < byte_length {
                 return Err(Error::invalid(
-                    format!("{path}.byteLength"),
+                    path.field("byteLength"),
                     format!("is {byte_length} but the buffer holds only {} bytes", data.len()),
                 ));
             }
@@ -129,37 +160,21 @@ impl Asset {
         Ok(())
     }
 
-    /// How many scalars all accessor reads of this asset may decode
-    /// together: 2²⁴ plus four per byte of buffer data, so that a small file
-    /// cannot make many samplers decode one large accessor again and again.
-    pub fn decode_budget(&self) -> u64 {
-        MAX_UNBACKED_ELEMENTS + 4 * self.buffers.iter().map(|b| b.len() as u64).sum::<u64>()
-    }
-
-    fn charge(&self, scalars: u64, path: &str) -> Result<()> {
-        let total = self.decoded.get().saturating_add(scalars);
-        if total > self.decode_budget() {
-            return Err(Error::invalid(
-                path,
-                format!(
-                    "decoding it would exceed {} scalars for the whole asset (accessors reused too often?)",
-                    self.decode_budget()
-                ),
-            ));
-        }
-        self.decoded.set(total);
-        Ok(())
-    }
-
-    /// Decodes accessor `index` into f64 scalars, `count × components`.
+    /// Decodes accessor `index` into f64 scalars, `count × components`,
+    /// with a budget of its own ([`DecodeBudget::for_asset`]).
     ///
     /// Handles every component type, normalised integers (divided as the
     /// glTF specification says, e.g. `max(c/32767, −1)`), byte strides, and
     /// sparse substitution with or without a base bufferView. `user` is the
     /// JSON path that refers to the accessor; it is named in errors.
-    pub fn read_accessor(&self, index: usize, user: &str) -> Result<AccessorData> {
+    pub fn read_accessor(&self, index: usize, user: &JsonPath) -> Result<AccessorData> {
+        self.read_accessor_within(index, user, &mut DecodeBudget::for_asset(self))
+    }
+
+    /// [`Asset::read_accessor`] charging the scalars decoded to `budget`.
+    pub fn read_accessor_within(&self, index: usize, user: &JsonPath, budget: &mut DecodeBudget) -> Result<AccessorData> {
         let accessors = array(&self.root, "accessors")?;
-        let path = format!("accessors[{index}]");
+        let path = JsonPath::item("accessors", index);
         let acc = accessors.get(index).ok_or_else(|| {
             Error::invalid(
                 user,
@@ -173,16 +188,16 @@ impl Asset {
                 ..e
             }
         };
-        self.decode_accessor(acc, &path).map_err(ctx)
+        self.decode_accessor(acc, &path, budget).map_err(ctx)
     }
 
-    fn decode_accessor(&self, acc: &Value, path: &str) -> Result<AccessorData> {
+    fn decode_accessor(&self, acc: &Value, path: &JsonPath, budget: &mut DecodeBudget) -> Result<AccessorData> {
         let component = ComponentType::from_code(req_u64(acc, "componentType", path)?)
-            .ok_or_else(|| Error::invalid(format!("{path}.componentType"), "is not a glTF component type"))?;
+            .ok_or_else(|| Error::invalid(path.field("componentType"), "is not a glTF component type"))?;
         let type_name = acc
             .get("type")
             .and_then(Value::as_str)
-            .ok_or_else(|| Error::invalid(format!("{path}.type"), "missing or not a string"))?;
+            .ok_or_else(|| Error::invalid(path.field("type"), "missing or not a string"))?;
         let components = match type_name {
             "SCALAR" => 1,
             "VEC2" => 2,
@@ -192,23 +207,23 @@ impl Asset {
                 return Err(Error::new(ErrorKind::Unsupported(format!(
                     "{type_name} accessor in animation data"
                 )))
-                .at(format!("{path}.type")));
+                .at(path.field("type")));
             }
             other => {
                 return Err(Error::invalid(
-                    format!("{path}.type"),
+                    path.field("type"),
                     format!("unknown accessor type {other:?}"),
                 ));
             }
         };
         let count = req_u64(acc, "count", path)?;
         if count == 0 {
-            return Err(Error::invalid(format!("{path}.count"), "must be at least 1"));
+            return Err(Error::invalid(path.field("count"), "must be at least 1"));
         }
         let normalized = acc.get("normalized").and_then(Value::as_bool).unwrap_or(false);
         if normalized && matches!(component, ComponentType::F32 | ComponentType::U32) {
             return Err(Error::invalid(
-                format!("{path}.normalized"),
+                path.field("normalized"),
                 "must not be true for FLOAT or UNSIGNED_INT components",
             ));
         }
@@ -216,7 +231,7 @@ impl Asset {
         let view = opt_index(acc, "bufferView", path)?;
         if view.is_none() && count > MAX_UNBACKED_ELEMENTS {
             return Err(Error::invalid(
-                format!("{path}.count"),
+                path.field("count"),
                 format!("{count} elements with no bufferView exceeds the limit of {MAX_UNBACKED_ELEMENTS}"),
             ));
         }
@@ -246,7 +261,7 @@ impl Asset {
                         ),
                     ));
                 }
-                self.charge(count * components as u64, path)?;
+                budget.charge(count * components as u64, path)?;
                 let mut out = Vec::with_capacity(count as usize * components);
                 if component == ComponentType::F32 && stride == elem_size {
                     // Tightly packed floats, the common case.
@@ -267,20 +282,18 @@ impl Asset {
                 out
             }
             None => {
-                self.charge(count * components as u64, path)?;
+                budget.charge(count * components as u64, path)?;
                 vec![0.0; count as usize * components]
             }
         };
         if let Some(sparse) = acc.get("sparse") {
-            self.apply_sparse(
-                sparse,
-                &format!("{path}.sparse"),
+            let element = Element {
                 count,
                 components,
                 component,
                 normalized,
-                &mut values,
-            )?;
+            };
+            self.apply_sparse(sparse, &path.field("sparse"), element, &mut values)?;
         }
         Ok(AccessorData {
             count: count as usize,
@@ -291,36 +304,32 @@ impl Asset {
         })
     }
 
-    #[allow(clippy::too_many_arguments)]
-    fn apply_sparse(
-        &self,
-        sparse: &Value,
-        path: &str,
-        count: u64,
-        components: usize,
-        component: ComponentType,
-        normalized: bool,
-        values: &mut [f64],
-    ) -> Result<()> {
+    fn apply_sparse(&self, sparse: &Value, path: &JsonPath, element: Element, values: &mut [f64]) -> Result<()> {
+        let Element {
+            count,
+            components,
+            component,
+            normalized,
+        } = element;
         let n = req_u64(sparse, "count", path)?;
         if n == 0 || n > count {
             return Err(Error::invalid(
-                format!("{path}.count"),
+                path.field("count"),
                 format!("{n} is not between 1 and the accessor count {count}"),
             ));
         }
-        let ipath = format!("{path}.indices");
+        let ipath = path.field("indices");
         let indices = sparse.get("indices").ok_or_else(|| Error::invalid(&ipath, "missing"))?;
         let itype = ComponentType::from_code(req_u64(indices, "componentType", &ipath)?)
             .filter(|t| matches!(t, ComponentType::U8 | ComponentType::U16 | ComponentType::U32))
             .ok_or_else(|| {
                 Error::invalid(
-                    format!("{ipath}.componentType"),
+                    ipath.field("componentType"),
                     "must be UNSIGNED_BYTE, UNSIGNED_SHORT or UNSIGNED_INT",
                 )
             })?;
         let ibytes = self.sparse_bytes(indices, &ipath, n * itype.size())?;
-        let vpath = format!("{path}.values");
+        let vpath = path.field("values");
         let vals = sparse.get("values").ok_or_else(|| Error::invalid(&vpath, "missing"))?;
         let elem = components as u64 * component.size();
         let vbytes = self.sparse_bytes(vals, &vpath, n * elem)?;
@@ -342,9 +351,8 @@ impl Asset {
         Ok(())
     }
 
-    fn sparse_bytes(&self, part: &Value, path: &str, len: u64) -> Result<&[u8]> {
-        let view = opt_index(part, "bufferView", path)?
-            .ok_or_else(|| Error::invalid(format!("{path}.bufferView"), "missing"))?;
+    fn sparse_bytes(&self, part: &Value, path: &JsonPath, len: u64) -> Result<&[u8]> {
+        let view = opt_index(part, "bufferView", path)?.ok_or_else(|| Error::invalid(path.field("bufferView"), "missing"))?;
         let offset = opt_u64(part, "byteOffset", path)?.unwrap_or(0);
         let (bytes, _) = self.view_bytes(view)?;
         let end = offset.saturating_add(len);
@@ -357,18 +365,21 @@ impl Asset {
         Ok(&bytes[offset as usize..end as usize])
     }
 
-    /// The bytes of bufferView `view` and its stride.
-    fn view_bytes(&self, view: usize) -> Result<(&[u8], Option<u64>)> {
+    /// The bytes of bufferView `view` and its stride, after checking
+    /// everything the view says against its buffer.
+    pub(crate) fn view_bytes(&self, view: usize) -> Result<(&[u8], Option<u64>)> {
         let views = array(&self.root, "bufferViews")?;
-        let path = format!("bufferViews[{view}]");
+        let path = JsonPath::item("bufferViews", view);
         let v = views
             .get(view)
             .ok_or_else(|| Error::invalid(&path, format!("index out of range ({} bufferViews)", views.len())))?;
-        let buffer =
-            opt_index(v, "buffer", &path)?.ok_or_else(|| Error::invalid(format!("{path}.buffer"), "missing"))?;
+        if !v.is_object() {
+            return Err(Error::invalid(&path, "must be an object"));
+        }
+        let buffer = opt_index(v, "buffer", &path)?.ok_or_else(|| Error::invalid(path.field("buffer"), "missing"))?;
         let data = self.buffers.get(buffer).ok_or_else(|| {
             Error::invalid(
-                format!("{path}.buffer"),
+                path.field("buffer"),
                 format!("index {buffer} out of range ({} buffers)", self.buffers.len()),
             )
         })?;
@@ -389,12 +400,21 @@ impl Asset {
             && !(4..=252).contains(&s)
         {
             return Err(Error::invalid(
-                format!("{path}.byteStride"),
+                path.field("byteStride"),
                 format!("{s} is not between 4 and 252"),
             ));
         }
         Ok((&data[offset as usize..end as usize], stride))
     }
+}
+
+/// The shape of an accessor's elements.
+#[derive(Debug, Clone, Copy)]
+struct Element {
+    count: u64,
+    components: usize,
+    component: ComponentType,
+    normalized: bool,
 }
 
 /// Decoded accessor contents.
@@ -478,7 +498,7 @@ impl ComponentType {
 /// Loads a buffer URI: a base64 `data:` URI, or a regular file relative to
 /// `base_dir`, of which at most `byte_length` bytes are read (devices,
 /// pipes and folders are refused).
-fn load_uri(uri: &str, base_dir: Option<&Path>, byte_length: u64, path: &str) -> Result<(Vec<u8>, Option<PathBuf>)> {
+fn load_uri(uri: &str, base_dir: Option<&Path>, byte_length: u64, path: &JsonPath) -> Result<(Vec<u8>, Option<PathBuf>)> {
     if let Some(rest) = uri.strip_prefix("data:") {
         let (_, payload) = rest
             .split_once(";base64,")
@@ -577,20 +597,20 @@ pub(crate) fn array<'a>(root: &'a Map<String, Value>, key: &str) -> Result<&'a [
     }
 }
 
-pub(crate) fn opt_u64(obj: &Value, key: &str, path: &str) -> Result<Option<u64>> {
+pub(crate) fn opt_u64(obj: &Value, key: &str, path: &JsonPath) -> Result<Option<u64>> {
     match obj.get(key) {
         None => Ok(None),
         Some(v) => v
             .as_u64()
             .map(Some)
-            .ok_or_else(|| Error::invalid(format!("{path}.{key}"), "must be a non-negative integer")),
+            .ok_or_else(|| Error::invalid(path.field(key), "must be a non-negative integer")),
     }
 }
 
-pub(crate) fn req_u64(obj: &Value, key: &str, path: &str) -> Result<u64> {
-    opt_u64(obj, key, path)?.ok_or_else(|| Error::invalid(format!("{path}.{key}"), "missing"))
+pub(crate) fn req_u64(obj: &Value, key: &str, path: &JsonPath) -> Result<u64> {
+    opt_u64(obj, key, path)?.ok_or_else(|| Error::invalid(path.field(key), "missing"))
 }
 
-pub(crate) fn opt_index(obj: &Value, key: &str, path: &str) -> Result<Option<usize>> {
+pub(crate) fn opt_index(obj: &Value, key: &str, path: &JsonPath) -> Result<Option<usize>> {
     Ok(opt_u64(obj, key, path)?.map(|v| usize::try_from(v).unwrap_or(usize::MAX)))
 }

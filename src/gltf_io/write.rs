@@ -7,6 +7,7 @@ use serde_json::{Map, Value, json};
 
 use super::AnimationSummary;
 use super::read::{Asset, resolve_relative_uri};
+use super::refs::{self, Target};
 use crate::error::{Error, ErrorKind, Result};
 use crate::track::Property;
 
@@ -39,14 +40,18 @@ struct NewAccessor {
     len: usize,
 }
 
+/// A sampler pointed at new accessors: (animation, sampler, new time
+/// accessor, new output accessor), the accessors as handles into
+/// [`Builder`]'s list.
+type Replacement = (usize, usize, usize, usize);
+
 /// Collects dense data while animations are resampled, then builds the
 /// output document in [`Builder::finish`].
 pub(crate) struct Builder<'a> {
     asset: &'a Asset,
     accessors: Vec<NewAccessor>,
     data: Vec<u8>,
-    /// (animation, sampler, new time accessor, new output accessor)
-    replaced: Vec<(usize, usize, usize, usize)>,
+    replaced: Vec<Replacement>,
 }
 
 impl<'a> Builder<'a> {
@@ -100,157 +105,57 @@ impl<'a> Builder<'a> {
         self.replaced.push((a, s, input, output));
     }
 
+    /// The output document: the input's, with the replaced samplers on
+    /// the new accessors, what only they used removed, every reference
+    /// renumbered, and every buffer view packed into one buffer.
+    ///
+    /// The asset's references and buffer views must have been checked
+    /// ([`super::Model`]); an invalid one is an error here, never a panic.
     pub(crate) fn finish(self, summaries: Vec<AnimationSummary>) -> Result<Resampled> {
         let asset = self.asset;
-        let mut root: Map<String, Value> = Map::new();
-        for (k, v) in &asset.root {
-            if k != "buffers" {
-                root.insert(k.clone(), v.clone());
-            }
-        }
-        // Every index reference must be valid before anything is renumbered.
-        let n_old = root.get("accessors").and_then(Value::as_array).map_or(0, Vec::len);
-        let n_views = root.get("bufferViews").and_then(Value::as_array).map_or(0, Vec::len);
-        check_refs(&mut root, visit_accessor_refs, "accessor", n_old)?;
-        check_refs(&mut root, visit_view_refs, "bufferView", n_views)?;
+        let mut root: Map<String, Value> = asset.root.iter().filter(|(k, _)| *k != "buffers").map(|(k, v)| (k.clone(), v.clone())).collect();
         // An extension this module does not know may refer to accessors or
         // buffer views by index: then nothing is removed or renumbered.
         let keep_all = uses_index_unsafe_extension(&root);
-        let old_accessors = take_array(&mut root, "accessors");
         let n_new = self.accessors.len();
 
-        // The old accessors the replaced samplers used are candidates for
-        // removal; the samplers' references are cleared until the new
-        // accessors have their final indices.
-        let mut candidates = vec![false; n_old];
-        if let Some(animations) = root.get_mut("animations").and_then(Value::as_array_mut) {
-            for &(a, s, _, _) in &self.replaced {
-                let sampler = animations[a]["samplers"][s]
-                    .as_object_mut()
-                    .expect("sampler was read as an object");
-                for key in ["input", "output"] {
-                    if let Some(i) = sampler.get(key).and_then(Value::as_u64) {
-                        candidates[i as usize] = true;
-                    }
-                    sampler.insert(key.into(), Value::Null);
-                }
-                sampler.insert("interpolation".into(), json!("LINEAR"));
-            }
-        }
-
-        // Old accessors nothing references any more are removed; new ones
-        // take their slots, so other accessors keep their indices.
-        let mut used = vec![false; n_old];
-        visit_accessor_refs(&mut root, &mut |_, v| {
-            if let Some(i) = v.as_u64() {
-                used[i as usize] = true;
-            }
-        });
+        // Accessors: the replaced samplers' old ones go when nothing else
+        // uses them; the new ones take their slots.
+        let n_old = array_len(&root, "accessors");
+        let candidates = detach_samplers(&mut root, &self.replaced, n_old);
+        let used = refs::used(&root, Target::Accessor, n_old);
         let removed: Vec<bool> = (0..n_old).map(|i| candidates[i] && !used[i] && !keep_all).collect();
         let slots = SlotPlan::new(&removed, n_new);
-        visit_accessor_refs(&mut root, &mut |_, v| {
-            if let Some(to) = v.as_u64().and_then(|i| slots.old[i as usize]) {
-                *v = json!(to);
-            }
-        });
-        if let Some(animations) = root.get_mut("animations").and_then(Value::as_array_mut) {
-            for &(a, s, input, output) in &self.replaced {
-                let sampler = animations[a]["samplers"][s]
-                    .as_object_mut()
-                    .expect("sampler was read as an object");
-                sampler.insert("input".into(), json!(slots.new[input]));
-                sampler.insert("output".into(), json!(slots.new[output]));
-            }
-        }
-        let mut view_candidates = Vec::new();
-        let mut accessors: Vec<Option<Value>> = vec![None; slots.len];
-        for (i, mut acc) in old_accessors.into_iter().enumerate() {
-            match slots.old[i] {
-                Some(to) => accessors[to] = Some(acc),
-                None => visit_accessor_view_refs(&mut acc, "", &mut |_, v| view_candidates.extend(v.as_u64())),
-            }
-        }
+        refs::renumber(&mut root, Target::Accessor, &slots.old);
+        attach_samplers(&mut root, &self.replaced, &slots);
+        let new_json: Vec<Value> = self.accessors.iter().map(|a| a.json.clone()).collect();
+        let removed_accessors = place(&mut root, "accessors", "asset", &slots, new_json);
 
-        // Buffer views only the removed accessors used go too, and the new
-        // accessors' views take their slots.
-        let old_views = take_array(&mut root, "bufferViews");
-        let mut view_used = vec![false; n_views];
-        let mut mark = |_: &str, v: &mut Value| {
-            if let Some(i) = v.as_u64() {
-                view_used[i as usize] = true;
-            }
-        };
-        for acc in accessors.iter_mut().flatten() {
-            visit_accessor_view_refs(acc, "", &mut mark);
-        }
-        visit_view_refs(&mut root, &mut mark);
-        let mut view_removed = vec![false; n_views];
-        for i in view_candidates {
-            if !view_used[i as usize] {
-                view_removed[i as usize] = true;
+        // Buffer views: those only the removed accessors used go too, and
+        // the new accessors' views take their slots.
+        let n_views = array_len(&root, "bufferViews");
+        let mut view_candidates = vec![false; n_views];
+        for acc in &removed_accessors {
+            for v in views_of(acc) {
+                if let Some(flag) = view_candidates.get_mut(v) {
+                    *flag = true;
+                }
             }
         }
+        let view_used = refs::used(&root, Target::BufferView, n_views);
+        let view_removed: Vec<bool> = (0..n_views).map(|i| view_candidates[i] && !view_used[i]).collect();
         let view_slots = SlotPlan::new(&view_removed, n_new);
-        let mut remap_view = |_: &str, v: &mut Value| {
-            if let Some(to) = v.as_u64().and_then(|i| view_slots.old[i as usize]) {
-                *v = json!(to);
-            }
-        };
-        for acc in accessors.iter_mut().flatten() {
-            visit_accessor_view_refs(acc, "", &mut remap_view);
-        }
-        visit_view_refs(&mut root, &mut remap_view);
-        for (k, new) in self.accessors.iter().enumerate() {
-            let mut acc = new.json.clone();
-            acc.as_object_mut().expect("built as an object").shift_insert(
-                0,
-                "bufferView".into(),
-                json!(view_slots.new[k]),
-            );
-            accessors[slots.new[k]] = Some(acc);
-        }
-
-        // Pack every view, in index order, into one buffer.
-        enum Source<'v> {
-            Old(usize, Value),
-            New(&'v NewAccessor),
-        }
-        let mut sources: Vec<Option<Source>> = (0..view_slots.len).map(|_| None).collect();
-        for (i, view) in old_views.into_iter().enumerate() {
-            if let Some(to) = view_slots.old[i] {
-                sources[to] = Some(Source::Old(i, view));
-            }
-        }
-        for (k, new) in self.accessors.iter().enumerate() {
-            sources[view_slots.new[k]] = Some(Source::New(new));
-        }
-        let mut bin: Vec<u8> = Vec::new();
-        let mut views = Vec::with_capacity(view_slots.len);
-        for source in sources.into_iter().flatten() {
-            pad4(&mut bin);
-            let offset = bin.len();
-            match source {
-                Source::Old(i, mut view) => {
-                    let path = format!("bufferViews[{i}]");
-                    bin.extend_from_slice(view_slice(asset, &view, &path)?);
-                    let obj = view
-                        .as_object_mut()
-                        .ok_or_else(|| Error::invalid(&path, "must be an object"))?;
-                    obj.insert("buffer".into(), json!(0));
-                    obj.insert("byteOffset".into(), json!(offset));
-                    views.push(view);
-                }
-                Source::New(new) => {
-                    bin.extend_from_slice(&self.data[new.offset..new.offset + new.len]);
-                    views.push(json!({ "buffer": 0, "byteOffset": offset, "byteLength": new.len }));
+        refs::renumber(&mut root, Target::BufferView, &view_slots.old);
+        if let Some(Value::Array(accessors)) = root.get_mut("accessors") {
+            for (k, &slot) in slots.new.iter().enumerate() {
+                if let Some(Value::Object(acc)) = accessors.get_mut(slot) {
+                    acc.shift_insert(0, "bufferView".into(), json!(view_slots.new[k]));
                 }
             }
         }
-        pad4(&mut bin);
+        let new_data: Vec<&[u8]> = self.accessors.iter().map(|a| &self.data[a.offset..a.offset + a.len]).collect();
+        let bin = pack(&mut root, asset, &view_slots, &new_data)?;
 
-        let accessors: Vec<Value> = accessors.into_iter().flatten().collect();
-        put_array(&mut root, "asset", "accessors", accessors);
-        put_array(&mut root, "accessors", "bufferViews", views);
         if !bin.is_empty() {
             let mut buffer = match array_first(&asset.root, "buffers") {
                 Some(Value::Object(b)) => b.clone(),
@@ -277,6 +182,113 @@ impl<'a> Builder<'a> {
             summaries,
         })
     }
+}
+
+fn array_len(root: &Map<String, Value>, key: &str) -> usize {
+    root.get(key).and_then(Value::as_array).map_or(0, Vec::len)
+}
+
+/// Points the replaced samplers at nothing and sets them LINEAR; returns
+/// which of the `n_old` accessors they used.
+fn detach_samplers(root: &mut Map<String, Value>, replaced: &[Replacement], n_old: usize) -> Vec<bool> {
+    let mut candidates = vec![false; n_old];
+    for &(a, s, _, _) in replaced {
+        let Some(Value::Object(sampler)) = root.get_mut("animations").and_then(|v| v.get_mut(a)?.get_mut("samplers")?.get_mut(s)) else {
+            continue;
+        };
+        for key in ["input", "output"] {
+            if let Some(flag) = sampler.get(key).and_then(Value::as_u64).and_then(|i| candidates.get_mut(i as usize)) {
+                *flag = true;
+            }
+            sampler.insert(key.into(), Value::Null);
+        }
+        sampler.insert("interpolation".into(), json!("LINEAR"));
+    }
+    candidates
+}
+
+/// Points the replaced samplers at their new accessors' final indices.
+fn attach_samplers(root: &mut Map<String, Value>, replaced: &[Replacement], slots: &SlotPlan) {
+    for &(a, s, input, output) in replaced {
+        let Some(Value::Object(sampler)) = root.get_mut("animations").and_then(|v| v.get_mut(a)?.get_mut("samplers")?.get_mut(s)) else {
+            continue;
+        };
+        sampler.insert("input".into(), json!(slots.new[input]));
+        sampler.insert("output".into(), json!(slots.new[output]));
+    }
+}
+
+/// Rebuilds the array `key` by `slots`: kept entries at their new index,
+/// `new` entries in theirs. Returns the removed entries. An array that
+/// was absent is inserted after `after`; one left empty is dropped.
+fn place(root: &mut Map<String, Value>, key: &str, after: &str, slots: &SlotPlan, new: Vec<Value>) -> Vec<Value> {
+    let old = take_array(root, key);
+    let mut out: Vec<Option<Value>> = vec![None; slots.len];
+    let mut removed = Vec::new();
+    for (i, item) in old.into_iter().enumerate() {
+        match slots.old[i] {
+            Some(to) => out[to] = Some(item),
+            None => removed.push(item),
+        }
+    }
+    for (k, item) in new.into_iter().enumerate() {
+        out[slots.new[k]] = Some(item);
+    }
+    put_array(root, after, key, out.into_iter().flatten().collect());
+    removed
+}
+
+/// The buffer views one accessor uses (its own and its sparse parts').
+fn views_of(acc: &Value) -> Vec<usize> {
+    let mut out: Vec<usize> = acc.get("bufferView").and_then(Value::as_u64).map(|v| v as usize).into_iter().collect();
+    for part in ["indices", "values"] {
+        if let Some(v) = acc.pointer(&format!("/sparse/{part}/bufferView")).and_then(Value::as_u64) {
+            out.push(v as usize);
+        }
+    }
+    out
+}
+
+/// Packs the kept views (from the input's buffers) and the new data into
+/// one buffer, in view index order, each 4-byte aligned; rewrites every
+/// view to point into it and returns its bytes.
+fn pack(root: &mut Map<String, Value>, asset: &Asset, view_slots: &SlotPlan, new_data: &[&[u8]]) -> Result<Vec<u8>> {
+    enum Source<'v> {
+        Old(usize, Value),
+        New(&'v [u8]),
+    }
+    let mut sources: Vec<Option<Source>> = (0..view_slots.len).map(|_| None).collect();
+    for (i, view) in take_array(root, "bufferViews").into_iter().enumerate() {
+        if let Some(to) = view_slots.old[i] {
+            sources[to] = Some(Source::Old(i, view));
+        }
+    }
+    for (k, data) in new_data.iter().enumerate() {
+        sources[view_slots.new[k]] = Some(Source::New(data));
+    }
+    let mut bin: Vec<u8> = Vec::new();
+    let mut views = Vec::with_capacity(view_slots.len);
+    for source in sources.into_iter().flatten() {
+        pad4(&mut bin);
+        let offset = bin.len();
+        match source {
+            Source::Old(i, mut view) => {
+                bin.extend_from_slice(asset.view_bytes(i)?.0);
+                if let Some(obj) = view.as_object_mut() {
+                    obj.insert("buffer".into(), json!(0));
+                    obj.insert("byteOffset".into(), json!(offset));
+                }
+                views.push(view);
+            }
+            Source::New(data) => {
+                bin.extend_from_slice(data);
+                views.push(json!({ "buffer": 0, "byteOffset": offset, "byteLength": data.len() }));
+            }
+        }
+    }
+    pad4(&mut bin);
+    put_array(root, "accessors", "bufferViews", views);
+    Ok(bin)
 }
 
 /// Where old and new entries of an array go when some old entries are
@@ -336,36 +348,6 @@ fn pad4(bin: &mut Vec<u8>) {
     bin.resize(bin.len().next_multiple_of(4), 0);
 }
 
-fn view_slice<'b>(asset: &'b Asset, view: &Value, path: &str) -> Result<&'b [u8]> {
-    let buffer = view
-        .get("buffer")
-        .and_then(Value::as_u64)
-        .ok_or_else(|| Error::invalid(format!("{path}.buffer"), "missing"))?;
-    let data = asset
-        .buffers
-        .get(buffer as usize)
-        .ok_or_else(|| Error::invalid(format!("{path}.buffer"), format!("index {buffer} out of range")))?;
-    let offset = view.get("byteOffset").and_then(Value::as_u64).unwrap_or(0);
-    let len = view
-        .get("byteLength")
-        .and_then(Value::as_u64)
-        .ok_or_else(|| Error::invalid(format!("{path}.byteLength"), "missing"))?;
-    let end = offset
-        .checked_add(len)
-        .filter(|&e| e <= data.len() as u64)
-        .ok_or_else(|| {
-            Error::invalid(
-                path,
-                format!(
-                    "bytes {offset}..{} lie outside buffers[{buffer}] ({} bytes)",
-                    offset.saturating_add(len),
-                    data.len()
-                ),
-            )
-        })?;
-    Ok(&data[offset as usize..end as usize])
-}
-
 fn take_array(root: &mut Map<String, Value>, key: &str) -> Vec<Value> {
     match root.get_mut(key) {
         Some(Value::Array(a)) => std::mem::take(a),
@@ -402,114 +384,6 @@ fn insert_after(root: &mut Map<String, Value>, after: &str, key: &str, value: Va
 
 fn each_mut(v: Option<&mut Value>) -> impl Iterator<Item = &mut Value> {
     v.and_then(Value::as_array_mut).into_iter().flatten()
-}
-
-/// A visitor of index references: the JSON path of the member, and its value.
-type RefVisitor<'f> = dyn FnMut(&str, &mut Value) + 'f;
-
-fn each_indexed(v: Option<&mut Value>) -> impl Iterator<Item = (usize, &mut Value)> {
-    each_mut(v).enumerate()
-}
-
-fn visit_members(v: Option<&mut Value>, path: &str, f: &mut RefVisitor) {
-    for (k, v) in v.and_then(Value::as_object_mut).into_iter().flatten() {
-        f(&format!("{path}.{k}"), v);
-    }
-}
-
-fn visit_member(obj: &mut Value, key: &str, path: &str, f: &mut RefVisitor) {
-    if let Some(v) = obj.get_mut(key) {
-        f(&format!("{path}.{key}"), v);
-    }
-}
-
-/// Calls `f` on every accessor index in the document: mesh attributes,
-/// indices and morph targets, skins, animation samplers and
-/// `EXT_mesh_gpu_instancing` attributes.
-fn visit_accessor_refs(root: &mut Map<String, Value>, f: &mut RefVisitor) {
-    for (m, mesh) in each_indexed(root.get_mut("meshes")) {
-        for (p, prim) in each_indexed(mesh.get_mut("primitives")) {
-            let path = format!("meshes[{m}].primitives[{p}]");
-            visit_members(prim.get_mut("attributes"), &format!("{path}.attributes"), f);
-            visit_member(prim, "indices", &path, f);
-            for (t, target) in each_indexed(prim.get_mut("targets")) {
-                visit_members(Some(target), &format!("{path}.targets[{t}]"), f);
-            }
-        }
-    }
-    for (i, skin) in each_indexed(root.get_mut("skins")) {
-        visit_member(skin, "inverseBindMatrices", &format!("skins[{i}]"), f);
-    }
-    for (a, anim) in each_indexed(root.get_mut("animations")) {
-        for (s, sampler) in each_indexed(anim.get_mut("samplers")) {
-            let path = format!("animations[{a}].samplers[{s}]");
-            visit_member(sampler, "input", &path, f);
-            visit_member(sampler, "output", &path, f);
-        }
-    }
-    for (n, node) in each_indexed(root.get_mut("nodes")) {
-        let inst = node.pointer_mut("/extensions/EXT_mesh_gpu_instancing/attributes");
-        visit_members(
-            inst,
-            &format!("nodes[{n}].extensions.EXT_mesh_gpu_instancing.attributes"),
-            f,
-        );
-    }
-}
-
-/// Calls `f` on the buffer view indices of one accessor (its own and its
-/// sparse parts'); `path` is the accessor's.
-fn visit_accessor_view_refs(acc: &mut Value, path: &str, f: &mut RefVisitor) {
-    visit_member(acc, "bufferView", path, f);
-    if let Some(sparse) = acc.get_mut("sparse") {
-        for part in ["indices", "values"] {
-            if let Some(p) = sparse.get_mut(part) {
-                visit_member(p, "bufferView", &format!("{path}.sparse.{part}"), f);
-            }
-        }
-    }
-}
-
-/// Calls `f` on every buffer view index: accessors, images and
-/// `KHR_draco_mesh_compression` primitives.
-fn visit_view_refs(root: &mut Map<String, Value>, f: &mut RefVisitor) {
-    for (i, acc) in each_indexed(root.get_mut("accessors")) {
-        visit_accessor_view_refs(acc, &format!("accessors[{i}]"), f);
-    }
-    for (i, image) in each_indexed(root.get_mut("images")) {
-        visit_member(image, "bufferView", &format!("images[{i}]"), f);
-    }
-    for (m, mesh) in each_indexed(root.get_mut("meshes")) {
-        for (p, prim) in each_indexed(mesh.get_mut("primitives")) {
-            if let Some(d) = prim.pointer_mut("/extensions/KHR_draco_mesh_compression") {
-                visit_member(
-                    d,
-                    "bufferView",
-                    &format!("meshes[{m}].primitives[{p}].extensions.KHR_draco_mesh_compression"),
-                    f,
-                );
-            }
-        }
-    }
-}
-
-/// Fails on the first index reference that is not an index below `len`.
-fn check_refs(
-    root: &mut Map<String, Value>,
-    visit: fn(&mut Map<String, Value>, &mut RefVisitor),
-    what: &str,
-    len: usize,
-) -> Result<()> {
-    let mut bad: Option<Error> = None;
-    visit(root, &mut |path, v| {
-        if bad.is_none() && v.as_u64().is_none_or(|i| i as usize >= len) {
-            bad = Some(Error::invalid(
-                path,
-                format!("{v} is not a valid {what} index ({len} {what}s)"),
-            ));
-        }
-    });
-    bad.map_or(Ok(()), Err)
 }
 
 /// Extensions that refer to no accessor or buffer view by index, or whose

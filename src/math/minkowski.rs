@@ -38,22 +38,9 @@ pub enum Axis {
 impl Axis {
     /// All three, in the order used to break ties.
     pub const ALL: [Axis; 3] = [Axis::X, Axis::Y, Axis::Z];
-
-    /// Lower-case name.
-    pub fn name(self) -> &'static str {
-        match self {
-            Axis::X => "x",
-            Axis::Y => "y",
-            Axis::Z => "z",
-        }
-    }
 }
 
-impl std::fmt::Display for Axis {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
-    }
-}
+crate::names::named!(Axis { X = "x", Y = "y", Z = "z" });
 
 /// Which representative (h1 or −h1) of the second key a segment uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -66,6 +53,8 @@ pub enum Hemisphere {
     /// but may follow the complementary arc, the long way in SO(3).
     Lorentz,
 }
+
+crate::names::named!(Hemisphere { Euclidean = "euclidean", Lorentz = "lorentz" });
 
 /// The split quaternion of a glTF rotation for timelike `axis`.
 pub fn to_split(h: DQuat, axis: Axis) -> SplitQuat {

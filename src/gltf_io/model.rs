@@ -1,0 +1,329 @@
+//! The checked model of an asset: read once, every problem known before
+//! anything is evaluated or written.
+//!
+//! [`Model::new`] reads the animations, checks every reference the
+//! resampler renumbers, every buffer view it copies, every accessor and
+//! key it evaluates, the sizes it would write and, for the given options,
+//! what evaluation would refuse (Minkowski segments with no path, splines
+//! that leave float32 or pass through zero). Each problem carries its
+//! finding [`Code`] and the [`Error`] `resample` returns for it, so `check`
+//! lists exactly what `resample` refuses, with the same words.
+
+use serde_json::Value;
+
+use super::ResampleOptions;
+use super::animations::{AnimationData, ChannelInfo, channel_error, read_animations, track_error};
+use super::read::{Asset, DecodeBudget, array};
+use super::refs::{self, Target};
+use crate::code::Code;
+use crate::error::{Error, ErrorKind, Result};
+use crate::json_path::JsonPath;
+use crate::math::Segment;
+use crate::resample::{DenseTrack, MAX_FRAMES, dense_with, frame_count_bound, seconds, time_grid};
+use crate::track::{OnInvalid, RotationReport, Space, Track, TrackError};
+
+/// Largest number of output scalars (frames × components, over all channels
+/// of the asset) one run may produce: 2²⁸, 1 GiB of float32.
+pub const MAX_OUTPUT_SCALARS: f64 = (1u64 << 28) as f64;
+
+/// Extensions whose data would not survive repacking.
+const UNSUPPORTED_EXTENSIONS: &[(&str, &str)] = &[
+    (
+        "EXT_meshopt_compression",
+        "compressed buffer views would not survive repacking",
+    ),
+    (
+        "KHR_meshopt_compression",
+        "compressed buffer views would not survive repacking",
+    ),
+];
+
+/// One thing `resample` refuses: its finding code, the error, and the node
+/// and time it concerns.
+#[derive(Debug, Clone)]
+pub struct Problem {
+    /// The finding code (always of [`crate::code::Severity::Error`]).
+    pub code: Code,
+    /// What `resample` returns for it.
+    pub error: Error,
+    /// The node animated, if any.
+    pub node: Option<usize>,
+    /// Its name.
+    pub node_name: Option<String>,
+    /// Time of the occurrence, seconds.
+    pub time: Option<f64>,
+}
+
+impl Problem {
+    /// A problem with no node or time.
+    pub fn new(code: Code, error: Error) -> Problem {
+        Problem {
+            code,
+            error,
+            node: None,
+            node_name: None,
+            time: None,
+        }
+    }
+
+    /// Names the node of `channel`.
+    pub(crate) fn on(mut self, channel: Option<&ChannelInfo>) -> Problem {
+        self.node = channel.and_then(|c| c.node);
+        self.node_name = channel.and_then(|c| c.node_name.clone());
+        self
+    }
+
+    /// Sets the time.
+    pub(crate) fn at_time(mut self, time: Option<f64>) -> Problem {
+        self.time = time;
+        self
+    }
+}
+
+/// Problems as they are found, in document order.
+#[derive(Debug, Default)]
+pub(crate) struct Problems(Vec<Problem>);
+
+impl Problems {
+    pub(crate) fn push(&mut self, p: Problem) {
+        self.0.push(p);
+    }
+
+    /// The value, or `None` after recording the error under `code`.
+    pub(crate) fn ok<T>(&mut self, code: Code, r: Result<T>) -> Option<T> {
+        r.map_err(|e| self.push(Problem::new(code, e))).ok()
+    }
+}
+
+/// The output frame times of one animation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AnimationFrames {
+    /// As stored, float32.
+    pub times: Vec<f32>,
+    /// The same times in f64, as the frames are evaluated.
+    pub seconds: Vec<f64>,
+}
+
+/// A checked asset: its animations, their frame grids for the options,
+/// and everything `resample` would refuse.
+#[derive(Debug)]
+pub struct Model<'a> {
+    asset: &'a Asset,
+    options: ResampleOptions,
+    animations: Vec<AnimationData>,
+    /// Per animation: its frame grid, when it has resampled samplers.
+    frames: Vec<Option<AnimationFrames>>,
+    /// Per animation and sampler: the slerp segments of LINEAR rotations.
+    plans: Vec<Vec<Option<(Vec<Segment>, RotationReport)>>>,
+    problems: Vec<Problem>,
+}
+
+impl<'a> Model<'a> {
+    /// Reads and checks `asset` for resampling with `options`. Never fails:
+    /// what is wrong is in [`Model::problems`].
+    pub fn new(asset: &'a Asset, options: &ResampleOptions) -> Model<'a> {
+        let mut problems = Problems::default();
+        check_extensions(asset, &mut problems);
+        check_references(asset, &mut problems);
+        check_buffer_views(asset, &mut problems);
+        let mut budget = DecodeBudget::for_asset(asset);
+        let animations = read_animations(asset, &mut budget, &mut problems);
+        let mut model = Model {
+            asset,
+            options: *options,
+            frames: vec![None; animations.len()],
+            plans: animations.iter().map(|a| vec![None; a.samplers.len()]).collect(),
+            animations,
+            problems: Vec::new(),
+        };
+        if model.check_output_size(&mut problems) {
+            for a in 0..model.animations.len() {
+                model.plan_animation(a, &mut problems);
+            }
+        }
+        model.problems = problems.0;
+        model
+    }
+
+    /// The asset.
+    pub fn asset(&self) -> &'a Asset {
+        self.asset
+    }
+
+    /// The options the model was checked for.
+    pub fn options(&self) -> &ResampleOptions {
+        &self.options
+    }
+
+    /// Every animation, in document order.
+    pub fn animations(&self) -> &[AnimationData] {
+        &self.animations
+    }
+
+    /// The frame grid of animation `a` (by position in
+    /// [`Model::animations`]), when it has samplers to resample and the
+    /// grid is within the limits.
+    pub fn frames(&self, a: usize) -> Option<&AnimationFrames> {
+        self.frames.get(a)?.as_ref()
+    }
+
+    /// Everything `resample` refuses, in the order found.
+    pub fn problems(&self) -> &[Problem] {
+        &self.problems
+    }
+
+    /// `Err` with the first problem, as `resample` reports it.
+    pub fn ensure_ok(&self) -> Result<()> {
+        match self.problems.first() {
+            Some(p) => Err(p.error.clone()),
+            None => Ok(()),
+        }
+    }
+
+    /// What happened to the slerp segments of sampler `s` of animation `a`,
+    /// when it is a resampled LINEAR rotation with a grid.
+    pub fn rotation_report(&self, a: usize, s: usize) -> Option<&RotationReport> {
+        self.plans.get(a)?.get(s)?.as_ref().map(|(_, report)| report)
+    }
+
+    /// The dense frames of sampler `s` of animation `a` on its grid, as
+    /// `resample` writes them; `None` when the sampler is not resampled or
+    /// the animation has no grid.
+    pub fn dense(&self, a: usize, s: usize) -> Option<Result<DenseTrack>> {
+        let anim = &self.animations[a];
+        let track = anim.samplers[s].resampled()?;
+        let frames = self.frames(a)?;
+        let (segments, report) = match &self.plans[a][s] {
+            Some((segments, report)) => (segments.as_slice(), report.clone()),
+            None => (&[][..], RotationReport::default()),
+        };
+        let dense = dense_with(track, segments, report, &frames.seconds);
+        Some(dense.map_err(|e| match anim.channel_of(s) {
+            Some(info) => channel_error(info, e),
+            None => track_error(e, &anim.pointer().field("samplers").index(s)),
+        }))
+    }
+
+    /// Refuses, before any grid is made, outputs over
+    /// [`MAX_OUTPUT_SCALARS`] values; `false` when refused.
+    fn check_output_size(&self, problems: &mut Problems) -> bool {
+        let mut total = 0.0;
+        for anim in &self.animations {
+            let Some((t0, t1)) = anim.span() else { continue };
+            let widths: usize = anim.samplers.iter().filter_map(|s| s.resampled()).map(Track::width).sum();
+            if widths == 0 {
+                continue;
+            }
+            total += frame_count_bound(t0, t1, self.options.rate) * (widths + 1) as f64;
+            if total.is_nan() || total > MAX_OUTPUT_SCALARS {
+                let message = format!(
+                    "resampling at {} fps would write over {MAX_OUTPUT_SCALARS} values, the limit (clip {} s to {} s)",
+                    self.options.rate,
+                    seconds(t0),
+                    seconds(t1)
+                );
+                let error = Error::new(ErrorKind::OutputTooLarge(message)).at(anim.pointer());
+                problems.push(Problem::new(Code::OutputTooLarge, error));
+                return false;
+            }
+        }
+        true
+    }
+
+    /// The grid of animation `a`, and what evaluating its samplers on it
+    /// would refuse.
+    fn plan_animation(&mut self, a: usize, problems: &mut Problems) {
+        let anim = &self.animations[a];
+        if anim.samplers.iter().all(|s| s.resampled().is_none()) {
+            return;
+        }
+        let Some((t0, t1)) = anim.span() else { return };
+        let times = match time_grid(t0, t1, self.options.rate) {
+            Ok(times) => times,
+            Err(e) => {
+                debug_assert!(e.frames > MAX_FRAMES || e.frames.is_nan());
+                let error = Error::new(ErrorKind::OutputTooLarge(e.to_string())).at(anim.pointer());
+                problems.push(Problem::new(Code::OutputTooLarge, error));
+                return;
+            }
+        };
+        let frames = AnimationFrames {
+            seconds: times.iter().map(|&t| t as f64).collect(),
+            times,
+        };
+        for sampler in &anim.samplers {
+            let Some(track) = sampler.resampled() else { continue };
+            let channel = anim.channel_of(sampler.index);
+            let refuse = |e: TrackError, code: Code, time: Option<f64>| {
+                let error = match channel {
+                    Some(info) => channel_error(info, e),
+                    None => track_error(e, &anim.pointer().field("samplers").index(sampler.index)),
+                };
+                Problem::new(code, error).on(channel).at_time(time)
+            };
+            if let Err(e) = track.check_frames(&frames.seconds) {
+                let (code, time) = match e {
+                    TrackError::DegenerateSpline { time } => (Code::DegenerateSpline, Some(time)),
+                    TrackError::OutOfRange { time } => (Code::Float32Overflow, Some(time)),
+                    _ => (Code::InvalidAccessor, None),
+                };
+                problems.push(refuse(e, code, time));
+            }
+            if track.is_slerp() {
+                let (segments, report) = track.rotation_plan(self.options.space);
+                if let Space::Minkowski(m) = self.options.space
+                    && m.on_invalid == OnInvalid::Error
+                {
+                    for seg in &report.invalid_segments {
+                        problems.push(refuse(seg.error(), Code::NoMinkowskiPath, Some(seg.t0)));
+                    }
+                }
+                self.plans[a][sampler.index] = Some((segments, report));
+            }
+        }
+        self.frames[a] = Some(frames);
+    }
+}
+
+/// Extensions in `extensionsUsed` that keyslerp cannot carry over.
+fn check_extensions(asset: &Asset, problems: &mut Problems) {
+    let Some(used) = problems.ok(Code::InvalidDocument, array(&asset.root, "extensionsUsed")) else {
+        return;
+    };
+    for (i, ext) in used.iter().enumerate() {
+        let Some(name) = ext.as_str() else { continue };
+        if let Some((_, why)) = UNSUPPORTED_EXTENSIONS.iter().find(|(n, _)| *n == name) {
+            let error = Error::new(ErrorKind::Unsupported(format!("{name} ({why})")))
+                .at(JsonPath::from("extensionsUsed").index(i));
+            problems.push(Problem::new(Code::UnsupportedExtension, error));
+        }
+    }
+}
+
+/// Every accessor and buffer view reference the writer renumbers.
+fn check_references(asset: &Asset, problems: &mut Problems) {
+    for target in [Target::Accessor, Target::BufferView] {
+        let Some(items) = problems.ok(Code::InvalidDocument, array(&asset.root, target.array())) else {
+            continue;
+        };
+        let len = items.len();
+        let what = target.word();
+        for site in refs::sites(&asset.root, target) {
+            if site.index(len).is_none() {
+                let v: &Value = site.value;
+                let error = Error::invalid(site.path, format!("{v} is not a valid {what} index ({len} {what}s)"));
+                problems.push(Problem::new(Code::InvalidReference, error));
+            }
+        }
+    }
+}
+
+/// Every buffer view the writer copies lies inside its buffer.
+fn check_buffer_views(asset: &Asset, problems: &mut Problems) {
+    let n = array(&asset.root, "bufferViews").map_or(0, <[Value]>::len);
+    for i in 0..n {
+        if let Err(e) = asset.view_bytes(i) {
+            problems.push(Problem::new(Code::InvalidBufferView, e));
+        }
+    }
+}

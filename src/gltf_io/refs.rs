@@ -1,0 +1,265 @@
+//! Where a glTF document refers to accessors and buffer views by index:
+//! the places the resampler renumbers, and so the places that must hold
+//! valid indices before it may.
+
+use serde_json::{Map, Value};
+
+use crate::json_path::JsonPath;
+
+/// What an index refers to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Target {
+    /// An element of `accessors`.
+    Accessor,
+    /// An element of `bufferViews`.
+    BufferView,
+}
+
+impl Target {
+    /// The top-level array the index points into.
+    pub(crate) fn array(self) -> &'static str {
+        match self {
+            Target::Accessor => "accessors",
+            Target::BufferView => "bufferViews",
+        }
+    }
+
+    /// The word messages use: `accessor`, `bufferView`.
+    pub(crate) fn word(self) -> &'static str {
+        match self {
+            Target::Accessor => "accessor",
+            Target::BufferView => "bufferView",
+        }
+    }
+}
+
+/// One index reference: where it is and the value found there.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Site<'a> {
+    pub(crate) path: JsonPath,
+    pub(crate) value: &'a Value,
+}
+
+impl Site<'_> {
+    /// The index, when the value is one that fits `len`.
+    pub(crate) fn index(&self, len: usize) -> Option<usize> {
+        self.value
+            .as_u64()
+            .and_then(|i| usize::try_from(i).ok())
+            .filter(|&i| i < len)
+    }
+}
+
+/// Every reference to `target` in the document, in document order:
+///
+/// - accessors: mesh attributes, indices and morph targets, skins'
+///   inverse bind matrices, animation samplers' input and output, and
+///   `EXT_mesh_gpu_instancing` attributes;
+/// - buffer views: accessors and their sparse parts, images, and
+///   `KHR_draco_mesh_compression` primitives.
+///
+/// A member that is absent is no reference; a member of any other type
+/// than an array or object where one is expected holds none.
+pub(crate) fn sites(root: &Map<String, Value>, target: Target) -> Vec<Site<'_>> {
+    let mut out: Vec<(JsonPath, &Value)> = Vec::new();
+    fn push<'a>(out: &mut Vec<(JsonPath, &'a Value)>, path: JsonPath, value: Option<&'a Value>) {
+        if let Some(value) = value {
+            out.push((path, value));
+        }
+    }
+    match target {
+        Target::Accessor => {
+            for (m, mesh) in items(root.get("meshes")) {
+                for (p, prim) in items(mesh.get("primitives")) {
+                    let path = JsonPath::item("meshes", m).field("primitives").index(p);
+                    for (k, v) in members(prim.get("attributes")) {
+                        push(&mut out, path.field("attributes").field(k), Some(v));
+                    }
+                    push(&mut out, path.field("indices"), prim.get("indices"));
+                    for (t, target) in items(prim.get("targets")) {
+                        for (k, v) in members(Some(target)) {
+                            push(&mut out, path.field("targets").index(t).field(k), Some(v));
+                        }
+                    }
+                }
+            }
+            for (i, skin) in items(root.get("skins")) {
+                push(&mut out, 
+                    JsonPath::item("skins", i).field("inverseBindMatrices"),
+                    skin.get("inverseBindMatrices"),
+                );
+            }
+            for (a, anim) in items(root.get("animations")) {
+                for (s, sampler) in items(anim.get("samplers")) {
+                    let path = JsonPath::item("animations", a).field("samplers").index(s);
+                    push(&mut out, path.field("input"), sampler.get("input"));
+                    push(&mut out, path.field("output"), sampler.get("output"));
+                }
+            }
+            for (n, node) in items(root.get("nodes")) {
+                let path = JsonPath::item("nodes", n)
+                    .field("extensions")
+                    .field("EXT_mesh_gpu_instancing")
+                    .field("attributes");
+                for (k, v) in members(node.pointer("/extensions/EXT_mesh_gpu_instancing/attributes")) {
+                    push(&mut out, path.field(k), Some(v));
+                }
+            }
+        }
+        Target::BufferView => {
+            for (i, acc) in items(root.get("accessors")) {
+                let path = JsonPath::item("accessors", i);
+                push(&mut out, path.field("bufferView"), acc.get("bufferView"));
+                if let Some(sparse) = acc.get("sparse") {
+                    for part in ["indices", "values"] {
+                        push(&mut out, 
+                            path.field("sparse").field(part).field("bufferView"),
+                            sparse.get(part).and_then(|p| p.get("bufferView")),
+                        );
+                    }
+                }
+            }
+            for (i, image) in items(root.get("images")) {
+                push(&mut out, JsonPath::item("images", i).field("bufferView"), image.get("bufferView"));
+            }
+            for (m, mesh) in items(root.get("meshes")) {
+                for (p, prim) in items(mesh.get("primitives")) {
+                    push(&mut out, 
+                        JsonPath::item("meshes", m)
+                            .field("primitives")
+                            .index(p)
+                            .field("extensions")
+                            .field("KHR_draco_mesh_compression")
+                            .field("bufferView"),
+                        prim.pointer("/extensions/KHR_draco_mesh_compression/bufferView"),
+                    );
+                }
+            }
+        }
+    }
+    out.into_iter().map(|(path, value)| Site { path, value }).collect()
+}
+
+/// Which of the `len` elements of `target`'s array some reference uses.
+pub(crate) fn used(root: &Map<String, Value>, target: Target, len: usize) -> Vec<bool> {
+    let mut used = vec![false; len];
+    for site in sites(root, target) {
+        if let Some(i) = site.index(len) {
+            used[i] = true;
+        }
+    }
+    used
+}
+
+/// Replaces every valid reference `i` to `target` (below `new_index.len()`)
+/// by `new_index[i]`; references mapped to `None` are left as they are.
+pub(crate) fn renumber(root: &mut Map<String, Value>, target: Target, new_index: &[Option<usize>]) {
+    let moves: Vec<(String, usize)> = sites(root, target)
+        .into_iter()
+        .filter_map(|site| {
+            let to = new_index[site.index(new_index.len())?]?;
+            Some((site.path.to_pointer(), to))
+        })
+        .collect();
+    let mut doc = Value::Object(std::mem::take(root));
+    for (pointer, to) in moves {
+        if let Some(v) = doc.pointer_mut(&pointer) {
+            *v = Value::from(to);
+        }
+    }
+    if let Value::Object(map) = doc {
+        *root = map;
+    }
+}
+
+fn items(v: Option<&Value>) -> impl Iterator<Item = (usize, &Value)> {
+    v.and_then(Value::as_array).into_iter().flatten().enumerate()
+}
+
+fn members(v: Option<&Value>) -> impl Iterator<Item = (&String, &Value)> {
+    v.and_then(Value::as_object).into_iter().flatten()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    fn doc() -> Map<String, Value> {
+        let v = json!({
+            "meshes": [{ "primitives": [{
+                "attributes": { "POSITION": 0, "NORMAL": 2 },
+                "indices": 1,
+                "targets": [{ "POSITION": 2 }],
+                "extensions": { "KHR_draco_mesh_compression": { "bufferView": 1 } },
+            }] }],
+            "skins": [{ "inverseBindMatrices": 3 }],
+            "animations": [{ "samplers": [{ "input": 4, "output": "x" }] }],
+            "nodes": [{ "extensions": { "EXT_mesh_gpu_instancing": { "attributes": { "TRANSLATION": 0 } } } }],
+            "accessors": [{ "bufferView": 0, "sparse": { "indices": { "bufferView": 2 }, "values": { "bufferView": 0 } } }],
+            "images": [{ "bufferView": 3 }],
+        });
+        v.as_object().unwrap().clone()
+    }
+
+    #[test]
+    fn finds_every_reference_with_its_path() {
+        let root = doc();
+        let paths = |t| sites(&root, t).iter().map(|s| s.path.to_string()).collect::<Vec<_>>();
+        assert_eq!(
+            paths(Target::Accessor),
+            [
+                "meshes[0].primitives[0].attributes.POSITION",
+                "meshes[0].primitives[0].attributes.NORMAL",
+                "meshes[0].primitives[0].indices",
+                "meshes[0].primitives[0].targets[0].POSITION",
+                "skins[0].inverseBindMatrices",
+                "animations[0].samplers[0].input",
+                "animations[0].samplers[0].output",
+                "nodes[0].extensions.EXT_mesh_gpu_instancing.attributes.TRANSLATION",
+            ]
+        );
+        assert_eq!(
+            paths(Target::BufferView),
+            [
+                "accessors[0].bufferView",
+                "accessors[0].sparse.indices.bufferView",
+                "accessors[0].sparse.values.bufferView",
+                "images[0].bufferView",
+                "meshes[0].primitives[0].extensions.KHR_draco_mesh_compression.bufferView",
+            ]
+        );
+        // A value that is no index is a site, but uses nothing.
+        assert_eq!(used(&root, Target::Accessor, 5), [true, true, true, true, true]);
+        assert_eq!(used(&root, Target::Accessor, 3), [true, true, true]);
+        assert_eq!(used(&root, Target::BufferView, 4), [true, true, true, true]);
+    }
+
+    #[test]
+    fn renumbers_every_reference_and_nothing_else() {
+        let mut root = doc();
+        renumber(&mut root, Target::Accessor, &[Some(10), None, Some(12), Some(13), Some(14)]);
+        let v = Value::Object(root.clone());
+        assert_eq!(v["meshes"][0]["primitives"][0]["attributes"], json!({ "POSITION": 10, "NORMAL": 12 }));
+        assert_eq!(v["meshes"][0]["primitives"][0]["indices"], 1, "mapped to None: kept");
+        assert_eq!(v["meshes"][0]["primitives"][0]["targets"][0]["POSITION"], 12);
+        assert_eq!(v["skins"][0]["inverseBindMatrices"], 13);
+        assert_eq!(v["animations"][0]["samplers"][0], json!({ "input": 14, "output": "x" }));
+        assert_eq!(
+            v["nodes"][0]["extensions"]["EXT_mesh_gpu_instancing"]["attributes"]["TRANSLATION"],
+            10
+        );
+        // Buffer view indices are another kind: untouched.
+        assert_eq!(v["accessors"][0]["bufferView"], 0);
+        assert_eq!(v["images"][0]["bufferView"], 3);
+        renumber(&mut root, Target::BufferView, &[Some(1), Some(0), Some(2), Some(3)]);
+        let v = Value::Object(root);
+        assert_eq!(v["accessors"][0]["bufferView"], 1);
+        assert_eq!(v["accessors"][0]["sparse"]["values"]["bufferView"], 1);
+        assert_eq!(v["accessors"][0]["sparse"]["indices"]["bufferView"], 2);
+        assert_eq!(
+            v["meshes"][0]["primitives"][0]["extensions"]["KHR_draco_mesh_compression"]["bufferView"],
+            0
+        );
+    }
+}
