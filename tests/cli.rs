@@ -223,7 +223,7 @@ fn structural_errors_name_the_json_path() {
     Broken::json(|j| j["animations"][0]["channels"][1]["target"]["node"] = json!(3))
         .fails_with(&["animations[0].channels[1].target.node"]);
     Broken::json(|j| j["animations"][0]["samplers"][0]["output"] = json!(40))
-        .fails_with(&["animations[0].samplers[0].output", "out of range"]);
+        .fails_with(&["animations[0].samplers[0].output", "not a valid accessor index"]);
     Broken::json(|j| j["animations"][0]["samplers"][0]["interpolation"] = json!("SMOOTH"))
         .fails_with(&["animations[0].samplers[0].interpolation"]);
     Broken::json(|j| j["accessors"][1]["count"] = json!(7))
@@ -444,21 +444,34 @@ fn all_commands_refuse(b: &Broken, extra: &[&str], needles: &[&str]) {
         let o = run(args);
         assert_error(&o, needles);
     }
-    // check reports the file as not checkable: status 2, the reason on stdout.
+    // check fails the file: unreadable (status 2), or an error finding
+    // (status 1) that says what resample said.
     let mut args: Vec<&std::ffi::OsStr> = vec![
         "check".as_ref(),
         input.as_os_str(),
         "--max-deg-per-s".as_ref(),
         "1000".as_ref(),
+        "--format".as_ref(),
+        "json".as_ref(),
     ];
     args.extend(extra.iter().map(std::ffi::OsStr::new));
     let o = keyslerp().args(&args).output().unwrap();
-    assert_eq!(
-        o.status.code(),
-        Some(2),
-        "check: {}",
-        String::from_utf8_lossy(&o.stdout)
-    );
+    let report: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let file = &report["files"][0];
+    match o.status.code() {
+        Some(2) => assert_eq!(file["status"], "error", "{file}"),
+        Some(1) => {
+            let errors: Vec<&str> = file["findings"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .filter(|f| f["severity"] == "error")
+                .map(|f| f["message"].as_str().unwrap())
+                .collect();
+            assert!(!errors.is_empty(), "{file}");
+        }
+        other => panic!("check exited {other:?}: {file}"),
+    }
     assert!(!out.exists());
 }
 

@@ -329,11 +329,17 @@ impl SamplerReader<'_> {
         let doc = |e: Error| Some((Code::InvalidDocument, e));
         let accessor = |e: Error| Some((Code::InvalidAccessor, e));
         data.interpolation = interpolation(sampler, spath).map_err(doc)?;
-        let input = required_index(sampler, "input", spath).map_err(doc)?;
-        let output = required_index(sampler, "output", spath).map_err(doc)?;
-        if input >= self.n_accessors || output >= self.n_accessors {
-            return Err(None);
-        }
+        // An index that is present but invalid is a reference problem,
+        // already reported; only a missing one is reported here.
+        let index = |key: &str| match sampler.get(key) {
+            None => Err(doc(Error::invalid(spath.field(key), "missing"))),
+            Some(v) => v
+                .as_u64()
+                .and_then(|i| usize::try_from(i).ok())
+                .filter(|&i| i < self.n_accessors)
+                .ok_or(None),
+        };
+        let (input, output) = (index("input")?, index("output")?);
         let ipath = spath.field("input");
         let times = self.asset.read_accessor_within(input, &ipath, budget).map_err(accessor)?;
         if times.component_type != ComponentType::F32 || times.components != 1 {

@@ -104,7 +104,7 @@ pub fn resample_model(model: &Model) -> Result<Resampled> {
 mod tests {
     use super::*;
     use base64::Engine as _;
-    use serde_json::json;
+    use serde_json::{Value, json};
     use std::path::Path;
 
     /// An asset from a JSON document and the bytes of its only buffer.

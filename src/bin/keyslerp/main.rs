@@ -6,13 +6,12 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::{Parser, Subcommand, ValueEnum};
 use keyslerp::check::{self, Allow, CheckOptions, Severity};
 use keyslerp::report::{self, ReportOptions};
 use keyslerp::track::TrackError;
-use keyslerp::{
-    Asset, Axis, AxisChoice, ErrorKind, FrameRate, Hemisphere, MinkowskiOptions, OnInvalid, ResampleOptions, Space,
-};
+use keyslerp::{Asset, AxisChoice, ErrorKind, FrameRate, Hemisphere, MinkowskiOptions, OnInvalid, ResampleOptions, Space};
 
 /// Dense resampling of glTF 2.0 animations by slerp.
 #[derive(Debug, Parser)]
@@ -38,22 +37,24 @@ struct FrameArgs {
     /// Frames per second: an integer, a decimal or a ratio (60, 29.97, 30000/1001).
     #[arg(long, default_value = "30", value_parser = parse_rate, allow_negative_numbers = true)]
     fps: FrameRate,
-    /// Interpolation space for linear rotation segments.
-    #[arg(long, value_enum, default_value_t = SpaceArg::Euclidean)]
-    space: SpaceArg,
+    /// Interpolation space for linear rotation segments: euclidean (classic
+    /// quaternion slerp, shorter arc) or minkowski (slerp on the Lorentzian
+    /// unit sphere with split quaternions).
+    #[arg(long, default_value = "euclidean", value_parser = named::<Space>(Space::NAMES))]
+    space: Space,
     /// Minkowski space: the rotation axis that is timelike; auto picks, per
     /// track, the axis with the most segments that have a path [default: auto].
-    #[arg(long, value_enum, value_name = "AXIS")]
-    timelike_axis: Option<AxisArg>,
+    #[arg(long, value_name = "AXIS", value_parser = named::<AxisChoice>(AxisChoice::NAMES))]
+    timelike_axis: Option<AxisChoice>,
     /// Minkowski space: which representative of each second key to use:
     /// euclidean (the shorter arc, as glTF players) or lorentz (the paper's
     /// rule, which may turn the long way) [default: euclidean].
-    #[arg(long, value_enum)]
-    hemisphere: Option<HemisphereArg>,
+    #[arg(long, value_parser = named::<Hemisphere>(Hemisphere::NAMES))]
+    hemisphere: Option<Hemisphere>,
     /// Minkowski space: for a segment with no Minkowski path, fail (error) or
     /// interpolate it by Euclidean slerp and count it (euclidean) [default: error].
-    #[arg(long, value_enum, value_name = "POLICY")]
-    on_invalid: Option<OnInvalidArg>,
+    #[arg(long, value_name = "POLICY", value_parser = named::<OnInvalid>(OnInvalid::NAMES))]
+    on_invalid: Option<OnInvalid>,
 }
 
 #[derive(Debug, clap::Args)]
@@ -110,34 +111,6 @@ struct CheckArgs {
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
-enum SpaceArg {
-    /// Classic quaternion slerp, shorter arc.
-    Euclidean,
-    /// Slerp on the Lorentzian unit sphere with split quaternions.
-    Minkowski,
-}
-
-#[derive(Debug, Clone, Copy, ValueEnum)]
-enum AxisArg {
-    X,
-    Y,
-    Z,
-    Auto,
-}
-
-#[derive(Debug, Clone, Copy, ValueEnum)]
-enum HemisphereArg {
-    Euclidean,
-    Lorentz,
-}
-
-#[derive(Debug, Clone, Copy, ValueEnum)]
-enum OnInvalidArg {
-    Error,
-    Euclidean,
-}
-
-#[derive(Debug, Clone, Copy, ValueEnum)]
 enum ReportFormat {
     Text,
     Json,
@@ -154,6 +127,15 @@ enum CheckFormat {
 enum FailOn {
     Warning,
     Error,
+}
+
+/// A parser for a library enum that parses itself, offering `names`.
+fn named<T>(names: &'static [&'static str]) -> impl TypedValueParser<Value = T>
+where
+    T: std::str::FromStr + Clone + Send + Sync + 'static,
+    T::Err: std::error::Error + Send + Sync + 'static,
+{
+    PossibleValuesParser::new(names).try_map(|s| s.parse::<T>())
 }
 
 fn parse_rate(s: &str) -> Result<FrameRate, String> {
@@ -313,7 +295,7 @@ fn check(args: CheckArgs) -> Result<u8, String> {
 }
 
 fn space(args: &FrameArgs) -> Result<Space, String> {
-    if let SpaceArg::Euclidean = args.space {
+    if let Space::Euclidean = args.space {
         for (given, flag) in [
             (args.timelike_axis.is_some(), "--timelike-axis"),
             (args.hemisphere.is_some(), "--hemisphere"),
@@ -325,24 +307,11 @@ fn space(args: &FrameArgs) -> Result<Space, String> {
         }
         return Ok(Space::Euclidean);
     }
-    let axis = match args.timelike_axis.unwrap_or(AxisArg::Auto) {
-        AxisArg::X => AxisChoice::Fixed(Axis::X),
-        AxisArg::Y => AxisChoice::Fixed(Axis::Y),
-        AxisArg::Z => AxisChoice::Fixed(Axis::Z),
-        AxisArg::Auto => AxisChoice::Auto,
-    };
-    let hemisphere = match args.hemisphere.unwrap_or(HemisphereArg::Euclidean) {
-        HemisphereArg::Euclidean => Hemisphere::Euclidean,
-        HemisphereArg::Lorentz => Hemisphere::Lorentz,
-    };
-    let on_invalid = match args.on_invalid.unwrap_or(OnInvalidArg::Error) {
-        OnInvalidArg::Error => OnInvalid::Error,
-        OnInvalidArg::Euclidean => OnInvalid::Euclidean,
-    };
+    let defaults = MinkowskiOptions::default();
     Ok(Space::Minkowski(MinkowskiOptions {
-        axis,
-        hemisphere,
-        on_invalid,
+        axis: args.timelike_axis.unwrap_or(defaults.axis),
+        hemisphere: args.hemisphere.unwrap_or(defaults.hemisphere),
+        on_invalid: args.on_invalid.unwrap_or(defaults.on_invalid),
     }))
 }
 
@@ -379,10 +348,11 @@ fn warn_about(out: &keyslerp::Resampled, file: &Path) {
     }
 }
 
-/// The error as one line, with what the user can do about a Minkowski
-/// segment that has no path.
+/// The error as one line, with what the user can do about an output too
+/// large for the frame rate or a Minkowski segment that has no path.
 fn with_hint(e: keyslerp::Error) -> String {
     let hint = match &e.kind {
+        ErrorKind::OutputTooLarge(_) => " (use a lower --fps)".to_string(),
         ErrorKind::Channel { source, .. } => match &**source {
             TrackError::NoMinkowskiPath { reason, valid_axes, .. } => {
                 let mut ways = Vec::new();
