@@ -43,7 +43,13 @@ pub struct Finding {
 }
 
 impl Finding {
-    fn new(code: Code, pointer: JsonPath, channel: Option<&ChannelInfo>, time: Option<f64>, message: String) -> Finding {
+    fn new(
+        code: Code,
+        pointer: JsonPath,
+        channel: Option<&ChannelInfo>,
+        time: Option<f64>,
+        message: String,
+    ) -> Finding {
         Finding {
             code,
             severity: code.severity(),
@@ -373,15 +379,21 @@ pub fn exit_status(summary: &Summary) -> u8 {
 }
 
 fn finding_line(file: &str, f: &Finding) -> String {
-    let node = match (f.node, &f.node_name) {
-        (Some(n), Some(name)) => format!("node {n} {name:?}, "),
-        (Some(n), None) => format!("node {n}, "),
-        _ => String::new(),
+    let mut place = Vec::new();
+    match (f.node, &f.node_name) {
+        (Some(n), Some(name)) => place.push(format!("node {n} {name:?}")),
+        (Some(n), None) => place.push(format!("node {n}")),
+        _ => {}
+    }
+    place.extend(f.time.map(|t| format!("t = {} s", t as f32)));
+    let place = if place.is_empty() {
+        String::new()
+    } else {
+        format!(" ({})", place.join(", "))
     };
-    let time = f.time.map(|t| format!("t = {} s", t as f32)).unwrap_or_default();
     let allowed = if f.allowed { " [allowed]" } else { "" };
     format!(
-        "{file}: {}: {} {}: {} ({node}{time}){allowed}",
+        "{file}: {}: {} {}: {}{place}{allowed}",
         f.pointer,
         f.severity.name(),
         f.code,

@@ -126,7 +126,11 @@ mod tests {
     fn names_are_unique_kebab_case_and_parse_back() {
         for &c in Code::ALL {
             assert_eq!(c.name().parse::<Code>(), Ok(c));
-            assert!(c.name().bytes().all(|b| b.is_ascii_lowercase() || b == b'-' || b.is_ascii_digit()));
+            assert!(
+                c.name()
+                    .bytes()
+                    .all(|b| b.is_ascii_lowercase() || b == b'-' || b.is_ascii_digit())
+            );
             assert_eq!(serde_json::to_value(c).unwrap(), serde_json::json!(c.name()));
             assert_eq!(Code::ALL.iter().filter(|d| d.name() == c.name()).count(), 1);
         }

@@ -109,6 +109,9 @@ mod tests {
         let doc = serde_json::json!({ "meshes": [{ "primitives": [{}, { "attributes": { "a/b~c": 7 } }] }] });
         assert_eq!(doc.pointer(&p.to_pointer()), Some(&serde_json::json!(7)));
         assert_eq!(JsonPath::root().to_string(), "");
-        assert_eq!(JsonPath::from("extensionsUsed").index(2).to_string(), "extensionsUsed[2]");
+        assert_eq!(
+            JsonPath::from("extensionsUsed").index(2).to_string(),
+            "extensionsUsed[2]"
+        );
     }
 }

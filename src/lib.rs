@@ -39,8 +39,8 @@ pub mod resample;
 pub mod track;
 
 pub use error::{Error, ErrorKind, Result};
-pub use json_path::JsonPath;
 pub use gltf_io::{AnimationSummary, Asset, OutputFormat, ResampleOptions, Resampled, resample};
+pub use json_path::JsonPath;
 pub use math::{Axis, Hemisphere};
 pub use resample::FrameRate;
 pub use track::{AxisChoice, Interpolation, MinkowskiOptions, OnInvalid, Property, RotationReport, Space, Track};

@@ -215,7 +215,9 @@ impl ChannelContext<'_> {
             (Space::Minkowski(_), Some(axis)) if track.interpolation() == Interpolation::Linear => {
                 let norms = key_norms(&keys, axis);
                 let ratio = (0..keys.len().saturating_sub(1))
-                    .map(|i| (!rotation.invalid_segments.iter().any(|s| s.segment == i)).then(|| norms[i] / norms[i + 1]))
+                    .map(|i| {
+                        (!rotation.invalid_segments.iter().any(|s| s.segment == i)).then(|| norms[i] / norms[i + 1])
+                    })
                     .collect();
                 Some(MinkowskiChannel {
                     axis: axis.name(),
@@ -229,10 +231,9 @@ impl ChannelContext<'_> {
         let compare = if compare {
             let other = other_space(space);
             let dense = match self.sampler.resampled() {
-                Some(track) => Some(
-                    dense_frames(track, self.seconds, other)
-                        .map_err(|e| crate::gltf_io::channel_error(info, e))?,
-                ),
+                Some(track) => {
+                    Some(dense_frames(track, self.seconds, other).map_err(|e| crate::gltf_io::channel_error(info, e))?)
+                }
                 None => None,
             };
             let (t, f, _) = self.frames(dense);

@@ -541,7 +541,8 @@ impl Track {
         let (v0, v1) = (self.value(i), self.value(i + 1));
         let (b0, a1) = (self.out_tangent(i), self.in_tangent(i + 1));
         let limit = f32::MAX as f64 * (1.0 - 1e-9);
-        let in_range = (0..self.width).all(|k| v0[k].abs().max(v1[k].abs()) + H * dt * (b0[k].abs() + a1[k].abs()) < limit);
+        let in_range =
+            (0..self.width).all(|k| v0[k].abs().max(v1[k].abs()) + H * dt * (b0[k].abs() + a1[k].abs()) < limit);
         if !in_range {
             return false;
         }
@@ -949,5 +950,77 @@ mod tests {
         .unwrap();
         let want = about(DVec3::Z, 90.0).to_array();
         assert!(out.iter().zip(want).all(|(a, b)| (a - b).abs() < 1e-15));
+    }
+
+    /// What evaluating every frame finds: the first frame that fails or
+    /// leaves float32, as `dense_frames` reports it.
+    fn evaluate_all(track: &Track, frames: &[f64]) -> Result<(), TrackError> {
+        let mut out = Vec::new();
+        track.sample_into(frames, Space::Euclidean, &mut out)?;
+        match out.iter().position(|&v| !(v as f32).is_finite()) {
+            Some(i) => Err(TrackError::OutOfRange {
+                time: frames[i / track.width()],
+            }),
+            None => Ok(()),
+        }
+    }
+
+    use proptest::prelude::*;
+
+    /// A scale: magnitudes from 1e-3 to 1e38, some near float32's limit.
+    fn magnitude() -> impl Strategy<Value = f64> {
+        prop_oneof![(-3.0f64..38.6).prop_map(|e| 10f64.powf(e)), Just(0.0)]
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(2000))]
+
+        #[test]
+        fn check_frames_finds_what_evaluating_every_frame_finds(
+            rotation in any::<bool>(),
+            keys in prop::collection::vec((-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0), 2..5),
+            opposite in any::<bool>(),
+            value_scale in magnitude(),
+            tangent_scale in magnitude(),
+            tangents in prop::collection::vec(-1.0f64..1.0, 40),
+            dt in prop::collection::vec(0.01f64..3.0, 4),
+            rate in 1.0f64..40.0,
+        ) {
+            let n = keys.len();
+            let width = if rotation { 4 } else { 3 };
+            let mut times = vec![0.0];
+            for k in 1..n {
+                times.push(times[k - 1] + dt[k - 1]);
+            }
+            let mut values = Vec::new();
+            for (k, &(x, y, z, w)) in keys.iter().enumerate() {
+                let mut v = [x, y, z, w + 1e-3];
+                // A key opposite its predecessor sends the spline through zero.
+                if opposite && k == 1 && rotation {
+                    v = [-keys[0].0, -keys[0].1, -keys[0].2, -(keys[0].3 + 1e-3)];
+                }
+                let t = |i: usize| tangents[(8 * k + i) % tangents.len()] * tangent_scale;
+                let scale = if rotation { 1.0 } else { value_scale };
+                values.extend((0..width).map(|i| t(i)));
+                values.extend(v[..width].iter().map(|c| c * scale));
+                values.extend((0..width).map(|i| t(i + 4)));
+            }
+            // Keys come from float32 files.
+            if values.iter().any(|&v| !(v as f32).is_finite()) {
+                return Ok(());
+            }
+            let values = values.iter().map(|&v| v as f32 as f64).collect();
+            let property = if rotation { Property::Rotation } else { Property::Translation };
+            let Ok(track) = Track::new(property, Interpolation::CubicSpline, width, times.clone(), values) else {
+                return Ok(());
+            };
+            // Frames on a grid and at every segment's midpoint.
+            let end = times[n - 1];
+            let mut frames: Vec<f64> = (0..=(end * rate) as usize).map(|k| k as f64 / rate).collect();
+            frames.extend(times.windows(2).map(|w| (w[0] + w[1]) / 2.0));
+            frames.push(end);
+            frames.sort_by(f64::total_cmp);
+            prop_assert_eq!(track.check_frames(&frames), evaluate_all(&track, &frames));
+        }
     }
 }

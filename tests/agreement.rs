@@ -31,7 +31,12 @@ impl Parts {
         let bytes = std::fs::read(file).unwrap();
         let blob = bytes
             .starts_with(b"glTF")
-            .then(|| gltf::binary::Glb::from_slice(&bytes).unwrap().bin.map(|b| b.into_owned()))
+            .then(|| {
+                gltf::binary::Glb::from_slice(&bytes)
+                    .unwrap()
+                    .bin
+                    .map(|b| b.into_owned())
+            })
             .flatten();
         let json = common::read_json(file);
         let buffers = json["buffers"]
@@ -83,8 +88,14 @@ impl Parts {
         if k as u64 >= acc.get("count")?.as_u64()? {
             return None;
         }
-        let view = self.json.get("bufferViews")?.get(acc.get("bufferView")?.as_u64()? as usize)?;
-        let stride = view.get("byteStride").and_then(Value::as_u64).map_or(4 * width, |s| s as usize);
+        let view = self
+            .json
+            .get("bufferViews")?
+            .get(acc.get("bufferView")?.as_u64()? as usize)?;
+        let stride = view
+            .get("byteStride")
+            .and_then(Value::as_u64)
+            .map_or(4 * width, |s| s as usize);
         let offset = view.get("byteOffset").and_then(Value::as_u64).unwrap_or(0) as usize
             + acc.get("byteOffset").and_then(Value::as_u64).unwrap_or(0) as usize
             + k * stride;
@@ -93,7 +104,9 @@ impl Parts {
 
     /// Writes `values` over element `k` of float accessor `a`.
     fn put(&mut self, a: usize, k: usize, values: &[f32]) -> bool {
-        let Some((b, at, size)) = self.float_element(a, k) else { return false };
+        let Some((b, at, size)) = self.float_element(a, k) else {
+            return false;
+        };
         let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
         if bytes.len() > size || at + bytes.len() > self.buffers[b].len() {
             return false;
@@ -128,7 +141,9 @@ impl Parts {
     /// for any array index.
     fn find(&self, pattern: &str) -> Option<String> {
         fn walk(v: &Value, rest: &[&str], at: String) -> Option<String> {
-            let Some((first, tail)) = rest.split_first() else { return Some(at) };
+            let Some((first, tail)) = rest.split_first() else {
+                return Some(at);
+            };
             if *first == "*" {
                 let items = v.as_array()?;
                 return items
@@ -186,7 +201,9 @@ fn mutations() -> Vec<Mutation> {
             p.json["extensionsUsed"] = json!(used);
             true
         }),
-        ("animations-not-array", |p| p.json.get("animations").is_some() && p.set("/animations", json!({}))),
+        ("animations-not-array", |p| {
+            p.json.get("animations").is_some() && p.set("/animations", json!({}))
+        }),
         ("sampler-not-object", |p| p.set("/animations/0/samplers/0", json!(5))),
         ("unknown-interpolation", |p| {
             p.set("/animations/0/samplers/0/interpolation", json!("SMOOTH"))
@@ -197,60 +214,92 @@ fn mutations() -> Vec<Mutation> {
                 .and_then(Value::as_object_mut)
                 .is_some_and(|c| c.remove("target").is_some())
         }),
-        ("non-integer-input", |p| p.set("/animations/0/samplers/0/input", json!("x"))),
-        ("negative-output", |p| p.set("/animations/0/samplers/0/output", json!(-1))),
+        ("non-integer-input", |p| {
+            p.set("/animations/0/samplers/0/input", json!("x"))
+        }),
+        ("negative-output", |p| {
+            p.set("/animations/0/samplers/0/output", json!(-1))
+        }),
         ("huge-count", |p| {
-            let Some((_, _, _, out)) = p.rotation_sampler() else { return false };
+            let Some((_, _, _, out)) = p.rotation_sampler() else {
+                return false;
+            };
             p.set(&format!("/accessors/{out}/count"), json!(4_000_000_000u64))
         }),
         ("bad-component-type", |p| {
-            let Some((_, _, _, out)) = p.rotation_sampler() else { return false };
+            let Some((_, _, _, out)) = p.rotation_sampler() else {
+                return false;
+            };
             p.set(&format!("/accessors/{out}/componentType"), json!(1))
         }),
         ("mat4-output", |p| {
-            let Some((_, _, _, out)) = p.rotation_sampler() else { return false };
+            let Some((_, _, _, out)) = p.rotation_sampler() else {
+                return false;
+            };
             p.set(&format!("/accessors/{out}/type"), json!("MAT4"))
         }),
         ("vec3-rotation", |p| {
-            let Some((_, _, _, out)) = p.rotation_sampler() else { return false };
+            let Some((_, _, _, out)) = p.rotation_sampler() else {
+                return false;
+            };
             p.set(&format!("/accessors/{out}/type"), json!("VEC3"))
         }),
         ("normalized-float", |p| {
-            let Some((_, _, _, out)) = p.rotation_sampler() else { return false };
+            let Some((_, _, _, out)) = p.rotation_sampler() else {
+                return false;
+            };
             p.set(&format!("/accessors/{out}/normalized"), json!(true))
         }),
         ("unbacked-huge", |p| {
-            let Some((_, _, _, out)) = p.rotation_sampler() else { return false };
-            let Some(acc) = p.json.pointer_mut(&format!("/accessors/{out}")).and_then(Value::as_object_mut) else {
+            let Some((_, _, _, out)) = p.rotation_sampler() else {
+                return false;
+            };
+            let Some(acc) = p
+                .json
+                .pointer_mut(&format!("/accessors/{out}"))
+                .and_then(Value::as_object_mut)
+            else {
                 return false;
             };
             acc.remove("bufferView");
             acc.insert("count".into(), json!(1u64 << 40));
             true
         }),
-        ("view-past-buffer", |p| p.set("/bufferViews/0/byteLength", json!(1_000_000_000u64))),
+        ("view-past-buffer", |p| {
+            p.set("/bufferViews/0/byteLength", json!(1_000_000_000u64))
+        }),
         ("short-stride", |p| p.set("/bufferViews/0/byteStride", json!(3))),
         ("view-not-object", |p| p.set("/bufferViews/0", json!("v"))),
         ("nan-time", |p| {
-            let Some((_, _, input, _)) = p.rotation_sampler() else { return false };
+            let Some((_, _, input, _)) = p.rotation_sampler() else {
+                return false;
+            };
             p.put(input, 0, &[f32::NAN])
         }),
         ("repeated-time", |p| {
-            let Some((_, _, input, _)) = p.rotation_sampler() else { return false };
+            let Some((_, _, input, _)) = p.rotation_sampler() else {
+                return false;
+            };
             let Some(t0) = p.get(input, 0) else { return false };
             p.put(input, 1, &[t0])
         }),
         ("zero-rotation", |p| {
-            let Some((a, s, _, out)) = p.rotation_sampler() else { return false };
+            let Some((a, s, _, out)) = p.rotation_sampler() else {
+                return false;
+            };
             let cubic = p.json["animations"][a]["samplers"][s]["interpolation"] == "CUBICSPLINE";
             p.put(out, usize::from(cubic), &[0.0; 4])
         }),
         ("nan-rotation", |p| {
-            let Some((_, _, _, out)) = p.rotation_sampler() else { return false };
+            let Some((_, _, _, out)) = p.rotation_sampler() else {
+                return false;
+            };
             p.put(out, 0, &[f32::NAN])
         }),
         ("long-clip", |p| {
-            let Some((_, _, input, _)) = p.rotation_sampler() else { return false };
+            let Some((_, _, input, _)) = p.rotation_sampler() else {
+                return false;
+            };
             let count = p.json["accessors"][input]["count"].as_u64().unwrap_or(0) as usize;
             count > 0 && p.put(input, count - 1, &[3e38])
         }),
@@ -296,7 +345,14 @@ struct Case {
 const OPTION_SETS: &[&[&str]] = &[
     &[],
     &["--space", "minkowski"],
-    &["--space", "minkowski", "--on-invalid", "euclidean", "--fps", "30000/1001"],
+    &[
+        "--space",
+        "minkowski",
+        "--on-invalid",
+        "euclidean",
+        "--fps",
+        "30000/1001",
+    ],
 ];
 
 fn run(args: &[&std::ffi::OsStr]) -> (i32, String, String) {
@@ -314,7 +370,13 @@ fn agree(case: &Case, out_dir: &Path) -> Result<bool, String> {
     let opts: Vec<&std::ffi::OsStr> = case.options.iter().map(std::ffi::OsStr::new).collect();
     let out = out_dir.join("out.glb");
     let _ = std::fs::remove_file(&out);
-    let mut args: Vec<&std::ffi::OsStr> = vec!["resample".as_ref(), input, "-o".as_ref(), out.as_os_str(), "-q".as_ref()];
+    let mut args: Vec<&std::ffi::OsStr> = vec![
+        "resample".as_ref(),
+        input,
+        "-o".as_ref(),
+        out.as_os_str(),
+        "-q".as_ref(),
+    ];
     args.extend(&opts);
     let (r_code, _, r_err) = run(&args);
     let mut args: Vec<&std::ffi::OsStr> = vec!["report".as_ref(), input, "--format".as_ref(), "json".as_ref()];
@@ -335,7 +397,8 @@ fn agree(case: &Case, out_dir: &Path) -> Result<bool, String> {
             return Err(format!("{what} panicked: {err}"));
         }
     }
-    let doc: Value = serde_json::from_str(&c_out).map_err(|e| format!("check printed no JSON ({e}): {c_out}{c_err}"))?;
+    let doc: Value =
+        serde_json::from_str(&c_out).map_err(|e| format!("check printed no JSON ({e}): {c_out}{c_err}"))?;
     let file = &doc["files"][0];
     let errors: Vec<&Value> = file["findings"]
         .as_array()
@@ -357,7 +420,11 @@ fn agree(case: &Case, out_dir: &Path) -> Result<bool, String> {
         return Err(format!("resample exited {r_code}: {summary}"));
     }
     if !refused {
-        return if out.is_file() { Ok(false) } else { Err(format!("no output: {summary}")) };
+        return if out.is_file() {
+            Ok(false)
+        } else {
+            Err(format!("no output: {summary}"))
+        };
     }
     if p_err != r_err {
         return Err(format!("report said {p_err:?}, resample {r_err:?}"));
@@ -365,17 +432,29 @@ fn agree(case: &Case, out_dir: &Path) -> Result<bool, String> {
     let line = r_err.trim_end();
     let said = |f: &&Value| {
         let pointer = f["pointer"].as_str().unwrap_or_default();
-        let at = if pointer.is_empty() { String::new() } else { format!("{pointer}: ") };
-        let want = format!("keyslerp: error: {}: {at}{}", case.input.display(), f["message"].as_str().unwrap_or_default());
+        let at = if pointer.is_empty() {
+            String::new()
+        } else {
+            format!("{pointer}: ")
+        };
+        let want = format!(
+            "keyslerp: error: {}: {at}{}",
+            case.input.display(),
+            f["message"].as_str().unwrap_or_default()
+        );
         line == want || line.starts_with(&format!("{want} ("))
     };
     let matched = if unreadable {
-        file["error"].as_str().is_some_and(|e| line == format!("keyslerp: error: {e}"))
+        file["error"]
+            .as_str()
+            .is_some_and(|e| line == format!("keyslerp: error: {e}"))
     } else {
         errors.iter().any(said)
     };
     if !matched {
-        return Err(format!("resample's message is none of check's: {summary}; check: {file}"));
+        return Err(format!(
+            "resample's message is none of check's: {summary}; check: {file}"
+        ));
     }
     Ok(true)
 }
@@ -409,7 +488,11 @@ fn main() {
             let dir = tempfile::tempdir().unwrap();
             let input = p.write(dir.path());
             // Size limits show at high rates; everything else at the default.
-            let options = if *name == "long-clip" { vec!["--fps", "10000"] } else { Vec::new() };
+            let options = if *name == "long-clip" {
+                vec!["--fps", "10000"]
+            } else {
+                Vec::new()
+            };
             mutated += 1;
             cases.push(Case {
                 name: format!("{} [{name}]", file.display()),
@@ -457,12 +540,14 @@ fn main() {
     for f in &failures {
         println!("FAILED {f}");
     }
-    assert!(failures.is_empty(), "{} of {} cases disagree", failures.len(), cases.len());
-    assert!(refused > cases.len() / 2, "the corpus must mostly be bad inputs");
     assert!(
-        cases.len() - refused > originals.len(),
-        "and hold good ones"
+        failures.is_empty(),
+        "{} of {} cases disagree",
+        failures.len(),
+        cases.len()
     );
+    assert!(refused > cases.len() / 2, "the corpus must mostly be bad inputs");
+    assert!(cases.len() - refused > originals.len(), "and hold good ones");
 }
 
 /// The bad inputs the CLI tests build from samples/sign-flips.gltf.

@@ -81,7 +81,11 @@ fn line_for(name: &str, input: &Path, fps: &str, extra: &[&str], format: &str, d
     } else {
         "-".to_string()
     };
-    let space = if extra.is_empty() { "euclidean".to_string() } else { extra.join(" ") };
+    let space = if extra.is_empty() {
+        "euclidean".to_string()
+    } else {
+        extra.join(" ")
+    };
     format!("{name}\t{fps}\t{space}\t{format}\texit {code}\t{hash}\t{stderr}")
 }
 

@@ -291,7 +291,11 @@ impl SamplerReader<'_> {
             rotation_norms: Vec::new(),
             state: SamplerState::Unreadable,
         };
-        let mut uses = self.channels.iter().filter(|c| c.sampler == self.index).map(|c| c.property);
+        let mut uses = self
+            .channels
+            .iter()
+            .filter(|c| c.sampler == self.index)
+            .map(|c| c.property);
         let property = match uses.next() {
             Some(Some(p)) if uses.all(|q| q == Some(p)) => Some(p),
             _ => None,
@@ -328,6 +332,9 @@ impl SamplerReader<'_> {
         let spath = &self.path;
         let doc = |e: Error| Some((Code::InvalidDocument, e));
         let accessor = |e: Error| Some((Code::InvalidAccessor, e));
+        if !sampler.is_object() {
+            return Err(doc(Error::invalid(spath, "must be an object")));
+        }
         data.interpolation = interpolation(sampler, spath).map_err(doc)?;
         // An index that is present but invalid is a reference problem,
         // already reported; only a missing one is reported here.
@@ -341,7 +348,10 @@ impl SamplerReader<'_> {
         };
         let (input, output) = (index("input")?, index("output")?);
         let ipath = spath.field("input");
-        let times = self.asset.read_accessor_within(input, &ipath, budget).map_err(accessor)?;
+        let times = self
+            .asset
+            .read_accessor_within(input, &ipath, budget)
+            .map_err(accessor)?;
         if times.component_type != ComponentType::F32 || times.components != 1 {
             return Err(accessor(Error::invalid(
                 &ipath,
@@ -406,7 +416,8 @@ impl SamplerReader<'_> {
         let component_ok = match property {
             Property::Translation | Property::Scale => data.component_type == ComponentType::F32,
             Property::Rotation | Property::Weights => {
-                data.component_type == ComponentType::F32 || (data.normalized && data.component_type != ComponentType::U32)
+                data.component_type == ComponentType::F32
+                    || (data.normalized && data.component_type != ComponentType::U32)
             }
         };
         if !component_ok {
@@ -510,12 +521,9 @@ fn required_index(obj: &Value, key: &str, path: &JsonPath) -> Result<usize, Erro
 fn interpolation(sampler: &Value, spath: &JsonPath) -> Result<Interpolation, Error> {
     match sampler.get("interpolation") {
         None => Ok(Interpolation::Linear),
-        Some(Value::String(s)) => s.parse().map_err(|_| {
-            Error::invalid(
-                spath.field("interpolation"),
-                format!("unknown interpolation {s:?}"),
-            )
-        }),
+        Some(Value::String(s)) => s
+            .parse()
+            .map_err(|_| Error::invalid(spath.field("interpolation"), format!("unknown interpolation {s:?}"))),
         Some(_) => Err(Error::invalid(spath.field("interpolation"), "must be a string")),
     }
 }

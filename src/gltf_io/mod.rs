@@ -20,8 +20,8 @@ mod read;
 mod refs;
 mod write;
 
-pub use animations::{AnimationData, ChannelInfo, SamplerData, SamplerState};
 pub(crate) use animations::channel_error;
+pub use animations::{AnimationData, ChannelInfo, SamplerData, SamplerState};
 pub use model::{AnimationFrames, MAX_OUTPUT_SCALARS, Model, Problem};
 pub use read::{AccessorData, Asset, ComponentType, DecodeBudget, MAX_UNBACKED_ELEMENTS};
 pub use write::{OutputFormat, Resampled};
@@ -204,7 +204,10 @@ mod tests {
             ],
         });
         let a = asset(doc, &bin);
-        assert_eq!(a.read_accessor(1, &"r".into()).unwrap().values, vec![0.0, 0.0, -1.0, 1.0]);
+        assert_eq!(
+            a.read_accessor(1, &"r".into()).unwrap().values,
+            vec![0.0, 0.0, -1.0, 1.0]
+        );
         let w = a.read_accessor(2, &"w".into()).unwrap().values;
         assert_eq!(w[0], 1.0);
         assert_eq!(w[1], 32768.0 / 65535.0);

@@ -210,7 +210,12 @@ impl<'a> Model<'a> {
         let mut total = 0.0;
         for anim in &self.animations {
             let Some((t0, t1)) = anim.span() else { continue };
-            let widths: usize = anim.samplers.iter().filter_map(|s| s.resampled()).map(Track::width).sum();
+            let widths: usize = anim
+                .samplers
+                .iter()
+                .filter_map(|s| s.resampled())
+                .map(Track::width)
+                .sum();
             if widths == 0 {
                 continue;
             }

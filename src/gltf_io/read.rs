@@ -110,7 +110,12 @@ impl Asset {
             .get("asset")
             .and_then(|a| a.get("version"))
             .and_then(Value::as_str)
-            .ok_or_else(|| Error::invalid(JsonPath::from("asset").field("version"), "missing; not a glTF 2.0 document"))?;
+            .ok_or_else(|| {
+                Error::invalid(
+                    JsonPath::from("asset").field("version"),
+                    "missing; not a glTF 2.0 document",
+                )
+            })?;
         if !version.starts_with("2.") {
             return Err(
                 Error::new(ErrorKind::Unsupported(format!("glTF version {version:?} (only 2.x)")))
@@ -172,7 +177,12 @@ impl Asset {
     }
 
     /// [`Asset::read_accessor`] charging the scalars decoded to `budget`.
-    pub fn read_accessor_within(&self, index: usize, user: &JsonPath, budget: &mut DecodeBudget) -> Result<AccessorData> {
+    pub fn read_accessor_within(
+        &self,
+        index: usize,
+        user: &JsonPath,
+        budget: &mut DecodeBudget,
+    ) -> Result<AccessorData> {
         let accessors = array(&self.root, "accessors")?;
         let path = JsonPath::item("accessors", index);
         let acc = accessors.get(index).ok_or_else(|| {
@@ -352,7 +362,8 @@ impl Asset {
     }
 
     fn sparse_bytes(&self, part: &Value, path: &JsonPath, len: u64) -> Result<&[u8]> {
-        let view = opt_index(part, "bufferView", path)?.ok_or_else(|| Error::invalid(path.field("bufferView"), "missing"))?;
+        let view =
+            opt_index(part, "bufferView", path)?.ok_or_else(|| Error::invalid(path.field("bufferView"), "missing"))?;
         let offset = opt_u64(part, "byteOffset", path)?.unwrap_or(0);
         let (bytes, _) = self.view_bytes(view)?;
         let end = offset.saturating_add(len);
@@ -498,7 +509,12 @@ impl ComponentType {
 /// Loads a buffer URI: a base64 `data:` URI, or a regular file relative to
 /// `base_dir`, of which at most `byte_length` bytes are read (devices,
 /// pipes and folders are refused).
-fn load_uri(uri: &str, base_dir: Option<&Path>, byte_length: u64, path: &JsonPath) -> Result<(Vec<u8>, Option<PathBuf>)> {
+fn load_uri(
+    uri: &str,
+    base_dir: Option<&Path>,
+    byte_length: u64,
+    path: &JsonPath,
+) -> Result<(Vec<u8>, Option<PathBuf>)> {
     if let Some(rest) = uri.strip_prefix("data:") {
         let (_, payload) = rest
             .split_once(";base64,")

@@ -84,7 +84,8 @@ pub(crate) fn sites(root: &Map<String, Value>, target: Target) -> Vec<Site<'_>> 
                 }
             }
             for (i, skin) in items(root.get("skins")) {
-                push(&mut out, 
+                push(
+                    &mut out,
                     JsonPath::item("skins", i).field("inverseBindMatrices"),
                     skin.get("inverseBindMatrices"),
                 );
@@ -112,7 +113,8 @@ pub(crate) fn sites(root: &Map<String, Value>, target: Target) -> Vec<Site<'_>> 
                 push(&mut out, path.field("bufferView"), acc.get("bufferView"));
                 if let Some(sparse) = acc.get("sparse") {
                     for part in ["indices", "values"] {
-                        push(&mut out, 
+                        push(
+                            &mut out,
                             path.field("sparse").field(part).field("bufferView"),
                             sparse.get(part).and_then(|p| p.get("bufferView")),
                         );
@@ -120,11 +122,16 @@ pub(crate) fn sites(root: &Map<String, Value>, target: Target) -> Vec<Site<'_>> 
                 }
             }
             for (i, image) in items(root.get("images")) {
-                push(&mut out, JsonPath::item("images", i).field("bufferView"), image.get("bufferView"));
+                push(
+                    &mut out,
+                    JsonPath::item("images", i).field("bufferView"),
+                    image.get("bufferView"),
+                );
             }
             for (m, mesh) in items(root.get("meshes")) {
                 for (p, prim) in items(mesh.get("primitives")) {
-                    push(&mut out, 
+                    push(
+                        &mut out,
                         JsonPath::item("meshes", m)
                             .field("primitives")
                             .index(p)
@@ -238,9 +245,16 @@ mod tests {
     #[test]
     fn renumbers_every_reference_and_nothing_else() {
         let mut root = doc();
-        renumber(&mut root, Target::Accessor, &[Some(10), None, Some(12), Some(13), Some(14)]);
+        renumber(
+            &mut root,
+            Target::Accessor,
+            &[Some(10), None, Some(12), Some(13), Some(14)],
+        );
         let v = Value::Object(root.clone());
-        assert_eq!(v["meshes"][0]["primitives"][0]["attributes"], json!({ "POSITION": 10, "NORMAL": 12 }));
+        assert_eq!(
+            v["meshes"][0]["primitives"][0]["attributes"],
+            json!({ "POSITION": 10, "NORMAL": 12 })
+        );
         assert_eq!(v["meshes"][0]["primitives"][0]["indices"], 1, "mapped to None: kept");
         assert_eq!(v["meshes"][0]["primitives"][0]["targets"][0]["POSITION"], 12);
         assert_eq!(v["skins"][0]["inverseBindMatrices"], 13);

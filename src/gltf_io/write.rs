@@ -113,7 +113,12 @@ impl<'a> Builder<'a> {
     /// ([`super::Model`]); an invalid one is an error here, never a panic.
     pub(crate) fn finish(self, summaries: Vec<AnimationSummary>) -> Result<Resampled> {
         let asset = self.asset;
-        let mut root: Map<String, Value> = asset.root.iter().filter(|(k, _)| *k != "buffers").map(|(k, v)| (k.clone(), v.clone())).collect();
+        let mut root: Map<String, Value> = asset
+            .root
+            .iter()
+            .filter(|(k, _)| *k != "buffers")
+            .map(|(k, v)| (k.clone(), v.clone()))
+            .collect();
         // An extension this module does not know may refer to accessors or
         // buffer views by index: then nothing is removed or renumbered.
         let keep_all = uses_index_unsafe_extension(&root);
@@ -153,7 +158,11 @@ impl<'a> Builder<'a> {
                 }
             }
         }
-        let new_data: Vec<&[u8]> = self.accessors.iter().map(|a| &self.data[a.offset..a.offset + a.len]).collect();
+        let new_data: Vec<&[u8]> = self
+            .accessors
+            .iter()
+            .map(|a| &self.data[a.offset..a.offset + a.len])
+            .collect();
         let bin = pack(&mut root, asset, &view_slots, &new_data)?;
 
         if !bin.is_empty() {
@@ -193,11 +202,18 @@ fn array_len(root: &Map<String, Value>, key: &str) -> usize {
 fn detach_samplers(root: &mut Map<String, Value>, replaced: &[Replacement], n_old: usize) -> Vec<bool> {
     let mut candidates = vec![false; n_old];
     for &(a, s, _, _) in replaced {
-        let Some(Value::Object(sampler)) = root.get_mut("animations").and_then(|v| v.get_mut(a)?.get_mut("samplers")?.get_mut(s)) else {
+        let Some(Value::Object(sampler)) = root
+            .get_mut("animations")
+            .and_then(|v| v.get_mut(a)?.get_mut("samplers")?.get_mut(s))
+        else {
             continue;
         };
         for key in ["input", "output"] {
-            if let Some(flag) = sampler.get(key).and_then(Value::as_u64).and_then(|i| candidates.get_mut(i as usize)) {
+            if let Some(flag) = sampler
+                .get(key)
+                .and_then(Value::as_u64)
+                .and_then(|i| candidates.get_mut(i as usize))
+            {
                 *flag = true;
             }
             sampler.insert(key.into(), Value::Null);
@@ -210,7 +226,10 @@ fn detach_samplers(root: &mut Map<String, Value>, replaced: &[Replacement], n_ol
 /// Points the replaced samplers at their new accessors' final indices.
 fn attach_samplers(root: &mut Map<String, Value>, replaced: &[Replacement], slots: &SlotPlan) {
     for &(a, s, input, output) in replaced {
-        let Some(Value::Object(sampler)) = root.get_mut("animations").and_then(|v| v.get_mut(a)?.get_mut("samplers")?.get_mut(s)) else {
+        let Some(Value::Object(sampler)) = root
+            .get_mut("animations")
+            .and_then(|v| v.get_mut(a)?.get_mut("samplers")?.get_mut(s))
+        else {
             continue;
         };
         sampler.insert("input".into(), json!(slots.new[input]));
@@ -240,9 +259,17 @@ fn place(root: &mut Map<String, Value>, key: &str, after: &str, slots: &SlotPlan
 
 /// The buffer views one accessor uses (its own and its sparse parts').
 fn views_of(acc: &Value) -> Vec<usize> {
-    let mut out: Vec<usize> = acc.get("bufferView").and_then(Value::as_u64).map(|v| v as usize).into_iter().collect();
+    let mut out: Vec<usize> = acc
+        .get("bufferView")
+        .and_then(Value::as_u64)
+        .map(|v| v as usize)
+        .into_iter()
+        .collect();
     for part in ["indices", "values"] {
-        if let Some(v) = acc.pointer(&format!("/sparse/{part}/bufferView")).and_then(Value::as_u64) {
+        if let Some(v) = acc
+            .pointer(&format!("/sparse/{part}/bufferView"))
+            .and_then(Value::as_u64)
+        {
             out.push(v as usize);
         }
     }
@@ -666,6 +693,112 @@ fn encode_uri_path(path: &Path) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn map(v: Value) -> Map<String, Value> {
+        v.as_object().unwrap().clone()
+    }
+
+    #[test]
+    fn detaching_marks_the_old_accessors_and_clears_the_samplers() {
+        let mut root = map(json!({ "animations": [{ "samplers": [
+            { "input": 0, "output": 1, "interpolation": "CUBICSPLINE" },
+            { "input": 0, "output": 2 },
+        ] }] }));
+        let candidates = detach_samplers(&mut root, &[(0, 0, 7, 8)], 4);
+        assert_eq!(candidates, [true, true, false, false]);
+        let v = Value::Object(root);
+        assert_eq!(
+            v["animations"][0]["samplers"][0],
+            json!({ "input": null, "output": null, "interpolation": "LINEAR" })
+        );
+        assert_eq!(v["animations"][0]["samplers"][1], json!({ "input": 0, "output": 2 }));
+    }
+
+    #[test]
+    fn attaching_points_samplers_at_the_new_accessors_final_slots() {
+        let mut root = map(json!({ "animations": [{ "samplers": [{ "input": null, "output": null }] }] }));
+        // Old accessors 0..3 with 1 removed; two new ones: the first fills slot 1.
+        let slots = SlotPlan::new(&[false, true, false], 2);
+        attach_samplers(&mut root, &[(0, 0, 0, 1)], &slots);
+        assert_eq!(root["animations"][0]["samplers"][0], json!({ "input": 1, "output": 3 }));
+        // A replacement that names no sampler of the document changes nothing.
+        attach_samplers(&mut root, &[(5, 0, 0, 1)], &slots);
+        assert_eq!(root["animations"][0]["samplers"][0], json!({ "input": 1, "output": 3 }));
+    }
+
+    #[test]
+    fn placing_keeps_old_entries_in_their_slots_and_returns_the_removed() {
+        let mut root = map(json!({ "asset": {}, "accessors": ["a", "b", "c", "d"] }));
+        let slots = SlotPlan::new(&[false, true, false, true], 1);
+        let removed = place(&mut root, "accessors", "asset", &slots, vec![json!("new")]);
+        assert_eq!(removed, [json!("b"), json!("d")]);
+        assert_eq!(root["accessors"], json!(["a", "new", "c"]));
+        // An absent array is inserted after its anchor; an emptied one dropped.
+        let mut root = map(json!({ "asset": {}, "nodes": [] }));
+        place(
+            &mut root,
+            "accessors",
+            "asset",
+            &SlotPlan::new(&[], 1),
+            vec![json!("x")],
+        );
+        assert_eq!(root.keys().collect::<Vec<_>>(), ["asset", "accessors", "nodes"]);
+        place(&mut root, "accessors", "asset", &SlotPlan::new(&[true], 0), vec![]);
+        assert!(!root.contains_key("accessors"));
+    }
+
+    #[test]
+    fn an_accessor_uses_its_own_view_and_its_sparse_views() {
+        let acc =
+            json!({ "bufferView": 3, "sparse": { "indices": { "bufferView": 1 }, "values": { "bufferView": 4 } } });
+        assert_eq!(views_of(&acc), [3, 1, 4]);
+        assert_eq!(views_of(&json!({ "count": 1 })), Vec::<usize>::new());
+    }
+
+    #[test]
+    fn packing_copies_kept_views_and_new_data_in_index_order_aligned() {
+        use base64::Engine as _;
+        let bytes: Vec<u8> = (1..=10).collect();
+        let uri = format!(
+            "data:application/octet-stream;base64,{}",
+            base64::engine::general_purpose::STANDARD.encode(&bytes)
+        );
+        let doc = json!({
+            "asset": { "version": "2.0" },
+            "buffers": [{ "byteLength": 10, "uri": uri }],
+            "bufferViews": [
+                { "buffer": 0, "byteOffset": 0, "byteLength": 3 },
+                { "buffer": 0, "byteOffset": 4, "byteLength": 6, "name": "kept" },
+            ],
+        });
+        let asset = Asset::from_slice(&serde_json::to_vec(&doc).unwrap(), None).unwrap();
+        let mut root = asset.root.clone();
+        // View 0 goes; the new data (2 bytes) takes its slot.
+        let slots = SlotPlan::new(&[true, false], 1);
+        let bin = pack(&mut root, &asset, &slots, &[&[0xaa, 0xbb]]).unwrap();
+        assert_eq!(bin, [0xaa, 0xbb, 0, 0, 5, 6, 7, 8, 9, 10, 0, 0]);
+        assert_eq!(
+            root["bufferViews"],
+            json!([
+                { "buffer": 0, "byteOffset": 0, "byteLength": 2 },
+                { "buffer": 0, "byteOffset": 4, "byteLength": 6, "name": "kept" },
+            ])
+        );
+        // A view outside its buffer is an error, not a panic.
+        let mut bad = asset.clone();
+        bad.root["bufferViews"][1]["byteLength"] = json!(600);
+        let mut root = bad.root.clone();
+        let e = pack(&mut root, &bad, &SlotPlan::new(&[true, false], 0), &[]).unwrap_err();
+        assert_eq!(e.pointer.unwrap().to_string(), "bufferViews[1]");
+    }
+
+    #[test]
+    fn unknown_extensions_keep_every_index() {
+        let uses = |names: Value| uses_index_unsafe_extension(&map(json!({ "extensionsUsed": names })));
+        assert!(!uses(json!(["KHR_materials_clearcoat", "KHR_animation_pointer"])));
+        assert!(uses(json!(["KHR_animation_pointer", "EXT_keyslerp_sample"])));
+        assert!(!uses(json!([])));
+    }
 
     #[test]
     fn new_entries_fill_removed_slots_first() {

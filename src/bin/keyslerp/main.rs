@@ -11,7 +11,9 @@ use clap::{Parser, Subcommand, ValueEnum};
 use keyslerp::check::{self, Allow, CheckOptions, Severity};
 use keyslerp::report::{self, ReportOptions};
 use keyslerp::track::TrackError;
-use keyslerp::{Asset, AxisChoice, ErrorKind, FrameRate, Hemisphere, MinkowskiOptions, OnInvalid, ResampleOptions, Space};
+use keyslerp::{
+    Asset, AxisChoice, ErrorKind, FrameRate, Hemisphere, MinkowskiOptions, OnInvalid, ResampleOptions, Space,
+};
 
 /// Dense resampling of glTF 2.0 animations by slerp.
 #[derive(Debug, Parser)]
