@@ -39,7 +39,9 @@ pub mod resample;
 pub mod track;
 
 pub use error::{Error, ErrorKind, Result};
-pub use gltf_io::{AnimationSummary, Asset, OutputFormat, ResampleOptions, Resampled, resample};
+pub use gltf_io::{
+    AnimationSummary, Asset, Model, OutputFormat, Problem, ResampleOptions, Resampled, resample, resample_model,
+};
 pub use json_path::JsonPath;
 pub use math::{Axis, Hemisphere};
 pub use resample::FrameRate;

@@ -1001,7 +1001,7 @@ mod tests {
                 }
                 let t = |i: usize| tangents[(8 * k + i) % tangents.len()] * tangent_scale;
                 let scale = if rotation { 1.0 } else { value_scale };
-                values.extend((0..width).map(|i| t(i)));
+                values.extend((0..width).map(&t));
                 values.extend(v[..width].iter().map(|c| c * scale));
                 values.extend((0..width).map(|i| t(i + 4)));
             }

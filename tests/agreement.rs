@@ -553,7 +553,8 @@ fn main() {
 /// The bad inputs the CLI tests build from samples/sign-flips.gltf.
 fn cli_cases(root: &Path) -> Vec<Case> {
     let sample = Parts::read(&root.join("samples/sign-flips.gltf"));
-    let edits: Vec<(&str, Vec<&'static str>, fn(&mut Parts))> = vec![
+    type Edit = (&'static str, Vec<&'static str>, fn(&mut Parts));
+    let edits: Vec<Edit> = vec![
         ("position-99", vec![], |p| {
             p.json["meshes"] = json!([{ "primitives": [{ "attributes": { "POSITION": 99 } }] }]);
         }),

@@ -104,6 +104,9 @@ pub struct AnimationFrames {
     pub seconds: Vec<f64>,
 }
 
+/// The slerp segments of a LINEAR rotation track and what happened to them.
+type RotationPlan = (Vec<Segment>, RotationReport);
+
 /// A checked asset: its animations, their frame grids for the options,
 /// and everything `resample` would refuse.
 #[derive(Debug)]
@@ -114,7 +117,7 @@ pub struct Model<'a> {
     /// Per animation: its frame grid, when it has resampled samplers.
     frames: Vec<Option<AnimationFrames>>,
     /// Per animation and sampler: the slerp segments of LINEAR rotations.
-    plans: Vec<Vec<Option<(Vec<Segment>, RotationReport)>>>,
+    plans: Vec<Vec<Option<RotationPlan>>>,
     problems: Vec<Problem>,
 }
 

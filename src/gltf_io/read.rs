@@ -99,6 +99,12 @@ impl Asset {
         &self.root
     }
 
+    /// The bytes of every buffer, in document order, each cut to its
+    /// `byteLength`.
+    pub fn buffers(&self) -> impl Iterator<Item = &[u8]> {
+        self.buffers.iter().map(Vec::as_slice)
+    }
+
     /// The path the asset was opened from, if any.
     pub fn source(&self) -> Option<&Path> {
         self.source.as_deref()
