@@ -79,12 +79,12 @@ codes! {
     OutputTooLarge "output-too-large" Error "the dense frames would pass the frame or value limit at this frame rate",
     Float32Overflow "float32-overflow" Error "an interpolated value between keys exceeds the float32 range",
     DegenerateSpline "degenerate-spline" Error "a cubic spline rotation passes through zero length at a frame",
-    NoMinkowskiPath "no-minkowski-path" Error "a LINEAR rotation segment has no Minkowski path (Minkowski space, --on-invalid error)",
-    EuclideanFallback "euclidean-fallback" Warning "a LINEAR rotation segment has no Minkowski path and is interpolated by Euclidean slerp (--on-invalid euclidean)",
+    NoMinkowskiPath "no-minkowski-path" Error "a LINEAR rotation segment has no Minkowski path (Minkowski space, when such segments are refused)",
+    EuclideanFallback "euclidean-fallback" Warning "a LINEAR rotation segment has no Minkowski path and is interpolated by Euclidean slerp instead",
     NonUnitKey "non-unit-key" Warning "rotation keys are not unit length (beyond 1e-3)",
     SignFlip "sign-flip" Warning "consecutive rotation keys lie in opposite hemispheres (negative dot product)",
     HalfTurn "half-turn" Warning "consecutive rotation keys are 180° ± 1° apart: the direction hangs on their signs",
-    OverSpeed "over-speed" Error "the resampled rotation turns faster than --max-deg-per-s (a limit of check only)",
+    OverSpeed "over-speed" Error "the resampled rotation turns faster than the check's speed limit (a limit of the check, not of resampling)",
 }
 
 impl fmt::Display for Code {

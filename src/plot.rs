@@ -133,7 +133,7 @@ pub fn index_html(title: &str, report: &Report) -> String {
             h,
             "<tr{class}><td><a href=\"#{id}\">{p}</a></td><td class=\"l\">{node}</td><td class=\"l\">{i}</td><td>{k}</td><td>{f}</td><td>{s:.2}</td><td>{ht}</td><td>{fr}</td><td>{a:.2}</td><td>{b:.2}</td><td>{c2:.2}</td><td>{ratio}</td></tr>",
             id = svg_name(c).trim_end_matches(".svg"),
-            p = escape(&c.pointer),
+            p = escape(&c.pointer.to_string()),
             i = c.interpolation,
             k = c.keys,
             f = c.sign_flips,
@@ -152,7 +152,7 @@ pub fn index_html(title: &str, report: &Report) -> String {
             h,
             "<figure id=\"{id}\"><img src=\"{name}\" width=\"{WIDTH}\" height=\"{HEIGHT}\" alt=\"angular speed of {p}\"><figcaption>{p}</figcaption></figure>",
             id = name.trim_end_matches(".svg"),
-            p = escape(&c.pointer)
+            p = escape(&c.pointer.to_string())
         );
     }
     h.push_str("</body>\n</html>\n");

@@ -7,6 +7,7 @@ use serde::Serialize;
 use crate::analysis::{KeyStats, Stats, key_norms, key_stats, unit_frames, velocity_profile};
 use crate::error::Result;
 use crate::gltf_io::{Asset, ChannelInfo, Model, ResampleOptions, SamplerData};
+use crate::json_path::JsonPath;
 use crate::resample::{DenseTrack, dense_frames};
 use crate::track::{Interpolation, MinkowskiOptions, OnInvalid, Property, RotationReport, Space, Track};
 
@@ -54,7 +55,7 @@ pub struct ChannelReport {
     /// Channel index.
     pub channel: usize,
     /// `animations[a].channels[c]`.
-    pub pointer: String,
+    pub pointer: JsonPath,
     /// Target node.
     pub node: usize,
     /// Its name.
@@ -252,7 +253,7 @@ impl ChannelContext<'_> {
             animation: info.animation,
             animation_name: info.animation_name.clone(),
             channel: info.channel,
-            pointer: info.pointer().to_string(),
+            pointer: info.pointer(),
             node: info.node.unwrap_or_default(),
             node_name: info.node_name.clone(),
             sampler: info.sampler,

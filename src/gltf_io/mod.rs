@@ -103,6 +103,7 @@ pub fn resample_model(model: &Model) -> Result<Resampled> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::code::Code;
     use base64::Engine as _;
     use serde_json::{Value, json};
     use std::path::Path;
@@ -241,6 +242,120 @@ mod tests {
         // The old time accessor was the animation's alone: its slot now holds the new times.
         assert_eq!(out.root["accessors"].as_array().unwrap().len(), 3);
         assert_eq!(out.root["animations"][0]["samplers"][0]["input"], 0);
+    }
+
+    /// One LINEAR rotation track of three keys over [0, 1] s.
+    fn spinner(edit: impl FnOnce(&mut Value), keys: &[[f32; 4]; 3]) -> Asset {
+        let mut bin = f32_bytes(&[0.0, 0.5, 1.0]);
+        for k in keys {
+            bin.extend(f32_bytes(k));
+        }
+        let mut doc = json!({
+            "nodes": [{ "name": "Spinner" }],
+            "bufferViews": [{ "buffer": 0, "byteLength": 12 }, { "buffer": 0, "byteOffset": 12, "byteLength": 48 }],
+            "accessors": [
+                { "bufferView": 0, "componentType": 5126, "count": 3, "type": "SCALAR" },
+                { "bufferView": 1, "componentType": 5126, "count": 3, "type": "VEC4" },
+            ],
+            "animations": [{
+                "samplers": [{ "input": 0, "output": 1 }],
+                "channels": [{ "sampler": 0, "target": { "node": 0, "path": "rotation" } }],
+            }],
+        });
+        edit(&mut doc);
+        asset(doc, &bin)
+    }
+
+    const TURN: [[f32; 4]; 3] = [
+        [0.0, 0.0, 0.0, 1.0],
+        [0.0, 0.0, 0.5, 0.8660254],
+        [0.0, 0.0, 0.8660254, 0.5],
+    ];
+
+    #[test]
+    fn the_model_lists_every_problem_and_resample_refuses_the_first() {
+        let mut keys = TURN;
+        keys[2][0] = f32::NAN;
+        let a = spinner(
+            |d| {
+                d["extensionsUsed"] = json!(["KHR_meshopt_compression"]);
+                d["meshes"] = json!([{ "primitives": [{ "attributes": { "POSITION": 99 } }] }]);
+            },
+            &keys,
+        );
+        let model = Model::new(&a, &ResampleOptions::default());
+        let found: Vec<(Code, String)> = model
+            .problems()
+            .iter()
+            .map(|p| (p.code, p.error.pointer.clone().unwrap().to_string()))
+            .collect();
+        assert_eq!(
+            found,
+            [
+                (Code::UnsupportedExtension, "extensionsUsed[0]".to_string()),
+                (
+                    Code::InvalidReference,
+                    "meshes[0].primitives[0].attributes.POSITION".to_string()
+                ),
+                (Code::NonFiniteValue, "animations[0].samplers[0].output".to_string()),
+            ]
+        );
+        assert_eq!(model.problems()[2].node_name.as_deref(), Some("Spinner"));
+        assert_eq!(model.problems()[2].time, Some(1.0));
+        let e = resample(&a, &ResampleOptions::default()).unwrap_err();
+        assert_eq!(e.to_string(), model.problems()[0].error.to_string());
+    }
+
+    #[test]
+    fn the_models_frames_are_those_of_the_grid_and_the_track() {
+        let a = spinner(|_| {}, &TURN);
+        let options = ResampleOptions {
+            rate: "4".parse().unwrap(),
+            ..Default::default()
+        };
+        let model = Model::new(&a, &options);
+        assert!(model.problems().is_empty());
+        let frames = model.frames(0).unwrap();
+        assert_eq!(frames.times, [0.0, 0.25, 0.5, 0.75, 1.0]);
+        let dense = model.dense(0, 0).unwrap().unwrap();
+        let track = model.animations()[0].samplers[0].resampled().unwrap();
+        let direct = crate::resample::dense_frames(track, &frames.seconds, Space::Euclidean).unwrap();
+        assert_eq!(dense, direct);
+        // A sampler that is not resampled has no dense frames.
+        assert!(model.dense(0, 1).is_none());
+    }
+
+    #[test]
+    fn minkowski_segments_without_a_path_are_problems_only_when_refused() {
+        use crate::track::{AxisChoice, MinkowskiOptions, OnInvalid};
+        // 0° → 60° → 120° about z: 120° about z lies across the light cone for axis x.
+        let space = |on_invalid| {
+            Space::Minkowski(MinkowskiOptions {
+                axis: AxisChoice::Fixed(crate::Axis::X),
+                on_invalid,
+                ..Default::default()
+            })
+        };
+        let a = spinner(|_| {}, &TURN);
+        let refuse = Model::new(
+            &a,
+            &ResampleOptions {
+                space: space(OnInvalid::Error),
+                ..Default::default()
+            },
+        );
+        assert_eq!(refuse.problems().len(), 1);
+        assert_eq!(refuse.problems()[0].code, Code::NoMinkowskiPath);
+        assert_eq!(refuse.problems()[0].time, Some(0.5));
+        let fall_back = Model::new(
+            &a,
+            &ResampleOptions {
+                space: space(OnInvalid::Euclidean),
+                ..Default::default()
+            },
+        );
+        assert!(fall_back.problems().is_empty());
+        assert_eq!(fall_back.rotation_report(0, 0).unwrap().euclidean_fallbacks, 1);
     }
 
     #[test]

@@ -190,11 +190,11 @@ impl<'a> Model<'a> {
     }
 
     /// The dense frames of sampler `s` of animation `a` on its grid, as
-    /// `resample` writes them; `None` when the sampler is not resampled or
-    /// the animation has no grid.
+    /// `resample` writes them; `None` when there is no such sampler, it is
+    /// not resampled or the animation has no grid.
     pub fn dense(&self, a: usize, s: usize) -> Option<Result<DenseTrack>> {
-        let anim = &self.animations[a];
-        let track = anim.samplers[s].resampled()?;
+        let anim = self.animations.get(a)?;
+        let track = anim.samplers.get(s)?.resampled()?;
         let frames = self.frames(a)?;
         let (segments, report) = match &self.plans[a][s] {
             Some((segments, report)) => (segments.as_slice(), report.clone()),
