@@ -197,15 +197,21 @@ fn array_len(root: &Map<String, Value>, key: &str) -> usize {
     root.get(key).and_then(Value::as_array).map_or(0, Vec::len)
 }
 
+/// Sampler `s` of animation `a`, when it is an object.
+fn sampler_mut(root: &mut Map<String, Value>, a: usize, s: usize) -> Option<&mut Map<String, Value>> {
+    root.get_mut("animations")?
+        .get_mut(a)?
+        .get_mut("samplers")?
+        .get_mut(s)?
+        .as_object_mut()
+}
+
 /// Points the replaced samplers at nothing and sets them LINEAR; returns
 /// which of the `n_old` accessors they used.
 fn detach_samplers(root: &mut Map<String, Value>, replaced: &[Replacement], n_old: usize) -> Vec<bool> {
     let mut candidates = vec![false; n_old];
     for &(a, s, _, _) in replaced {
-        let Some(Value::Object(sampler)) = root
-            .get_mut("animations")
-            .and_then(|v| v.get_mut(a)?.get_mut("samplers")?.get_mut(s))
-        else {
+        let Some(sampler) = sampler_mut(root, a, s) else {
             continue;
         };
         for key in ["input", "output"] {
@@ -226,10 +232,7 @@ fn detach_samplers(root: &mut Map<String, Value>, replaced: &[Replacement], n_ol
 /// Points the replaced samplers at their new accessors' final indices.
 fn attach_samplers(root: &mut Map<String, Value>, replaced: &[Replacement], slots: &SlotPlan) {
     for &(a, s, input, output) in replaced {
-        let Some(Value::Object(sampler)) = root
-            .get_mut("animations")
-            .and_then(|v| v.get_mut(a)?.get_mut("samplers")?.get_mut(s))
-        else {
+        let Some(sampler) = sampler_mut(root, a, s) else {
             continue;
         };
         sampler.insert("input".into(), json!(slots.new[input]));
