@@ -14,7 +14,9 @@ use serde::Serialize;
 
 use crate::analysis::{key_stats, unit_frames, velocity_profile};
 pub use crate::code::{Code, Severity};
-use crate::gltf_io::{AnimationData, Asset, ChannelInfo, Model, Problem, ResampleOptions, SamplerData};
+use crate::gltf_io::{
+    AnimationData, Asset, ChannelInfo, MAX_SEGMENTS_LISTED, Model, Problem, ResampleOptions, SamplerData, more_segments,
+};
 use crate::json_path::JsonPath;
 use crate::track::{Interpolation, Property};
 
@@ -176,17 +178,30 @@ fn key_findings(findings: &mut Vec<Finding>, anim: &AnimationData, sampler: &Sam
 /// Findings about the frames `resample` writes for animation `a`.
 fn frame_findings(findings: &mut Vec<Finding>, model: &Model, a: usize, options: &CheckOptions) {
     let anim = &model.animations()[a];
-    for (info, sampler, _) in anim.resampled_rotations() {
+    for (info, sampler, track) in anim.resampled_rotations() {
         if let Some(report) = model.rotation_report(a, sampler.index)
             && report.euclidean_fallbacks > 0
         {
-            for seg in &report.invalid_segments {
+            let invalid = &report.invalid_segments;
+            for seg in invalid.iter().take(MAX_SEGMENTS_LISTED) {
                 findings.push(Finding::new(
                     Code::EuclideanFallback,
                     info.pointer(),
                     Some(info),
                     Some(seg.t0),
-                    format!("{}; interpolated by Euclidean slerp", seg.error()),
+                    format!("{}; interpolated by Euclidean slerp", track.no_path_error(seg)),
+                ));
+            }
+            if let Some(seg) = invalid.get(MAX_SEGMENTS_LISTED) {
+                findings.push(Finding::new(
+                    Code::EuclideanFallback,
+                    info.pointer(),
+                    Some(info),
+                    Some(seg.t0),
+                    more_segments(
+                        invalid.len() - MAX_SEGMENTS_LISTED,
+                        "with no Minkowski path, interpolated by Euclidean slerp",
+                    ),
                 ));
             }
         }

@@ -158,7 +158,7 @@ impl std::str::FromStr for Space {
 pub const NEAR_NULL_WARNING: f64 = 1e-3;
 
 /// A LINEAR rotation segment with no Minkowski path.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct InvalidSegment {
     /// Index of the segment's first key.
     pub segment: usize,
@@ -170,25 +170,8 @@ pub struct InvalidSegment {
     pub reason: MathError,
     /// The timelike axis in use.
     pub axis: Axis,
-    /// The axes for which this segment does have a path.
-    pub valid_axes: Vec<Axis>,
-    /// For a key on the light cone: its index, time and value (x, y, z, w).
-    pub cone_key: Option<Box<(usize, f64, [f64; 4])>>,
-}
-
-impl InvalidSegment {
-    /// The error that refuses this segment under [`OnInvalid::Error`].
-    pub fn error(&self) -> TrackError {
-        TrackError::NoMinkowskiPath {
-            segment: self.segment,
-            t0: self.t0,
-            t1: self.t1,
-            axis: self.axis,
-            reason: self.reason,
-            valid_axes: self.valid_axes.clone(),
-            cone_key: self.cone_key.clone(),
-        }
-    }
+    /// The hemisphere rule in use.
+    pub hemisphere: Hemisphere,
 }
 
 /// What happened to the segments of a LINEAR rotation track.
@@ -567,7 +550,7 @@ impl Track {
         if let (Space::Minkowski(m), Some(first)) = (space, report.invalid_segments.first())
             && m.on_invalid == OnInvalid::Error
         {
-            return Err(first.error());
+            return Err(self.no_path_error(first));
         }
         Ok((segments, report))
     }
@@ -608,18 +591,6 @@ impl Track {
                     segments.push(info.segment);
                 }
                 Err(reason) => {
-                    let valid_axes = Axis::ALL
-                        .into_iter()
-                        .filter(|&a| minkowski::check_path(w[0], w[1], a, options.hemisphere).is_ok())
-                        .collect();
-                    // Which key is on the cone: the first whose |N| is within tolerance.
-                    let cone_key = matches!(reason, MathError::LightlikeKey { .. })
-                        .then(|| {
-                            (i..=i + 1)
-                                .find(|&k| minkowski::split_norm(keys[k], axis).abs() <= crate::math::split::TOL_NULL)
-                        })
-                        .flatten()
-                        .map(|k| Box::new((k, self.times[k], keys[k].to_array())));
                     report.euclidean_fallbacks += usize::from(options.on_invalid == OnInvalid::Euclidean);
                     report.invalid_segments.push(InvalidSegment {
                         segment: i,
@@ -627,14 +598,42 @@ impl Track {
                         t1: self.times[i + 1],
                         reason,
                         axis,
-                        valid_axes,
-                        cone_key,
+                        hemisphere: options.hemisphere,
                     });
                     segments.push(Segment::euclidean(w[0], w[1]).expect("keys are validated"));
                 }
             }
         }
         (segments, report)
+    }
+
+    /// The error that refuses segment `seg` of this track under
+    /// [`OnInvalid::Error`], with the axes that would give it a path and,
+    /// for a key on the light cone, that key.
+    pub fn no_path_error(&self, seg: &InvalidSegment) -> TrackError {
+        let i = seg.segment;
+        let (k0, k1) = (self.rotation(i), self.rotation(i + 1));
+        let valid_axes = Axis::ALL
+            .into_iter()
+            .filter(|&a| minkowski::check_path(k0, k1, a, seg.hemisphere).is_ok())
+            .collect();
+        // Which key is on the cone: the first whose |N| is within tolerance.
+        let cone_key = matches!(seg.reason, MathError::LightlikeKey { .. })
+            .then(|| {
+                (i..=i + 1)
+                    .find(|&k| minkowski::split_norm(self.rotation(k), seg.axis).abs() <= crate::math::split::TOL_NULL)
+            })
+            .flatten()
+            .map(|k| Box::new((k, self.times[k], self.rotation(k).to_array())));
+        TrackError::NoMinkowskiPath {
+            segment: i,
+            t0: seg.t0,
+            t1: seg.t1,
+            axis: seg.axis,
+            reason: seg.reason,
+            valid_axes,
+            cone_key,
+        }
     }
 }
 

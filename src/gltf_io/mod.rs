@@ -22,7 +22,7 @@ mod write;
 
 pub(crate) use animations::channel_error;
 pub use animations::{AnimationData, ChannelInfo, SamplerData, SamplerState};
-pub use model::{AnimationFrames, MAX_OUTPUT_SCALARS, Model, Problem};
+pub use model::{AnimationFrames, MAX_OUTPUT_SCALARS, MAX_SEGMENTS_LISTED, Model, Problem, more_segments};
 pub use read::{AccessorData, Asset, ComponentType, DecodeBudget, MAX_UNBACKED_ELEMENTS};
 pub use write::{OutputFormat, Resampled};
 
@@ -244,18 +244,20 @@ mod tests {
         assert_eq!(out.root["animations"][0]["samplers"][0]["input"], 0);
     }
 
-    /// One LINEAR rotation track of three keys over [0, 1] s.
-    fn spinner(edit: impl FnOnce(&mut Value), keys: &[[f32; 4]; 3]) -> Asset {
-        let mut bin = f32_bytes(&[0.0, 0.5, 1.0]);
+    /// One LINEAR rotation track of `keys.len()` keys over [0, 1] s.
+    fn spinner(edit: impl FnOnce(&mut Value), keys: &[[f32; 4]]) -> Asset {
+        let n = keys.len();
+        let times: Vec<f32> = (0..n).map(|k| k as f32 / (n - 1) as f32).collect();
+        let mut bin = f32_bytes(&times);
         for k in keys {
             bin.extend(f32_bytes(k));
         }
         let mut doc = json!({
             "nodes": [{ "name": "Spinner" }],
-            "bufferViews": [{ "buffer": 0, "byteLength": 12 }, { "buffer": 0, "byteOffset": 12, "byteLength": 48 }],
+            "bufferViews": [{ "buffer": 0, "byteLength": 4 * n }, { "buffer": 0, "byteOffset": 4 * n, "byteLength": 16 * n }],
             "accessors": [
-                { "bufferView": 0, "componentType": 5126, "count": 3, "type": "SCALAR" },
-                { "bufferView": 1, "componentType": 5126, "count": 3, "type": "VEC4" },
+                { "bufferView": 0, "componentType": 5126, "count": n, "type": "SCALAR" },
+                { "bufferView": 1, "componentType": 5126, "count": n, "type": "VEC4" },
             ],
             "animations": [{
                 "samplers": [{ "input": 0, "output": 1 }],
@@ -356,6 +358,28 @@ mod tests {
         );
         assert!(fall_back.problems().is_empty());
         assert_eq!(fall_back.rotation_report(0, 0).unwrap().euclidean_fallbacks, 1);
+        // 85° and 95° about z alternate across the light cone of axis x:
+        // 14 segments without a path, 10 listed and one that counts the rest.
+        let about_z = |deg: f32| {
+            let h = deg.to_radians() / 2.0;
+            [0.0, 0.0, h.sin(), h.cos()]
+        };
+        let keys: Vec<[f32; 4]> = (0..15).map(|k| about_z(if k % 2 == 0 { 85.0 } else { 95.0 })).collect();
+        let a = spinner(|_| {}, &keys);
+        let refuse = Model::new(
+            &a,
+            &ResampleOptions {
+                space: space(OnInvalid::Error),
+                ..Default::default()
+            },
+        );
+        let problems = refuse.problems();
+        assert_eq!(problems.len(), MAX_SEGMENTS_LISTED + 1);
+        assert!(problems.iter().all(|p| p.code == Code::NoMinkowskiPath));
+        assert_eq!(
+            problems[MAX_SEGMENTS_LISTED].error.message(),
+            more_segments(4, "with no Minkowski path")
+        );
     }
 
     #[test]

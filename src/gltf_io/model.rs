@@ -18,13 +18,23 @@ use super::refs::{self, Target};
 use crate::code::Code;
 use crate::error::{Error, ErrorKind, Result};
 use crate::json_path::JsonPath;
-use crate::math::Segment;
+use crate::math::Axis;
 use crate::resample::{DenseTrack, MAX_FRAMES, dense_with, frame_count_bound, seconds, time_grid};
-use crate::track::{OnInvalid, RotationReport, Space, Track, TrackError};
+use crate::track::{AxisChoice, MinkowskiOptions, OnInvalid, RotationReport, Space, Track, TrackError};
 
 /// Largest number of output scalars (frames × components, over all channels
 /// of the asset) one run may produce: 2²⁸, 1 GiB of float32.
 pub const MAX_OUTPUT_SCALARS: f64 = (1u64 << 28) as f64;
+
+/// Segments with no Minkowski path listed one by one per channel; the rest
+/// are counted in one more problem ([`more_segments`]).
+pub const MAX_SEGMENTS_LISTED: usize = 10;
+
+/// `"and 3 more segments with no Minkowski path"`, for lists cut at
+/// [`MAX_SEGMENTS_LISTED`].
+pub fn more_segments(n: usize, what: &str) -> String {
+    format!("and {n} more segment(s) {what} on this channel")
+}
 
 /// Extensions whose data would not survive repacking.
 const UNSUPPORTED_EXTENSIONS: &[(&str, &str)] = &[
@@ -104,9 +114,6 @@ pub struct AnimationFrames {
     pub seconds: Vec<f64>,
 }
 
-/// The slerp segments of a LINEAR rotation track and what happened to them.
-type RotationPlan = (Vec<Segment>, RotationReport);
-
 /// A checked asset: its animations, their frame grids for the options,
 /// and everything `resample` would refuse.
 #[derive(Debug)]
@@ -116,8 +123,10 @@ pub struct Model<'a> {
     animations: Vec<AnimationData>,
     /// Per animation: its frame grid, when it has resampled samplers.
     frames: Vec<Option<AnimationFrames>>,
-    /// Per animation and sampler: the slerp segments of LINEAR rotations.
-    plans: Vec<Vec<Option<RotationPlan>>>,
+    /// Per animation and sampler: the timelike axis of LINEAR rotations in
+    /// Minkowski space, once chosen. The segments are prepared one track
+    /// at a time, by [`Model::dense`] and [`Model::rotation_report`].
+    axes: Vec<Vec<Option<Axis>>>,
     problems: Vec<Problem>,
 }
 
@@ -135,7 +144,7 @@ impl<'a> Model<'a> {
             asset,
             options: *options,
             frames: vec![None; animations.len()],
-            plans: animations.iter().map(|a| vec![None; a.samplers.len()]).collect(),
+            axes: animations.iter().map(|a| vec![None; a.samplers.len()]).collect(),
             animations,
             problems: Vec::new(),
         };
@@ -183,10 +192,28 @@ impl<'a> Model<'a> {
         }
     }
 
-    /// What happened to the slerp segments of sampler `s` of animation `a`,
-    /// when it is a resampled LINEAR rotation with a grid.
-    pub fn rotation_report(&self, a: usize, s: usize) -> Option<&RotationReport> {
-        self.plans.get(a)?.get(s)?.as_ref().map(|(_, report)| report)
+    /// What happened to the Minkowski segments of sampler `s` of animation
+    /// `a`, when the space is Minkowski and it is a resampled LINEAR
+    /// rotation with a grid (computed on each call).
+    pub fn rotation_report(&self, a: usize, s: usize) -> Option<RotationReport> {
+        let track = self.animations.get(a)?.samplers.get(s)?.resampled()?;
+        self.frames(a)?;
+        match self.space_of(a, s) {
+            space @ Space::Minkowski(_) if track.is_slerp() => Some(track.rotation_plan(space).1),
+            _ => None,
+        }
+    }
+
+    /// The space of sampler `s` of animation `a`: the options' space, with
+    /// the timelike axis fixed once the model has chosen it.
+    fn space_of(&self, a: usize, s: usize) -> Space {
+        match (self.options.space, self.axes[a][s]) {
+            (Space::Minkowski(m), Some(axis)) => Space::Minkowski(MinkowskiOptions {
+                axis: AxisChoice::Fixed(axis),
+                ..m
+            }),
+            (space, _) => space,
+        }
     }
 
     /// The dense frames of sampler `s` of animation `a` on its grid, as
@@ -196,11 +223,8 @@ impl<'a> Model<'a> {
         let anim = self.animations.get(a)?;
         let track = anim.samplers.get(s)?.resampled()?;
         let frames = self.frames(a)?;
-        let (segments, report) = match &self.plans[a][s] {
-            Some((segments, report)) => (segments.as_slice(), report.clone()),
-            None => (&[][..], RotationReport::default()),
-        };
-        let dense = dense_with(track, segments, report, &frames.seconds);
+        let (segments, report) = track.rotation_plan(self.space_of(a, s));
+        let dense = dense_with(track, &segments, report, &frames.seconds);
         Some(dense.map_err(|e| match anim.channel_of(s) {
             Some(info) => channel_error(info, e),
             None => track_error(e, &anim.pointer().field("samplers").index(s)),
@@ -277,16 +301,30 @@ impl<'a> Model<'a> {
                 };
                 problems.push(refuse(e, code, time));
             }
-            if track.is_slerp() {
-                let (segments, report) = track.rotation_plan(self.options.space);
-                if let Space::Minkowski(m) = self.options.space
-                    && m.on_invalid == OnInvalid::Error
-                {
-                    for seg in &report.invalid_segments {
-                        problems.push(refuse(seg.error(), Code::NoMinkowskiPath, Some(seg.t0)));
-                    }
+            // Only refusing segments with no path can fail here; falling
+            // back cannot, and is left to evaluation.
+            if let Space::Minkowski(m) = self.options.space
+                && m.on_invalid == OnInvalid::Error
+                && track.is_slerp()
+            {
+                let (_, report) = track.rotation_plan(self.options.space);
+                let invalid = &report.invalid_segments;
+                for seg in invalid.iter().take(MAX_SEGMENTS_LISTED) {
+                    problems.push(refuse(track.no_path_error(seg), Code::NoMinkowskiPath, Some(seg.t0)));
                 }
-                self.plans[a][sampler.index] = Some((segments, report));
+                if let Some(seg) = invalid.get(MAX_SEGMENTS_LISTED) {
+                    let more = more_segments(invalid.len() - MAX_SEGMENTS_LISTED, "with no Minkowski path");
+                    let error = Error::new(ErrorKind::Invalid(more)).at(channel.map_or_else(
+                        || anim.pointer().field("samplers").index(sampler.index),
+                        ChannelInfo::pointer,
+                    ));
+                    problems.push(
+                        Problem::new(Code::NoMinkowskiPath, error)
+                            .on(channel)
+                            .at_time(Some(seg.t0)),
+                    );
+                }
+                self.axes[a][sampler.index] = report.axis;
             }
         }
         self.frames[a] = Some(frames);
