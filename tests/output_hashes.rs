@@ -1,9 +1,10 @@
 //! `resample`'s output bytes, exit status and messages for every shared
 //! asset and bundled sample, at 30 and 30000/1001 fps, Euclidean and
 //! Minkowski (failing and falling back), as `.glb` and `.gltf`, against the
-//! SHA-256 list in tests/golden/output-hashes.txt. Any change to what the
-//! tool writes shows up here and must be deliberate: regenerate the list
-//! with `KEYSLERP_BLESS=1 cargo test --test output_hashes`.
+//! SHA-256 list in tests/golden/output-hashes.txt, with three worker
+//! threads and with one. Any change to what the tool writes shows up here
+//! and must be deliberate: regenerate the list with
+//! `KEYSLERP_BLESS=1 cargo test --test output_hashes`.
 
 mod common;
 
@@ -57,7 +58,9 @@ fn hash_files(files: &[PathBuf]) -> String {
     })
 }
 
-fn line_for(name: &str, input: &Path, fps: &str, extra: &[&str], format: &str, dir: &Path) -> String {
+/// One run's line of the list, with `threads` worker threads.
+fn line_for(name: &str, input: &Path, run: &(&str, &[&str], &str), threads: usize, dir: &Path) -> String {
+    let (fps, extra, format) = *run;
     let out = dir.join(format!("out.{format}"));
     let bin = dir.join("out.bin");
     let _ = std::fs::remove_file(&out);
@@ -69,6 +72,7 @@ fn line_for(name: &str, input: &Path, fps: &str, extra: &[&str], format: &str, d
         .arg(&out)
         .args(["--fps", fps])
         .args(extra)
+        .env("RAYON_NUM_THREADS", threads.to_string())
         .output()
         .unwrap();
     let stderr = String::from_utf8_lossy(&o.stderr)
@@ -98,8 +102,12 @@ fn output_bytes_and_messages_are_unchanged() {
     let inputs = inputs();
     let mut lines = Vec::new();
     for (name, input) in &inputs {
-        for (fps, extra, format) in RUNS {
-            lines.push(line_for(name, input, fps, extra, format, &dir));
+        for run in RUNS {
+            let line = line_for(name, input, run, 3, &dir);
+            // The same bytes whatever the number of threads.
+            let one = line_for(name, input, run, 1, &dir);
+            assert_eq!(line, one, "3 threads and 1 thread disagree");
+            lines.push(line);
         }
     }
     let golden = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/output-hashes.txt");

@@ -26,8 +26,10 @@ pub use model::{AnimationFrames, MAX_OUTPUT_SCALARS, MAX_SEGMENTS_LISTED, Model,
 pub use read::{AccessorData, Asset, ComponentType, DecodeBudget, MAX_UNBACKED_ELEMENTS};
 pub use write::{OutputFormat, Resampled};
 
+use rayon::prelude::*;
+
 use crate::error::Result;
-use crate::resample::FrameRate;
+use crate::resample::{DenseTrack, FrameRate};
 use crate::track::{RotationReport, Space};
 
 /// Options for [`resample`].
@@ -62,13 +64,13 @@ pub struct AnimationSummary {
 /// checker reports as an error (bad references, unsupported extensions,
 /// broken accessors, bad keys, absurd output sizes, Minkowski segments with
 /// no path under [`crate::OnInvalid::Error`]).
-pub fn resample(asset: &Asset, options: &ResampleOptions) -> Result<Resampled> {
+pub fn resample<'a>(asset: &'a Asset, options: &ResampleOptions) -> Result<Resampled<'a>> {
     resample_model(&Model::new(asset, options))
 }
 
 /// Evaluates the dense frames of a checked model and assembles the output.
 /// Fails with the model's first problem, if it has any.
-pub fn resample_model(model: &Model) -> Result<Resampled> {
+pub fn resample_model<'a>(model: &Model<'a>) -> Result<Resampled<'a>> {
     model.ensure_ok()?;
     let mut builder = write::Builder::new(model.asset());
     let mut summaries = Vec::with_capacity(model.animations().len());
@@ -84,15 +86,28 @@ pub fn resample_model(model: &Model) -> Result<Resampled> {
         if let Some(frames) = model.frames(a) {
             let time_accessor = builder.push_times(&frames.times);
             summary.frames = frames.times.len();
-            for sampler in &anim.samplers {
-                let (Some(track), Some(dense)) = (sampler.resampled(), model.dense(a, sampler.index)) else {
-                    continue;
-                };
-                let dense = dense?;
+            // The samplers are evaluated in parallel, and their data kept in
+            // document order: the output does not depend on the threads.
+            // Each worker keeps only the float32 bytes it writes.
+            let evaluated: Vec<Result<(usize, write::Encoded, DenseTrack)>> = anim
+                .samplers
+                .par_iter()
+                .filter_map(|sampler| {
+                    let track = sampler.resampled()?;
+                    let dense = model.dense(a, sampler.index)?;
+                    Some(dense.map(|mut d| {
+                        let encoded = write::Encoded::values(track.property(), &d.values);
+                        d.values = Vec::new();
+                        (sampler.index, encoded, d)
+                    }))
+                })
+                .collect();
+            for result in evaluated {
+                let (s, encoded, dense) = result?;
                 summary.rotation.add(&dense.report);
                 summary.sign_flips_repaired += dense.sign_flips;
-                let output = builder.push_values(track.property(), &dense.values);
-                builder.replace_sampler(anim.index, sampler.index, time_accessor, output);
+                let output = builder.push(encoded);
+                builder.replace_sampler(anim.index, s, time_accessor, output);
             }
         }
         summaries.push(summary);

@@ -24,11 +24,22 @@ pub const MAX_UNBACKED_ELEMENTS: u64 = 1 << 24;
 #[derive(Debug, Clone)]
 pub struct Asset {
     pub(crate) root: Map<String, Value>,
-    pub(crate) buffers: Vec<Vec<u8>>,
+    buffers: Vec<Buffer>,
+    /// The GLB file, whose binary chunk is a buffer (empty otherwise).
+    glb: Vec<u8>,
     pub(crate) source: Option<PathBuf>,
     pub(crate) base_dir: Option<PathBuf>,
     /// Files the asset references (external buffers), resolved.
     pub(crate) buffer_files: Vec<PathBuf>,
+}
+
+/// Where a buffer's bytes are.
+#[derive(Debug, Clone)]
+enum Buffer {
+    /// In the GLB file's binary chunk: this range of the file.
+    Glb(std::ops::Range<usize>),
+    /// Loaded from a `data:` URI or a file.
+    Owned(Vec<u8>),
 }
 
 /// How many more scalars accessor reads may decode, shared by the reads
@@ -44,7 +55,7 @@ impl DecodeBudget {
     /// The budget for one pass over `asset`: 2²⁴ plus four scalars per byte
     /// of its buffer data.
     pub fn for_asset(asset: &Asset) -> DecodeBudget {
-        let total = MAX_UNBACKED_ELEMENTS + 4 * asset.buffers.iter().map(|b| b.len() as u64).sum::<u64>();
+        let total = MAX_UNBACKED_ELEMENTS + 4 * asset.buffers().map(|b| b.len() as u64).sum::<u64>();
         DecodeBudget { left: total, total }
     }
 
@@ -72,7 +83,7 @@ impl Asset {
         let base = path
             .parent()
             .map(|p| if p.as_os_str().is_empty() { Path::new(".") } else { p });
-        let mut asset = Asset::from_slice(&bytes, base).map_err(|e| e.in_file(path))?;
+        let mut asset = Asset::from_vec(bytes, base).map_err(|e| e.in_file(path))?;
         asset.source = Some(path.to_path_buf());
         Ok(asset)
     }
@@ -80,18 +91,41 @@ impl Asset {
     /// Parses an asset held in memory. External buffer URIs resolve against
     /// `base_dir`; without one only embedded buffers are accepted.
     pub fn from_slice(bytes: &[u8], base_dir: Option<&Path>) -> Result<Asset> {
-        let (json, bin) = split_container(bytes)?;
+        Asset::from_vec(bytes.to_vec(), base_dir)
+    }
+
+    /// [`Asset::from_slice`] taking the bytes: a GLB's binary chunk is used
+    /// where it lies, not copied.
+    pub fn from_vec(bytes: Vec<u8>, base_dir: Option<&Path>) -> Result<Asset> {
+        let (json, bin) = split_container(&bytes)?;
         let root = parse_json(json)?;
+        // Where the binary chunk lies in the file.
+        let bin = bin.map(|b| {
+            let start = b.as_ptr() as usize - bytes.as_ptr() as usize;
+            start..start + b.len()
+        });
         let mut asset = Asset {
             root,
             buffers: Vec::new(),
+            glb: Vec::new(),
             source: None,
             base_dir: base_dir.map(Path::to_path_buf),
             buffer_files: Vec::new(),
         };
         asset.check_version()?;
-        asset.load_buffers(bin)?;
+        asset.load_buffers(bin, bytes.len())?;
+        if asset.buffers.iter().any(|b| matches!(b, Buffer::Glb(_))) {
+            asset.glb = bytes;
+        }
         Ok(asset)
+    }
+
+    /// The bytes of buffer `i`, cut to its `byteLength`.
+    pub(crate) fn buffer(&self, i: usize) -> Option<&[u8]> {
+        match self.buffers.get(i)? {
+            Buffer::Glb(range) => self.glb.get(range.clone()),
+            Buffer::Owned(data) => Some(data),
+        }
     }
 
     /// The JSON document's root object.
@@ -102,7 +136,7 @@ impl Asset {
     /// The bytes of every buffer, in document order, each cut to its
     /// `byteLength`.
     pub fn buffers(&self) -> impl Iterator<Item = &[u8]> {
-        self.buffers.iter().map(Vec::as_slice)
+        (0..self.buffers.len()).filter_map(|i| self.buffer(i))
     }
 
     /// The path the asset was opened from, if any.
@@ -131,7 +165,9 @@ impl Asset {
         Ok(())
     }
 
-    fn load_buffers(&mut self, mut bin: Option<&[u8]>) -> Result<()> {
+    /// Loads every buffer; `bin` is where a GLB's binary chunk lies in its
+    /// file of `file_len` bytes.
+    fn load_buffers(&mut self, mut bin: Option<std::ops::Range<usize>>, file_len: usize) -> Result<()> {
         let buffers = array(&self.root, "buffers")?;
         let base_dir = self.base_dir.as_deref();
         let mut files = Vec::new();
@@ -141,7 +177,17 @@ impl Asset {
             let byte_length = req_u64(buffer, "byteLength", &path)?;
             let data = match buffer.get("uri") {
                 None => match (i, bin.take()) {
-                    (0, Some(b)) => b.to_vec(),
+                    (0, Some(range)) if range.end <= file_len => {
+                        let len = range.len() as u64;
+                        if len < byte_length {
+                            return Err(Error::invalid(
+                                path.field("byteLength"),
+                                format!("is {byte_length} but the buffer holds only {len} bytes"),
+                            ));
+                        }
+                        loaded.push(Buffer::Glb(range.start..range.start + byte_length as usize));
+                        continue;
+                    }
                     _ => {
                         return Err(Error::invalid(
                             path,
@@ -164,7 +210,7 @@ impl Asset {
             }
             let mut data = data;
             data.truncate(byte_length as usize);
-            loaded.push(data);
+            loaded.push(Buffer::Owned(data));
         }
         self.buffers = loaded;
         self.buffer_files = files;
@@ -394,7 +440,7 @@ impl Asset {
             return Err(Error::invalid(&path, "must be an object"));
         }
         let buffer = opt_index(v, "buffer", &path)?.ok_or_else(|| Error::invalid(path.field("buffer"), "missing"))?;
-        let data = self.buffers.get(buffer).ok_or_else(|| {
+        let data = self.buffer(buffer).ok_or_else(|| {
             Error::invalid(
                 path.field("buffer"),
                 format!("index {buffer} out of range ({} buffers)", self.buffers.len()),

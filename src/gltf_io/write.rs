@@ -32,12 +32,39 @@ impl OutputFormat {
     }
 }
 
-/// A new accessor: its JSON (without `bufferView`) and where its bytes lie in
-/// the new-data block.
+/// A new accessor: its JSON (without `bufferView`) and its bytes.
 struct NewAccessor {
     json: Value,
-    offset: usize,
-    len: usize,
+    data: Vec<u8>,
+}
+
+/// A new accessor, encoded: its JSON (without `bufferView`) and its bytes.
+pub(crate) struct Encoded {
+    json: Value,
+    data: Vec<u8>,
+}
+
+impl Encoded {
+    /// A float32 output accessor of `values` for `property`.
+    pub(crate) fn values(property: Property, values: &[f64]) -> Encoded {
+        let (ty, count) = match property {
+            Property::Translation | Property::Scale => ("VEC3", values.len() / 3),
+            Property::Rotation => ("VEC4", values.len() / 4),
+            Property::Weights => ("SCALAR", values.len()),
+        };
+        Encoded {
+            json: json!({ "componentType": 5126, "count": count, "type": ty }),
+            data: float32_bytes(values.iter().map(|&v| v as f32)),
+        }
+    }
+}
+
+fn float32_bytes(values: impl ExactSizeIterator<Item = f32>) -> Vec<u8> {
+    let mut data = Vec::with_capacity(4 * values.len());
+    for v in values {
+        data.extend_from_slice(&v.to_le_bytes());
+    }
+    data
 }
 
 /// A sampler pointed at new accessors: (animation, sampler, new time
@@ -50,7 +77,6 @@ type Replacement = (usize, usize, usize, usize);
 pub(crate) struct Builder<'a> {
     asset: &'a Asset,
     accessors: Vec<NewAccessor>,
-    data: Vec<u8>,
     replaced: Vec<Replacement>,
 }
 
@@ -59,20 +85,15 @@ impl<'a> Builder<'a> {
         Builder {
             asset,
             accessors: Vec::new(),
-            data: Vec::new(),
             replaced: Vec::new(),
         }
     }
 
-    fn push(&mut self, json: Value, scalars: impl Iterator<Item = f32>) -> usize {
-        let offset = self.data.len();
-        for v in scalars {
-            self.data.extend_from_slice(&v.to_le_bytes());
-        }
+    /// Adds a new accessor; returns its handle.
+    pub(crate) fn push(&mut self, encoded: Encoded) -> usize {
         self.accessors.push(NewAccessor {
-            json,
-            offset,
-            len: self.data.len() - offset,
+            json: encoded.json,
+            data: encoded.data,
         });
         self.accessors.len() - 1
     }
@@ -86,18 +107,10 @@ impl<'a> Builder<'a> {
             "min": [times[0]],
             "max": [times[times.len() - 1]],
         });
-        self.push(json, times.iter().copied())
-    }
-
-    /// A float32 output accessor for `property`; returns its handle.
-    pub(crate) fn push_values(&mut self, property: Property, values: &[f64]) -> usize {
-        let (ty, count) = match property {
-            Property::Translation | Property::Scale => ("VEC3", values.len() / 3),
-            Property::Rotation => ("VEC4", values.len() / 4),
-            Property::Weights => ("SCALAR", values.len()),
-        };
-        let json = json!({ "componentType": 5126, "count": count, "type": ty });
-        self.push(json, values.iter().map(|&v| v as f32))
+        self.push(Encoded {
+            json,
+            data: float32_bytes(times.iter().copied()),
+        })
     }
 
     /// Points sampler `s` of animation `a` at the new accessors.
@@ -111,8 +124,9 @@ impl<'a> Builder<'a> {
     ///
     /// The asset's references and buffer views must have been checked
     /// ([`super::Model`]); an invalid one is an error here, never a panic.
-    pub(crate) fn finish(self, summaries: Vec<AnimationSummary>) -> Result<Resampled> {
-        let asset = self.asset;
+    pub(crate) fn finish(self, summaries: Vec<AnimationSummary>) -> Result<Resampled<'a>> {
+        let mut this = self;
+        let asset = this.asset;
         let mut root: Map<String, Value> = asset
             .root
             .iter()
@@ -122,18 +136,18 @@ impl<'a> Builder<'a> {
         // An extension this module does not know may refer to accessors or
         // buffer views by index: then nothing is removed or renumbered.
         let keep_all = uses_index_unsafe_extension(&root);
-        let n_new = self.accessors.len();
+        let n_new = this.accessors.len();
 
         // Accessors: the replaced samplers' old ones go when nothing else
         // uses them; the new ones take their slots.
         let n_old = array_len(&root, "accessors");
-        let candidates = detach_samplers(&mut root, &self.replaced, n_old);
+        let candidates = detach_samplers(&mut root, &this.replaced, n_old);
         let used = refs::used(&root, Target::Accessor, n_old);
         let removed: Vec<bool> = (0..n_old).map(|i| candidates[i] && !used[i] && !keep_all).collect();
         let slots = SlotPlan::new(&removed, n_new);
         refs::renumber(&mut root, Target::Accessor, &slots.old);
-        attach_samplers(&mut root, &self.replaced, &slots);
-        let new_json: Vec<Value> = self.accessors.iter().map(|a| a.json.clone()).collect();
+        attach_samplers(&mut root, &this.replaced, &slots);
+        let new_json: Vec<Value> = this.accessors.iter_mut().map(|a| a.json.take()).collect();
         let removed_accessors = place(&mut root, "accessors", "asset", &slots, new_json);
 
         // Buffer views: those only the removed accessors used go too, and
@@ -158,20 +172,16 @@ impl<'a> Builder<'a> {
                 }
             }
         }
-        let new_data: Vec<&[u8]> = self
-            .accessors
-            .iter()
-            .map(|a| &self.data[a.offset..a.offset + a.len])
-            .collect();
-        let bin = pack(&mut root, asset, &view_slots, &new_data)?;
+        let new_data: Vec<Vec<u8>> = this.accessors.into_iter().map(|a| a.data).collect();
+        let bin = pack(&mut root, asset, &view_slots, new_data)?;
 
-        if !bin.is_empty() {
+        if bin.len > 0 {
             let mut buffer = match array_first(&asset.root, "buffers") {
                 Some(Value::Object(b)) => b.clone(),
                 _ => Map::new(),
             };
             buffer.shift_remove("uri");
-            buffer.insert("byteLength".into(), json!(bin.len()));
+            buffer.insert("byteLength".into(), json!(bin.len));
             insert_at_original(
                 &mut root,
                 &asset.root,
@@ -281,11 +291,16 @@ fn views_of(acc: &Value) -> Vec<usize> {
 
 /// Packs the kept views (from the input's buffers) and the new data into
 /// one buffer, in view index order, each 4-byte aligned; rewrites every
-/// view to point into it and returns its bytes.
-fn pack(root: &mut Map<String, Value>, asset: &Asset, view_slots: &SlotPlan, new_data: &[&[u8]]) -> Result<Vec<u8>> {
-    enum Source<'v> {
+/// view to point into it and returns the buffer as pieces to write.
+fn pack<'a>(
+    root: &mut Map<String, Value>,
+    asset: &'a Asset,
+    view_slots: &SlotPlan,
+    new_data: Vec<Vec<u8>>,
+) -> Result<Bin<'a>> {
+    enum Source {
         Old(usize, Value),
-        New(&'v [u8]),
+        New(Vec<u8>),
     }
     let mut sources: Vec<Option<Source>> = (0..view_slots.len).map(|_| None).collect();
     for (i, view) in take_array(root, "bufferViews").into_iter().enumerate() {
@@ -293,17 +308,17 @@ fn pack(root: &mut Map<String, Value>, asset: &Asset, view_slots: &SlotPlan, new
             sources[to] = Some(Source::Old(i, view));
         }
     }
-    for (k, data) in new_data.iter().enumerate() {
+    for (k, data) in new_data.into_iter().enumerate() {
         sources[view_slots.new[k]] = Some(Source::New(data));
     }
-    let mut bin: Vec<u8> = Vec::new();
+    let mut bin = Bin::default();
     let mut views = Vec::with_capacity(view_slots.len);
     for source in sources.into_iter().flatten() {
-        pad4(&mut bin);
-        let offset = bin.len();
+        bin.pad4();
+        let offset = bin.len;
         match source {
             Source::Old(i, mut view) => {
-                bin.extend_from_slice(asset.view_bytes(i)?.0);
+                bin.push(Piece::Input(asset.view_bytes(i)?.0));
                 if let Some(obj) = view.as_object_mut() {
                     obj.insert("buffer".into(), json!(0));
                     obj.insert("byteOffset".into(), json!(offset));
@@ -311,14 +326,69 @@ fn pack(root: &mut Map<String, Value>, asset: &Asset, view_slots: &SlotPlan, new
                 views.push(view);
             }
             Source::New(data) => {
-                bin.extend_from_slice(data);
                 views.push(json!({ "buffer": 0, "byteOffset": offset, "byteLength": data.len() }));
+                bin.push(Piece::New(data));
             }
         }
     }
-    pad4(&mut bin);
+    bin.pad4();
     put_array(root, "accessors", "bufferViews", views);
     Ok(bin)
+}
+
+/// The output's one binary buffer, as the pieces it is written from: no
+/// copy of the input's bytes or of the new data is made to assemble it.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Bin<'a> {
+    pieces: Vec<Piece<'a>>,
+    /// Total length in bytes.
+    len: usize,
+}
+
+#[derive(Debug, Clone)]
+enum Piece<'a> {
+    /// Bytes of the input's buffers.
+    Input(&'a [u8]),
+    /// New data.
+    New(Vec<u8>),
+    /// Zero padding.
+    Zeros(usize),
+}
+
+impl<'a> Bin<'a> {
+    fn push(&mut self, piece: Piece<'a>) {
+        self.len += match &piece {
+            Piece::Input(b) => b.len(),
+            Piece::New(b) => b.len(),
+            Piece::Zeros(n) => *n,
+        };
+        self.pieces.push(piece);
+    }
+
+    /// Zeros up to the next multiple of 4 bytes.
+    fn pad4(&mut self) {
+        let n = self.len.next_multiple_of(4) - self.len;
+        if n > 0 {
+            self.push(Piece::Zeros(n));
+        }
+    }
+
+    fn write_to(&self, w: &mut dyn std::io::Write) -> std::io::Result<()> {
+        for piece in &self.pieces {
+            match piece {
+                Piece::Input(b) => w.write_all(b)?,
+                Piece::New(b) => w.write_all(b)?,
+                Piece::Zeros(n) => w.write_all(&[0; 4][..*n])?,
+            }
+        }
+        Ok(())
+    }
+
+    fn to_vec(&self) -> Vec<u8> {
+        let mut out = Vec::with_capacity(self.len);
+        self.write_to(&mut out).expect("writing to a Vec cannot fail");
+        out
+    }
 }
 
 /// Where old and new entries of an array go when some old entries are
@@ -372,10 +442,6 @@ fn insert_at_original(
         .filter(|b| root.contains_key(*b))
         .unwrap_or(fallback);
     insert_after(root, anchor, key, value);
-}
-
-fn pad4(bin: &mut Vec<u8>) {
-    bin.resize(bin.len().next_multiple_of(4), 0);
 }
 
 fn take_array(root: &mut Map<String, Value>, key: &str) -> Vec<Value> {
@@ -449,26 +515,27 @@ fn uses_index_unsafe_extension(root: &Map<String, Value>) -> bool {
         })
 }
 
-/// A resampled asset, ready to be written.
+/// A resampled asset, ready to be written. It borrows the input asset's
+/// buffers, whose kept views it writes as they are.
 #[derive(Debug, Clone)]
-pub struct Resampled {
+pub struct Resampled<'a> {
     root: Map<String, Value>,
-    bin: Vec<u8>,
+    bin: Bin<'a>,
     base_dir: Option<PathBuf>,
     /// Files the input consists of; the output must not overwrite them.
     inputs: Vec<PathBuf>,
     summaries: Vec<AnimationSummary>,
 }
 
-impl Resampled {
+impl Resampled<'_> {
     /// The output document (image URIs still relative to the input).
     pub fn json(&self) -> &Map<String, Value> {
         &self.root
     }
 
-    /// The packed binary buffer.
-    pub fn bin(&self) -> &[u8] {
-        &self.bin
+    /// The packed binary buffer (assembled on each call).
+    pub fn bin(&self) -> Vec<u8> {
+        self.bin.to_vec()
     }
 
     /// What happened to each animation, in document order.
@@ -516,27 +583,32 @@ impl Resampled {
     fn write_glb(&self, out_dir: &Path, writer: &mut dyn std::io::Write) -> Result<()> {
         let root = self.document_for(out_dir, None)?;
         let json = serde_json::to_vec(&root).map_err(|e| ErrorKind::Json(e.to_string()))?;
-        // GLB lengths are 32-bit: header, two chunk headers, padding.
-        if (json.len() as u64 + self.bin.len() as u64 + 28 + 6) > u32::MAX as u64 {
+        // The container of glTF 2.0 §4.4: a 12-byte header, the JSON chunk
+        // padded with spaces, the BIN chunk (already 4-byte aligned).
+        let json_len = json.len().next_multiple_of(4);
+        let bin_chunk = if self.bin.len > 0 { 8 + self.bin.len } else { 0 };
+        let total = 12 + 8 + json_len as u64 + bin_chunk as u64;
+        let Ok(total) = u32::try_from(total) else {
             return Err(ErrorKind::Usage(format!(
-                "the output would be {} bytes, more than a GLB can hold (4 GiB); write a .gltf instead",
-                json.len() + self.bin.len()
+                "the output would be {total} bytes, more than a GLB can hold (4 GiB); write a .gltf instead"
             ))
             .into());
-        }
-        let glb = gltf::binary::Glb {
-            header: gltf::binary::Header {
-                magic: *b"glTF",
-                version: 2,
-                length: 0,
-            },
-            json: json.into(),
-            bin: (!self.bin.is_empty()).then(|| self.bin.as_slice().into()),
         };
-        glb.to_writer(writer).map_err(|e| match e {
-            gltf::Error::Io(e) => ErrorKind::Io(e).into(),
-            e => ErrorKind::Glb(e.to_string()).into(),
-        })
+        let mut head = Vec::with_capacity(28);
+        head.extend_from_slice(b"glTF");
+        head.extend_from_slice(&2u32.to_le_bytes());
+        head.extend_from_slice(&total.to_le_bytes());
+        head.extend_from_slice(&(json_len as u32).to_le_bytes());
+        head.extend_from_slice(b"JSON");
+        writer.write_all(&head)?;
+        writer.write_all(&json)?;
+        writer.write_all(&b"   "[..json_len - json.len()])?;
+        if self.bin.len > 0 {
+            writer.write_all(&(self.bin.len as u32).to_le_bytes())?;
+            writer.write_all(b"BIN\0")?;
+            self.bin.write_to(writer)?;
+        }
+        Ok(())
     }
 
     /// Writes the asset to `path`: a `.glb`, or a `.gltf` plus `<stem>.bin`
@@ -575,7 +647,7 @@ impl Resampled {
                     )))
                 })?;
                 self.refuse_overwrite(path)?;
-                let bin_uri = (!self.bin.is_empty()).then(|| encode_uri_path(Path::new(bin_name)));
+                let bin_uri = (self.bin.len > 0).then(|| encode_uri_path(Path::new(bin_name)));
                 if bin_uri.is_some() {
                     self.refuse_overwrite(&bin_path)?;
                 }
@@ -585,8 +657,8 @@ impl Resampled {
                 json.push(b'\n');
                 let json_tmp = write_temp(dir, path, |w| Ok(w.write_all(&json)?)).map_err(in_file)?;
                 if bin_uri.is_some() {
-                    let bin_tmp = write_temp(dir, &bin_path, |w| Ok(w.write_all(&self.bin)?))
-                        .map_err(|e| e.in_file(&bin_path))?;
+                    let bin_tmp =
+                        write_temp(dir, &bin_path, |w| Ok(self.bin.write_to(w)?)).map_err(|e| e.in_file(&bin_path))?;
                     bin_tmp
                         .persist(&bin_path)
                         .map_err(|e| Error::new(ErrorKind::Io(e.error)).in_file(&bin_path))?;
@@ -778,8 +850,9 @@ mod tests {
         let mut root = asset.root.clone();
         // View 0 goes; the new data (2 bytes) takes its slot.
         let slots = SlotPlan::new(&[true, false], 1);
-        let bin = pack(&mut root, &asset, &slots, &[&[0xaa, 0xbb]]).unwrap();
-        assert_eq!(bin, [0xaa, 0xbb, 0, 0, 5, 6, 7, 8, 9, 10, 0, 0]);
+        let bin = pack(&mut root, &asset, &slots, vec![vec![0xaa, 0xbb]]).unwrap();
+        assert_eq!(bin.len, 12);
+        assert_eq!(bin.to_vec(), [0xaa, 0xbb, 0, 0, 5, 6, 7, 8, 9, 10, 0, 0]);
         assert_eq!(
             root["bufferViews"],
             json!([
@@ -791,7 +864,7 @@ mod tests {
         let mut bad = asset.clone();
         bad.root["bufferViews"][1]["byteLength"] = json!(600);
         let mut root = bad.root.clone();
-        let e = pack(&mut root, &bad, &SlotPlan::new(&[true, false], 0), &[]).unwrap_err();
+        let e = pack(&mut root, &bad, &SlotPlan::new(&[true, false], 0), Vec::new()).unwrap_err();
         assert_eq!(e.pointer.unwrap().to_string(), "bufferViews[1]");
     }
 
