@@ -15,7 +15,7 @@ use serde::Serialize;
 use crate::analysis::{key_stats, unit_frames, velocity_profile};
 pub use crate::code::{Code, Severity};
 use crate::gltf_io::{
-    AnimationData, Asset, ChannelInfo, MAX_SEGMENTS_LISTED, Model, Problem, ResampleOptions, SamplerData, more_segments,
+    Asset, ChannelInfo, MAX_SEGMENTS_LISTED, Model, Problem, ResampleOptions, SamplerData, more_segments,
 };
 use crate::json_path::JsonPath;
 use crate::track::{Interpolation, Property};
@@ -95,7 +95,7 @@ pub fn check_asset(asset: &Asset, options: &CheckOptions) -> Vec<Finding> {
     let mut findings: Vec<Finding> = model.problems().iter().map(Finding::of_problem).collect();
     for (a, anim) in model.animations().iter().enumerate() {
         for sampler in &anim.samplers {
-            key_findings(&mut findings, anim, sampler);
+            key_findings(&mut findings, &model, a, sampler);
         }
         frame_findings(&mut findings, &model, a, options);
     }
@@ -115,14 +115,27 @@ pub fn check_asset(asset: &Asset, options: &CheckOptions) -> Vec<Finding> {
 }
 
 /// Warnings about the keys of a sampler as stored.
-fn key_findings(findings: &mut Vec<Finding>, anim: &AnimationData, sampler: &SamplerData) {
-    let Some(track) = sampler.track().filter(|t| t.property() == Property::Rotation) else {
+fn key_findings(findings: &mut Vec<Finding>, model: &Model, a: usize, sampler: &SamplerData) {
+    let anim = &model.animations()[a];
+    let Some(source) = sampler.track().filter(|t| t.property() == Property::Rotation) else {
+        return;
+    };
+    // A track that cannot be read again is an error finding already.
+    let (Some(Ok(track)), Ok(raw)) = (model.track(a, sampler.index), source.raw_values(model.asset())) else {
         return;
     };
     let output = anim.pointer().field("samplers").index(sampler.index).field("output");
     let channel = anim.channel_of(sampler.index);
-    let key_time = |k: usize| sampler.times.get(k).copied();
-    let norms = &sampler.rotation_norms;
+    let key_time = |k: usize| track.times().get(k).copied();
+    // The Euclidean length of each key as stored (the middle of a cubic triplet).
+    let (stride, offset) = match track.interpolation() {
+        Interpolation::CubicSpline => (12, 4),
+        _ => (4, 0),
+    };
+    let norms: Vec<f64> = raw
+        .chunks_exact(stride)
+        .map(|k| k[offset..offset + 4].iter().map(|c| c * c).sum::<f64>().sqrt())
+        .collect();
     let off: Vec<usize> = (0..norms.len())
         .filter(|&k| (norms[k] - 1.0).abs() > UNIT_TOLERANCE)
         .collect();
@@ -178,9 +191,10 @@ fn key_findings(findings: &mut Vec<Finding>, anim: &AnimationData, sampler: &Sam
 /// Findings about the frames `resample` writes for animation `a`.
 fn frame_findings(findings: &mut Vec<Finding>, model: &Model, a: usize, options: &CheckOptions) {
     let anim = &model.animations()[a];
-    for (info, sampler, track) in anim.resampled_rotations() {
+    for (info, sampler, _) in anim.resampled_rotations() {
         if let Some(report) = model.rotation_report(a, sampler.index)
             && report.euclidean_fallbacks > 0
+            && let Some(Ok(track)) = model.track(a, sampler.index)
         {
             let invalid = &report.invalid_segments;
             for seg in invalid.iter().take(MAX_SEGMENTS_LISTED) {

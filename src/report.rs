@@ -155,12 +155,14 @@ pub fn report(asset: &Asset, options: &ReportOptions) -> Result<Report> {
         let seconds = model.frames(a).map(|f| f.seconds.as_slice()).unwrap_or(&[]);
         for info in anim.channels.iter().filter(|c| c.property == Some(Property::Rotation)) {
             let sampler = &anim.samplers[info.sampler];
-            let Some(track) = sampler.track() else { continue };
+            let Some(track) = model.track(a, info.sampler).transpose()? else {
+                continue;
+            };
             let dense = model.dense(a, info.sampler).transpose()?;
             let ctx = ChannelContext {
                 info,
                 sampler,
-                track,
+                track: &track,
                 seconds,
             };
             channels.push(ctx.report(dense, space, options.compare)?);
@@ -232,7 +234,7 @@ impl ChannelContext<'_> {
         let compare = if compare {
             let other = other_space(space);
             let dense = match self.sampler.resampled() {
-                Some(track) => {
+                Some(_) => {
                     Some(dense_frames(track, self.seconds, other).map_err(|e| crate::gltf_io::channel_error(info, e))?)
                 }
                 None => None,

@@ -66,36 +66,85 @@ impl ChannelInfo {
 pub enum SamplerState {
     /// Replaced by dense frames: a LINEAR or CUBICSPLINE sampler of a node's
     /// translation, rotation, scale or weights.
-    Resampled(Track),
+    Resampled(TrackSource),
     /// Kept as it is: STEP samplers (with their track, so reports can show
     /// them), and samplers of pointer channels, of channels that drive
     /// different properties, or of no channel (no track).
-    Kept(Option<Track>),
+    Kept(Option<TrackSource>),
     /// Its keys cannot be evaluated, for this reason.
     BadKeys(TrackError),
     /// Its accessors could not be read; the problem is recorded.
     Unreadable,
 }
 
-/// One sampler and its keys.
+/// Where a sampler's keys are, checked: its [`Track`] is read again from
+/// the asset when it is needed ([`TrackSource::load`]), so that a model of
+/// a large asset does not hold every track at once.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrackSource {
+    input: usize,
+    output: usize,
+    property: Property,
+    interpolation: Interpolation,
+    width: usize,
+    path: JsonPath,
+}
+
+impl TrackSource {
+    /// What the track animates.
+    pub fn property(&self) -> Property {
+        self.property
+    }
+
+    /// How it interpolates.
+    pub fn interpolation(&self) -> Interpolation {
+        self.interpolation
+    }
+
+    /// Scalars per value.
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Whether it is a LINEAR rotation, interpolated by slerp segments.
+    pub fn is_slerp(&self) -> bool {
+        (self.interpolation, self.property) == (Interpolation::Linear, Property::Rotation)
+    }
+
+    /// The output values as stored (rotations not normalised).
+    pub fn raw_values(&self, asset: &Asset) -> Result<Vec<f64>, Error> {
+        Ok(asset.read_accessor(self.output, &self.path.field("output"))?.values)
+    }
+
+    /// Reads and validates the track.
+    pub fn load(&self, asset: &Asset) -> Result<Track, Error> {
+        let times = asset.read_accessor(self.input, &self.path.field("input"))?.values;
+        let values = self.raw_values(asset)?;
+        self.build(times, values)
+    }
+
+    fn build(&self, times: Vec<f64>, values: Vec<f64>) -> Result<Track, Error> {
+        Track::new(self.property, self.interpolation, self.width, times, values).map_err(|e| track_error(e, &self.path))
+    }
+}
+
+/// One sampler.
 #[derive(Debug, Clone)]
 pub struct SamplerData {
     /// Index of the sampler in its animation.
     pub index: usize,
     /// Its interpolation.
     pub interpolation: Interpolation,
-    /// Key times in seconds, as stored (empty when unreadable).
-    pub times: Vec<f64>,
-    /// For rotation samplers: the Euclidean length of each key as stored.
-    pub rotation_norms: Vec<f64>,
+    /// First and last key time, when its key times are valid.
+    pub span: Option<(f64, f64)>,
     /// What becomes of it.
     pub state: SamplerState,
 }
 
 impl SamplerData {
-    /// The evaluable track of a sampler that drives a node property,
-    /// resampled or kept.
-    pub fn track(&self) -> Option<&Track> {
+    /// Where the evaluable track of a sampler that drives a node property
+    /// is, resampled or kept.
+    pub fn track(&self) -> Option<&TrackSource> {
         match &self.state {
             SamplerState::Resampled(track) | SamplerState::Kept(Some(track)) => Some(track),
             _ => None,
@@ -103,7 +152,7 @@ impl SamplerData {
     }
 
     /// The track, when resampling replaces this sampler by dense frames.
-    pub fn resampled(&self) -> Option<&Track> {
+    pub fn resampled(&self) -> Option<&TrackSource> {
         match &self.state {
             SamplerState::Resampled(track) => Some(track),
             _ => None,
@@ -134,14 +183,13 @@ impl AnimationData {
     pub fn span(&self) -> Option<(f64, f64)> {
         self.samplers
             .iter()
-            .filter(|s| validate_times(&s.times).is_ok())
-            .map(|s| (s.times[0], s.times[s.times.len() - 1]))
+            .filter_map(|s| s.span)
             .reduce(|(a, b), (c, d)| (a.min(c), b.max(d)))
     }
 
     /// The rotation channels whose samplers `resample` replaces by dense
     /// frames, with the sampler and its track.
-    pub fn resampled_rotations(&self) -> impl Iterator<Item = (&ChannelInfo, &SamplerData, &Track)> {
+    pub fn resampled_rotations(&self) -> impl Iterator<Item = (&ChannelInfo, &SamplerData, &TrackSource)> {
         self.channels
             .iter()
             .filter(|c| c.property == Some(Property::Rotation))
@@ -287,8 +335,7 @@ impl SamplerReader<'_> {
         let mut data = SamplerData {
             index: self.index,
             interpolation: Interpolation::Linear,
-            times: Vec::new(),
-            rotation_norms: Vec::new(),
+            span: None,
             state: SamplerState::Unreadable,
         };
         let mut uses = self
@@ -301,26 +348,21 @@ impl SamplerReader<'_> {
             _ => None,
         };
         match self.read_keys(sampler, property, &mut data, budget) {
-            Ok(state) => data.state = state,
+            Ok(None) => {}
+            Ok(Some((e, time))) => {
+                let error = track_error(e.clone(), &self.path);
+                problems.push(Problem::new(key_code(&e), error).on(channel).at_time(time));
+                data.state = SamplerState::BadKeys(e);
+            }
             Err(Some((code, e))) => problems.push(Problem::new(code, e).on(channel)),
             Err(None) => {}
-        }
-        let key_time = |k: usize| data.times.get(k).copied().filter(|t| t.is_finite());
-        if let SamplerState::BadKeys(e) = &data.state {
-            let time = match e {
-                TrackError::NonFiniteTime { index } => key_time(index.saturating_sub(1)),
-                TrackError::NotIncreasing { time, .. } => Some(*time),
-                TrackError::NonFiniteValue { key } | TrackError::ZeroRotation { key } => key_time(*key),
-                _ => None,
-            };
-            let error = track_error(e.clone(), &self.path);
-            problems.push(Problem::new(key_code(e), error).on(channel).at_time(time));
         }
         data
     }
 
-    /// The sampler's state, filling in its times and rotation norms; `Err`
-    /// with the problem, or `Err(None)` for an accessor whose index the
+    /// Fills in the sampler's interpolation, span and state; `Ok(Some)`
+    /// with what is wrong with its keys and the time of the key concerned,
+    /// `Err` with a problem, or `Err(None)` for an accessor whose index the
     /// reference check already reported.
     fn read_keys(
         &self,
@@ -328,7 +370,7 @@ impl SamplerReader<'_> {
         property: Option<Property>,
         data: &mut SamplerData,
         budget: &mut DecodeBudget,
-    ) -> Result<SamplerState, Option<(Code, Error)>> {
+    ) -> Result<Option<(TrackError, Option<f64>)>, Option<(Code, Error)>> {
         let spath = &self.path;
         let doc = |e: Error| Some((Code::InvalidDocument, e));
         let accessor = |e: Error| Some((Code::InvalidAccessor, e));
@@ -358,34 +400,50 @@ impl SamplerReader<'_> {
                 format!("accessors[{input}] must be a FLOAT SCALAR accessor of key times"),
             )));
         }
-        data.times = times.values;
-        let times_problem = validate_times(&data.times).err();
+        let times = times.values;
+        let key_time = |k: usize| times.get(k).copied().filter(|t| t.is_finite());
+        let times_problem = validate_times(&times).err().map(|e| {
+            let time = match e {
+                TrackError::NonFiniteTime { index } => key_time(index.saturating_sub(1)),
+                TrackError::NotIncreasing { time, .. } => Some(time),
+                _ => None,
+            };
+            (e, time)
+        });
+        if times_problem.is_none() {
+            data.span = Some((times[0], times[times.len() - 1]));
+        }
         let Some(property) = property else {
-            return Ok(times_problem.map_or(SamplerState::Kept(None), SamplerState::BadKeys));
+            data.state = SamplerState::Kept(None);
+            return Ok(times_problem);
         };
         let (values, width) = self
-            .read_output(output, property, data.interpolation, data.times.len(), budget)
+            .read_output(output, property, data.interpolation, times.len(), budget)
             .map_err(accessor)?;
-        if let Some(e) = times_problem {
-            return Ok(SamplerState::BadKeys(e));
+        if times_problem.is_some() {
+            return Ok(times_problem);
         }
-        if property == Property::Rotation {
-            let (stride, offset) = match data.interpolation {
-                Interpolation::CubicSpline => (12, 4),
-                _ => (4, 0),
+        let source = TrackSource {
+            input,
+            output,
+            property,
+            interpolation: data.interpolation,
+            width,
+            path: spath.clone(),
+        };
+        // Validated now; read again when evaluated.
+        if let Err(e) = Track::new(property, data.interpolation, width, times.clone(), values) {
+            let time = match e {
+                TrackError::NonFiniteValue { key } | TrackError::ZeroRotation { key } => key_time(key),
+                _ => None,
             };
-            data.rotation_norms = values
-                .chunks_exact(stride)
-                .map(|k| k[offset..offset + 4].iter().map(|c| c * c).sum::<f64>().sqrt())
-                .collect();
+            return Ok(Some((e, time)));
         }
-        Ok(
-            match Track::new(property, data.interpolation, width, data.times.clone(), values) {
-                Err(e) => SamplerState::BadKeys(e),
-                Ok(track) if data.interpolation == Interpolation::Step => SamplerState::Kept(Some(track)),
-                Ok(track) => SamplerState::Resampled(track),
-            },
-        )
+        data.state = match data.interpolation {
+            Interpolation::Step => SamplerState::Kept(Some(source)),
+            _ => SamplerState::Resampled(source),
+        };
+        Ok(None)
     }
 
     /// The output accessor's values and the number of scalars per key value,

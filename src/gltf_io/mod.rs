@@ -21,7 +21,7 @@ mod refs;
 mod write;
 
 pub(crate) use animations::channel_error;
-pub use animations::{AnimationData, ChannelInfo, SamplerData, SamplerState};
+pub use animations::{AnimationData, ChannelInfo, SamplerData, SamplerState, TrackSource};
 pub use model::{AnimationFrames, MAX_OUTPUT_SCALARS, MAX_SEGMENTS_LISTED, Model, Problem, more_segments};
 pub use read::{AccessorData, Asset, ComponentType, DecodeBudget, MAX_UNBACKED_ELEMENTS};
 pub use write::{OutputFormat, Resampled};
@@ -335,8 +335,8 @@ mod tests {
         let frames = model.frames(0).unwrap();
         assert_eq!(frames.times, [0.0, 0.25, 0.5, 0.75, 1.0]);
         let dense = model.dense(0, 0).unwrap().unwrap();
-        let track = model.animations()[0].samplers[0].resampled().unwrap();
-        let direct = crate::resample::dense_frames(track, &frames.seconds, Space::Euclidean).unwrap();
+        let track = model.track(0, 0).unwrap().unwrap();
+        let direct = crate::resample::dense_frames(&track, &frames.seconds, Space::Euclidean).unwrap();
         assert_eq!(dense, direct);
         // A sampler that is not resampled has no dense frames.
         assert!(model.dense(0, 1).is_none());

@@ -12,7 +12,7 @@
 use serde_json::Value;
 
 use super::ResampleOptions;
-use super::animations::{AnimationData, ChannelInfo, channel_error, read_animations, track_error};
+use super::animations::{AnimationData, ChannelInfo, TrackSource, channel_error, read_animations, track_error};
 use super::read::{Asset, DecodeBudget, array};
 use super::refs::{self, Target};
 use crate::code::Code;
@@ -20,7 +20,7 @@ use crate::error::{Error, ErrorKind, Result};
 use crate::json_path::JsonPath;
 use crate::math::Axis;
 use crate::resample::{DenseTrack, MAX_FRAMES, dense_with, frame_count_bound, seconds, time_grid};
-use crate::track::{AxisChoice, MinkowskiOptions, OnInvalid, RotationReport, Space, Track, TrackError};
+use crate::track::{AxisChoice, Interpolation, MinkowskiOptions, OnInvalid, RotationReport, Space, Track, TrackError};
 
 /// Largest number of output scalars (frames × components, over all channels
 /// of the asset) one run may produce: 2²⁸, 1 GiB of float32.
@@ -196,12 +196,22 @@ impl<'a> Model<'a> {
     /// `a`, when the space is Minkowski and it is a resampled LINEAR
     /// rotation with a grid (computed on each call).
     pub fn rotation_report(&self, a: usize, s: usize) -> Option<RotationReport> {
-        let track = self.animations.get(a)?.samplers.get(s)?.resampled()?;
+        let source = self.animations.get(a)?.samplers.get(s)?.resampled()?;
         self.frames(a)?;
         match self.space_of(a, s) {
-            space @ Space::Minkowski(_) if track.is_slerp() => Some(track.rotation_plan(space).1),
+            space @ Space::Minkowski(_) if source.is_slerp() => {
+                let track = self.track(a, s)?.ok()?;
+                Some(track.rotation_plan(space).1)
+            }
             _ => None,
         }
+    }
+
+    /// The track of sampler `s` of animation `a`, read again from the asset
+    /// (resampled or kept); `None` when it has none.
+    pub fn track(&self, a: usize, s: usize) -> Option<Result<Track>> {
+        let source = self.animations.get(a)?.samplers.get(s)?.track()?;
+        Some(source.load(self.asset))
     }
 
     /// The space of sampler `s` of animation `a`: the options' space, with
@@ -221,10 +231,14 @@ impl<'a> Model<'a> {
     /// not resampled or the animation has no grid.
     pub fn dense(&self, a: usize, s: usize) -> Option<Result<DenseTrack>> {
         let anim = self.animations.get(a)?;
-        let track = anim.samplers.get(s)?.resampled()?;
+        anim.samplers.get(s)?.resampled()?;
         let frames = self.frames(a)?;
+        let track = match self.track(a, s)? {
+            Ok(track) => track,
+            Err(e) => return Some(Err(e)),
+        };
         let (segments, report) = track.rotation_plan(self.space_of(a, s));
-        let dense = dense_with(track, &segments, report, &frames.seconds);
+        let dense = dense_with(&track, &segments, report, &frames.seconds);
         Some(dense.map_err(|e| match anim.channel_of(s) {
             Some(info) => channel_error(info, e),
             None => track_error(e, &anim.pointer().field("samplers").index(s)),
@@ -241,7 +255,7 @@ impl<'a> Model<'a> {
                 .samplers
                 .iter()
                 .filter_map(|s| s.resampled())
-                .map(Track::width)
+                .map(TrackSource::width)
                 .sum();
             if widths == 0 {
                 continue;
@@ -284,7 +298,21 @@ impl<'a> Model<'a> {
             times,
         };
         for sampler in &anim.samplers {
-            let Some(track) = sampler.resampled() else { continue };
+            let Some(source) = sampler.resampled() else { continue };
+            let minkowski_refusals = matches!(self.options.space, Space::Minkowski(m) if m.on_invalid == OnInvalid::Error)
+                && source.is_slerp();
+            // Only cubic splines can fail at frames; only refused Minkowski
+            // segments can fail otherwise. Other tracks need no reading here.
+            if source.interpolation() != Interpolation::CubicSpline && !minkowski_refusals {
+                continue;
+            }
+            let track = match source.load(self.asset) {
+                Ok(track) => track,
+                Err(e) => {
+                    problems.push(Problem::new(Code::InvalidAccessor, e));
+                    continue;
+                }
+            };
             let channel = anim.channel_of(sampler.index);
             let refuse = |e: TrackError, code: Code, time: Option<f64>| {
                 let error = match channel {
@@ -301,12 +329,7 @@ impl<'a> Model<'a> {
                 };
                 problems.push(refuse(e, code, time));
             }
-            // Only refusing segments with no path can fail here; falling
-            // back cannot, and is left to evaluation.
-            if let Space::Minkowski(m) = self.options.space
-                && m.on_invalid == OnInvalid::Error
-                && track.is_slerp()
-            {
+            if minkowski_refusals {
                 let (_, report) = track.rotation_plan(self.options.space);
                 let invalid = &report.invalid_segments;
                 for seg in invalid.iter().take(MAX_SEGMENTS_LISTED) {
