@@ -319,6 +319,9 @@ fn read_channels(
     out
 }
 
+/// What is wrong with a sampler's keys, and the time of the key concerned.
+type KeyProblem = (TrackError, Option<f64>);
+
 /// Reads one sampler.
 struct SamplerReader<'a> {
     asset: &'a Asset,
@@ -370,7 +373,7 @@ impl SamplerReader<'_> {
         property: Option<Property>,
         data: &mut SamplerData,
         budget: &mut DecodeBudget,
-    ) -> Result<Option<(TrackError, Option<f64>)>, Option<(Code, Error)>> {
+    ) -> Result<Option<KeyProblem>, Option<(Code, Error)>> {
         let spath = &self.path;
         let doc = |e: Error| Some((Code::InvalidDocument, e));
         let accessor = |e: Error| Some((Code::InvalidAccessor, e));
