@@ -60,9 +60,12 @@ for a in 1x 4x; do
     n=0
     while IFS='|' read -r name cmd; do
       n=$((n + 1))
+      # Wall time to the microsecond from the clock; peak memory from time(1).
+      start=$(date +%s%N)
       # shellcheck disable=SC2086
-      /usr/bin/time -f "%e %M" -o "$work/t" $cmd >/dev/null 2>&1 || true
-      echo "$n $(cat "$work/t")" >> "$work/times-$a"
+      /usr/bin/time -f "%M" -o "$work/t" $cmd >/dev/null 2>&1 || true
+      end=$(date +%s%N)
+      echo "$n $(( (end - start) / 1000 ))e-6 $(cat "$work/t")" >> "$work/times-$a"
     done < "$work/commands-$a"
   done
 done

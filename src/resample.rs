@@ -255,8 +255,16 @@ pub fn dense_with(
     } else {
         0
     };
-    values.iter_mut().for_each(|v| *v = *v as f32 as f64);
-    if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+    // Rounded to the float32 values the file stores, in one pass.
+    let mut overflow = None;
+    for (i, v) in values.iter_mut().enumerate() {
+        let rounded = *v as f32;
+        if !rounded.is_finite() && overflow.is_none() {
+            overflow = Some(i);
+        }
+        *v = rounded as f64;
+    }
+    if let Some(i) = overflow {
         let width = values.len() / frames.len().max(1);
         return Err(TrackError::OutOfRange {
             time: frames[i / width.max(1)],

@@ -310,13 +310,35 @@ impl Track {
         times: Vec<f64>,
         mut values: Vec<f64>,
     ) -> Result<Track, TrackError> {
-        validate_times(&times)?;
-        let per_key = width
-            * if interpolation == Interpolation::CubicSpline {
-                3
-            } else {
-                1
-            };
+        Track::check(property, interpolation, width, &times, &values)?;
+        if property == Property::Rotation {
+            let (per_key, offset) = Track::layout(interpolation, width);
+            for (key, chunk) in values.chunks_exact_mut(per_key).enumerate() {
+                let v = &mut chunk[offset..offset + 4];
+                let q = math::quat::normalize(DQuat::from_slice(v)).map_err(|_| TrackError::ZeroRotation { key })?;
+                v.copy_from_slice(&q.to_array());
+            }
+        }
+        Ok(Track {
+            property,
+            interpolation,
+            width,
+            times,
+            values,
+        })
+    }
+
+    /// Whether [`Track::new`] accepts these keys, without building the
+    /// track: the same checks, with the same error.
+    pub fn check(
+        property: Property,
+        interpolation: Interpolation,
+        width: usize,
+        times: &[f64],
+        values: &[f64],
+    ) -> Result<(), TrackError> {
+        validate_times(times)?;
+        let (per_key, offset) = Track::layout(interpolation, width);
         let expected = times.len() * per_key;
         if width == 0 || values.len() != expected {
             return Err(TrackError::CountMismatch {
@@ -328,29 +350,30 @@ impl Track {
         if let Some(i) = values.iter().position(|v| !v.is_finite()) {
             return Err(TrackError::NonFiniteValue { key: i / per_key });
         }
-        let track_width = width;
-        let mut track = Track {
-            property,
-            interpolation,
-            width: track_width,
-            times,
-            values: Vec::new(),
-        };
         if property == Property::Rotation {
-            let offset = if interpolation == Interpolation::CubicSpline {
-                4
-            } else {
-                0
-            };
-            for (key, chunk) in values.chunks_exact_mut(per_key).enumerate() {
-                let v = &mut chunk[offset..offset + 4];
-                let q = DQuat::from_xyzw(v[0], v[1], v[2], v[3]);
-                let q = math::quat::normalize(q).map_err(|_| TrackError::ZeroRotation { key })?;
-                v.copy_from_slice(&q.to_array());
+            for (key, chunk) in values.chunks_exact(per_key).enumerate() {
+                let v = &chunk[offset..offset + 4];
+                // As math::quat::normalize: a length that is zero, subnormal
+                // or not finite is no rotation. A squared length in [1e-300,
+                // ∞) is clearly fine; only others need the square root.
+                let len2 = DQuat::from_slice(v).length_squared();
+                if !(1e-300..f64::INFINITY).contains(&len2) {
+                    let len = len2.sqrt();
+                    if !len.is_finite() || len < f64::MIN_POSITIVE {
+                        return Err(TrackError::ZeroRotation { key });
+                    }
+                }
             }
         }
-        track.values = values;
-        Ok(track)
+        Ok(())
+    }
+
+    /// Scalars per key and the offset of the value among them.
+    fn layout(interpolation: Interpolation, width: usize) -> (usize, usize) {
+        match interpolation {
+            Interpolation::CubicSpline => (3 * width, width),
+            _ => (width, 0),
+        }
     }
 
     /// What the track animates.

@@ -9,7 +9,11 @@
 use serde_json::{Map, Value};
 
 use super::model::{Problem, Problems};
-use super::read::{Asset, ComponentType, DecodeBudget, array, opt_index};
+use std::cell::RefCell;
+use std::collections::HashMap;
+use std::rc::Rc;
+
+use super::read::{AccessorData, Asset, ComponentType, DecodeBudget, array, opt_index};
 use crate::code::Code;
 use crate::error::{Error, ErrorKind};
 use crate::json_path::JsonPath;
@@ -215,6 +219,7 @@ pub(crate) fn read_animations(asset: &Asset, budget: &mut DecodeBudget, problems
         return Vec::new();
     };
     let n_accessors = array(root, "accessors").map_or(0, <[Value]>::len);
+    let times = RefCell::new(HashMap::new());
     let mut out = Vec::with_capacity(animations.len());
     for (a, anim) in animations.iter().enumerate() {
         let apath = JsonPath::item("animations", a);
@@ -235,6 +240,7 @@ pub(crate) fn read_animations(asset: &Asset, budget: &mut DecodeBudget, problems
                 index: s,
                 path: apath.field("samplers").index(s),
                 n_accessors,
+                times: &times,
             };
             data.push(reader.read(sampler, budget, problems));
         }
@@ -330,6 +336,8 @@ struct SamplerReader<'a> {
     index: usize,
     path: JsonPath,
     n_accessors: usize,
+    /// Key times decoded so far in this pass, by accessor.
+    times: &'a RefCell<HashMap<usize, Rc<AccessorData>>>,
 }
 
 impl SamplerReader<'_> {
@@ -393,19 +401,29 @@ impl SamplerReader<'_> {
         };
         let (input, output) = (index("input")?, index("output")?);
         let ipath = spath.field("input");
-        let times = self
-            .asset
-            .read_accessor_within(input, &ipath, budget)
-            .map_err(accessor)?;
+        // Samplers often share their key times: decoded once per pass.
+        let cached = self.times.borrow().get(&input).cloned();
+        let times = match cached {
+            Some(times) => times,
+            None => {
+                let times = Rc::new(
+                    self.asset
+                        .read_accessor_within(input, &ipath, budget)
+                        .map_err(accessor)?,
+                );
+                self.times.borrow_mut().insert(input, Rc::clone(&times));
+                times
+            }
+        };
         if times.component_type != ComponentType::F32 || times.components != 1 {
             return Err(accessor(Error::invalid(
                 &ipath,
                 format!("accessors[{input}] must be a FLOAT SCALAR accessor of key times"),
             )));
         }
-        let times = times.values;
+        let times = times.values.as_slice();
         let key_time = |k: usize| times.get(k).copied().filter(|t| t.is_finite());
-        let times_problem = validate_times(&times).err().map(|e| {
+        let times_problem = validate_times(times).err().map(|e| {
             let time = match e {
                 TrackError::NonFiniteTime { index } => key_time(index.saturating_sub(1)),
                 TrackError::NotIncreasing { time, .. } => Some(time),
@@ -435,7 +453,7 @@ impl SamplerReader<'_> {
             path: spath.clone(),
         };
         // Validated now; read again when evaluated.
-        if let Err(e) = Track::new(property, data.interpolation, width, times.clone(), values) {
+        if let Err(e) = Track::check(property, data.interpolation, width, times, &values) {
             let time = match e {
                 TrackError::NonFiniteValue { key } | TrackError::ZeroRotation { key } => key_time(key),
                 _ => None,
