@@ -23,6 +23,10 @@
 //! Layout: [`math`] knows quaternions and nothing else; [`track`] evaluates
 //! format-independent keyframe tracks; [`resample`](mod@resample) holds frame
 //! rates and the time grid; [`gltf_io`] is the only module that knows glTF.
+//! Its [`Model`] reads and checks an asset once: every command
+//! ([`resample()`], [`report::report`], [`check::check_asset`]) uses it, so
+//! what `resample` refuses, `report` refuses and `check` reports, with the
+//! same words.
 #![warn(missing_docs, clippy::print_stdout, clippy::print_stderr)]
 
 pub mod analysis;

@@ -30,7 +30,7 @@ pub const MAX_OUTPUT_SCALARS: f64 = (1u64 << 28) as f64;
 /// are counted in one more problem ([`more_segments`]).
 pub const MAX_SEGMENTS_LISTED: usize = 10;
 
-/// `"and 3 more segments with no Minkowski path"`, for lists cut at
+/// `"and 3 more segment(s) {what} on this channel"`, for lists cut at
 /// [`MAX_SEGMENTS_LISTED`].
 pub fn more_segments(n: usize, what: &str) -> String {
     format!("and {n} more segment(s) {what} on this channel")
