@@ -5,11 +5,12 @@ use glam::DQuat;
 use serde::Serialize;
 
 use crate::analysis::{KeyStats, Stats, key_norms, key_stats, unit_frames, velocity_profile};
-use crate::error::Result;
-use crate::gltf_io::{Asset, ChannelInfo, Model, ResampleOptions, SamplerData};
+use crate::error::{ErrorKind, Result};
+use crate::gltf_io::{AnimationData, Asset, ChannelInfo, Model, ResampleOptions, SamplerData};
 use crate::json_path::JsonPath;
 use crate::resample::{DenseTrack, dense_frames};
 use crate::track::{Interpolation, MinkowskiOptions, OnInvalid, Property, RotationReport, Space, Track};
+use rayon::prelude::*;
 
 /// Options for [`report`].
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -147,33 +148,250 @@ fn other_space(space: Space) -> Space {
 /// Builds the report of `asset`. Fails where `resample` would, with the
 /// same error.
 pub fn report(asset: &Asset, options: &ReportOptions) -> Result<Report> {
-    let space = options.resample.space;
+    let mut channels = Vec::new();
+    let mut report = report_each(asset, options, &mut |c| {
+        channels.push(c);
+        Ok(())
+    })?;
+    report.channels = channels;
+    Ok(report)
+}
+
+/// [`report`] one channel at a time: each channel's report is handed to
+/// `each` as soon as it is made, so only one is held at once. Returns the
+/// report without its channels. Fails, before `each` is called, where
+/// `resample` would.
+pub fn report_each(
+    asset: &Asset,
+    options: &ReportOptions,
+    each: &mut dyn FnMut(ChannelReport) -> Result<()>,
+) -> Result<Report> {
     let model = Model::new(asset, &options.resample);
     model.ensure_ok()?;
-    let mut channels = Vec::new();
     for (a, anim) in model.animations().iter().enumerate() {
-        let seconds = model.frames(a).map(|f| f.seconds.as_slice()).unwrap_or(&[]);
-        for info in anim.channels.iter().filter(|c| c.property == Some(Property::Rotation)) {
-            let sampler = &anim.samplers[info.sampler];
-            let Some(track) = model.track(a, info.sampler).transpose()? else {
-                continue;
-            };
-            let dense = model.dense(a, info.sampler).transpose()?;
-            let ctx = ChannelContext {
-                info,
-                sampler,
-                track: &track,
-                seconds,
-            };
-            channels.push(ctx.report(dense, space, options.compare)?);
+        for info in rotation_channels(anim) {
+            if let Some(c) = channel_report(&model, a, info, options)? {
+                each(c)?;
+            }
         }
     }
-    Ok(Report {
+    Ok(head(options))
+}
+
+/// The report's fields other than its channels, which depend on the
+/// options alone.
+fn head(options: &ReportOptions) -> Report {
+    Report {
         fps: options.resample.rate.to_string(),
-        space: space.name(),
-        minkowski: settings(space),
-        channels,
-    })
+        space: options.resample.space.name(),
+        minkowski: settings(options.resample.space),
+        channels: Vec::new(),
+    }
+}
+
+/// The rotation channels of an animation, in document order.
+fn rotation_channels(anim: &AnimationData) -> impl Iterator<Item = &ChannelInfo> {
+    anim.channels.iter().filter(|c| c.property == Some(Property::Rotation))
+}
+
+/// The report of one rotation channel of animation `a`; `None` when its
+/// sampler has no track.
+fn channel_report(
+    model: &Model,
+    a: usize,
+    info: &ChannelInfo,
+    options: &ReportOptions,
+) -> Result<Option<ChannelReport>> {
+    let anim = &model.animations()[a];
+    let seconds = model.frames(a).map(|f| f.seconds.as_slice()).unwrap_or(&[]);
+    let sampler = &anim.samplers[info.sampler];
+    let Some(track) = model.track(a, info.sampler).transpose()? else {
+        return Ok(None);
+    };
+    let dense = model.dense(a, info.sampler).transpose()?;
+    let ctx = ChannelContext {
+        info,
+        sampler,
+        track: &track,
+        seconds,
+    };
+    ctx.report(dense, options.resample.space, options.compare).map(Some)
+}
+
+/// Above this many frames per animation, the JSON report is made one
+/// channel at a time; below it, several channels are made and serialised
+/// at once on all threads, each into memory, and written in order.
+const PARALLEL_FRAMES: usize = 1 << 20;
+
+/// The fields of the JSON report before its channels.
+#[derive(Serialize)]
+struct JsonHead<'a> {
+    keyslerp: &'a str,
+    file: &'a str,
+    fps: &'a str,
+    space: &'static str,
+    minkowski: Option<MinkowskiSettings>,
+}
+
+/// The JSON document of `report --format json` (`{keyslerp, file, fps,
+/// space, minkowski, channels}`, pretty-printed), written one channel at a
+/// time.
+struct JsonDoc<'w> {
+    out: &'w mut dyn std::io::Write,
+    /// `{ … "minkowski": …` without its closing line.
+    head: String,
+    channels: usize,
+}
+
+impl<'w> JsonDoc<'w> {
+    fn new(file: &str, report: &Report, out: &'w mut dyn std::io::Write) -> Result<JsonDoc<'w>> {
+        let head = JsonHead {
+            keyslerp: env!("CARGO_PKG_VERSION"),
+            file,
+            fps: &report.fps,
+            space: report.space,
+            minkowski: report.minkowski,
+        };
+        let head = serde_json::to_string_pretty(&head).map_err(|e| ErrorKind::Json(e.to_string()))?;
+        let head = head.strip_suffix("\n}").unwrap_or(&head).to_string();
+        Ok(JsonDoc { out, head, channels: 0 })
+    }
+
+    /// Writes the separator before the next channel.
+    fn next(&mut self) -> Result<()> {
+        if self.channels == 0 {
+            write!(self.out, "{},\n  \"channels\": [\n    ", self.head)?;
+        } else {
+            self.out.write_all(b",\n    ")?;
+        }
+        self.channels += 1;
+        Ok(())
+    }
+
+    /// One channel, pretty-printed at the depth it has in the document
+    /// (two levels in), into `out`.
+    fn serialise(c: &ChannelReport, out: &mut dyn std::io::Write) -> Result<()> {
+        let mut indented = Indented::new(out);
+        serde_json::to_writer_pretty(&mut indented, c).map_err(|e| ErrorKind::Json(e.to_string()))?;
+        std::io::Write::flush(&mut indented)?;
+        Ok(())
+    }
+
+    fn channel(&mut self, c: &ChannelReport) -> Result<()> {
+        self.next()?;
+        JsonDoc::serialise(c, &mut *self.out)
+    }
+
+    /// A channel already serialised by [`JsonDoc::serialise`].
+    fn serialised_channel(&mut self, bytes: &[u8]) -> Result<()> {
+        self.next()?;
+        Ok(self.out.write_all(bytes)?)
+    }
+
+    fn finish(self) -> Result<()> {
+        if self.channels == 0 {
+            write!(self.out, "{},\n  \"channels\": []", self.head)?;
+        } else {
+            self.out.write_all(b"\n  ]")?;
+        }
+        self.out.write_all(b"\n}\n")?;
+        self.out.flush()?;
+        Ok(())
+    }
+}
+
+/// Writes the report of `asset` as the JSON document of
+/// `report --format json`, one channel at a time: memory holds one
+/// channel's report, never the document. Fails, before writing anything,
+/// where `resample` would.
+pub fn write_json(file: &str, asset: &Asset, options: &ReportOptions, out: &mut dyn std::io::Write) -> Result<()> {
+    let model = Model::new(asset, &options.resample);
+    model.ensure_ok()?;
+    // Nothing is written before the first channel or the end.
+    let mut doc = JsonDoc::new(file, &head(options), out)?;
+    let window = 2 * rayon::current_num_threads();
+    for (a, anim) in model.animations().iter().enumerate() {
+        let channels: Vec<&ChannelInfo> = rotation_channels(anim).collect();
+        if model.frames(a).is_some_and(|f| f.times.len() > PARALLEL_FRAMES) {
+            for info in channels {
+                if let Some(c) = channel_report(&model, a, info, options)? {
+                    doc.channel(&c)?;
+                }
+            }
+            continue;
+        }
+        for batch in channels.chunks(window) {
+            let serialised: Vec<Result<Option<Vec<u8>>>> = batch
+                .par_iter()
+                .map(|info| {
+                    let Some(c) = channel_report(&model, a, info, options)? else {
+                        return Ok(None);
+                    };
+                    let mut bytes = Vec::new();
+                    JsonDoc::serialise(&c, &mut bytes)?;
+                    Ok(Some(bytes))
+                })
+                .collect();
+            for bytes in serialised {
+                if let Some(bytes) = bytes? {
+                    doc.serialised_channel(&bytes)?;
+                }
+            }
+        }
+    }
+    doc.finish()
+}
+
+/// The report as the JSON document of `report --format json`.
+pub fn to_json(file: &str, report: &Report) -> String {
+    let mut out = Vec::new();
+    let mut doc = JsonDoc::new(file, report, &mut out).expect("plain data serializes");
+    for c in &report.channels {
+        doc.channel(c).expect("plain data serializes into memory");
+    }
+    doc.finish().expect("plain data serializes into memory");
+    String::from_utf8(out).expect("JSON is UTF-8")
+}
+
+/// A writer that indents every line after the first by four spaces (JSON
+/// strings hold no raw newlines, so only the layout's newlines are met),
+/// gathering what it writes into blocks of [`Indented::BLOCK`] bytes.
+struct Indented<'w> {
+    out: &'w mut dyn std::io::Write,
+    block: Vec<u8>,
+}
+
+impl<'w> Indented<'w> {
+    const BLOCK: usize = 1 << 16;
+
+    fn new(out: &'w mut dyn std::io::Write) -> Indented<'w> {
+        Indented {
+            out,
+            block: Vec::with_capacity(Indented::BLOCK + 64),
+        }
+    }
+}
+
+impl std::io::Write for Indented<'_> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        for &b in buf {
+            self.block.push(b);
+            if b == b'\n' {
+                self.block.extend_from_slice(b"    ");
+            }
+        }
+        if self.block.len() >= Indented::BLOCK {
+            self.out.write_all(&self.block)?;
+            self.block.clear();
+        }
+        Ok(buf.len())
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.out.write_all(&self.block)?;
+        self.block.clear();
+        self.out.flush()
+    }
 }
 
 /// One rotation channel and the frame times of its animation.

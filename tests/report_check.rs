@@ -192,6 +192,18 @@ fn golden_report_json_and_svg() {
     golden("sign-flips.report.json", &json_out);
     let dir = tempfile::tempdir().unwrap();
     let plot = dir.path().to_str().unwrap();
+    // With --plot the report is built whole, not streamed: the same JSON.
+    let (code, json_whole, err) = run(&[
+        "report",
+        "samples/sign-flips.gltf",
+        "--format",
+        "json",
+        "--compare",
+        "--plot",
+        plot,
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(json_whole, json_out, "streamed and whole JSON reports differ");
     let (code, text, err) = run(&["report", "samples/sign-flips.gltf", "--compare", "--plot", plot]);
     assert_eq!(code, 0, "{err}");
     golden("sign-flips.report.txt", &text);

@@ -247,8 +247,25 @@ fn report(args: ReportArgs) -> Result<u8, String> {
         compare: args.compare,
     };
     let asset = Asset::open(&args.input).map_err(|e| e.to_string())?;
-    let rep = report::report(&asset, &options).map_err(|e| with_hint(e.in_file(&args.input)))?;
     let file = args.input.display().to_string();
+    let refused = |e: keyslerp::Error| with_hint(e.in_file(&args.input));
+    if let (ReportFormat::Json, None) = (args.format, &args.plot) {
+        // One channel at a time, straight to standard output.
+        let mut out = std::io::BufWriter::new(std::io::stdout().lock());
+        return match report::write_json(&file, &asset, &options, &mut out) {
+            Err(keyslerp::Error {
+                kind: ErrorKind::Io(e), ..
+            }) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(0),
+            Err(
+                e @ keyslerp::Error {
+                    kind: ErrorKind::Io(_), ..
+                },
+            ) => Err(format!("cannot write to standard output: {e}")),
+            Err(e) => Err(refused(e)),
+            Ok(()) => Ok(0),
+        };
+    }
+    let rep = report::report(&asset, &options).map_err(refused)?;
     if let Some(dir) = &args.plot {
         let title = args
             .input
@@ -258,17 +275,7 @@ fn report(args: ReportArgs) -> Result<u8, String> {
     }
     match args.format {
         ReportFormat::Text => emit(&report::to_text(&file, &rep))?,
-        ReportFormat::Json => {
-            let mut doc = serde_json::json!({ "keyslerp": env!("CARGO_PKG_VERSION"), "file": file });
-            if let (Some(map), serde_json::Value::Object(rest)) =
-                (doc.as_object_mut(), serde_json::to_value(&rep).expect("plain data"))
-            {
-                map.extend(rest);
-            }
-            let mut text = serde_json::to_string_pretty(&doc).expect("plain data serializes");
-            text.push('\n');
-            emit(&text)?;
-        }
+        ReportFormat::Json => emit(&report::to_json(&file, &rep))?,
     }
     Ok(0)
 }
