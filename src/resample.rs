@@ -7,7 +7,7 @@ use std::fmt;
 use std::str::FromStr;
 
 use crate::math::Segment;
-use crate::track::{Property, RotationReport, Space, Track, TrackError, make_sign_continuous};
+use crate::track::{Property, RotationReport, SignContinuity, Space, Track, TrackError, make_sign_continuous};
 
 /// Highest accepted frame rate, frames per second.
 pub const MAX_FPS: f64 = 10_000.0;
@@ -277,9 +277,93 @@ pub fn dense_with(
     })
 }
 
+/// Frames evaluated per run by [`dense_float32`].
+const RUN: usize = 1 << 14;
+
+/// A track evaluated at output frames, as the file stores them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DenseFloat32 {
+    /// `width` float32 scalars per frame, little-endian: the values of
+    /// [`dense_with`] converted to float32.
+    pub bytes: Vec<u8>,
+    /// What happened to the LINEAR rotation segments.
+    pub report: RotationReport,
+    /// Sign discontinuities repaired (rotations).
+    pub sign_flips: usize,
+}
+
+/// [`dense_with`] written straight as float32 bytes, a run of frames at a
+/// time: only the output is held, never all the frames in f64. The same
+/// values and the same errors as [`dense_with`].
+pub fn dense_float32(
+    track: &Track,
+    segments: &[Segment],
+    report: RotationReport,
+    frames: &[f64],
+) -> Result<DenseFloat32, TrackError> {
+    let width = track.width();
+    let mut bytes = Vec::with_capacity(frames.len() * width * 4);
+    let mut run_values = Vec::with_capacity(RUN.min(frames.len()) * width);
+    let mut cursor = 0;
+    let mut signs = SignContinuity::default();
+    for run in frames.chunks(RUN) {
+        run_values.clear();
+        track.sample_segments_from(segments, run, &mut run_values, &mut cursor)?;
+        if track.property() == Property::Rotation {
+            signs.apply(&mut run_values);
+        }
+        for (i, &v) in run_values.iter().enumerate() {
+            let rounded = v as f32;
+            if !rounded.is_finite() {
+                return Err(TrackError::OutOfRange { time: run[i / width] });
+            }
+            bytes.extend_from_slice(&rounded.to_le_bytes());
+        }
+    }
+    Ok(DenseFloat32 {
+        bytes,
+        report,
+        sign_flips: signs.discontinuities,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn float32_frames_are_the_dense_frames_in_runs() {
+        // A rotation with a sign flip between keys and more frames than one run.
+        let keys = [
+            [0.0, 0.0, 0.0, 1.0],
+            [
+                0.0,
+                0.0,
+                -std::f64::consts::FRAC_1_SQRT_2,
+                -std::f64::consts::FRAC_1_SQRT_2,
+            ],
+            [0.0, 0.6, 0.0, 0.8],
+        ];
+        let times = vec![0.0, 1.0, 2.0];
+        let values: Vec<f64> = keys.iter().flatten().copied().collect();
+        let track = Track::new(
+            Property::Rotation,
+            crate::track::Interpolation::Linear,
+            4,
+            times,
+            values,
+        )
+        .unwrap();
+        let frames: Vec<f64> = (0..=3 * RUN).map(|k| 2.0 * k as f64 / (3 * RUN) as f64).collect();
+        let (segments, report) = track.rotation_plan(Space::Euclidean);
+        let dense = dense_with(&track, &segments, report.clone(), &frames).unwrap();
+        let f32s = dense_float32(&track, &segments, report, &frames).unwrap();
+        let want: Vec<u8> = dense.values.iter().flat_map(|&v| (v as f32).to_le_bytes()).collect();
+        assert_eq!(f32s.bytes, want);
+        assert_eq!(f32s.sign_flips, dense.sign_flips);
+        // Key 1 is stored as the far sign, and so is key 2 against it.
+        assert_eq!(f32s.sign_flips, 2);
+    }
 
     #[test]
     fn parses_rates() {

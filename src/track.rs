@@ -448,11 +448,24 @@ impl Track {
     /// Fails only for a cubic rotation whose spline passes through zero at
     /// one of `times`.
     pub fn sample_segments(&self, segments: &[Segment], times: &[f64], out: &mut Vec<f64>) -> Result<(), TrackError> {
+        self.sample_segments_from(segments, times, out, &mut 0)
+    }
+
+    /// [`Track::sample_segments`] from segment `*cursor` on, leaving it at
+    /// the segment of the last time: calls on consecutive runs of
+    /// non-decreasing times continue where the previous one stopped.
+    pub fn sample_segments_from(
+        &self,
+        segments: &[Segment],
+        times: &[f64],
+        out: &mut Vec<f64>,
+        cursor: &mut usize,
+    ) -> Result<(), TrackError> {
         out.reserve(times.len() * self.width);
         let keys = &self.times;
         let last = keys.len() - 1;
         // Segment cursor: keys[seg] <= t < keys[seg + 1] while inside.
-        let mut seg = 0usize;
+        let seg = cursor;
         for &t in times {
             if t <= keys[0] {
                 out.extend_from_slice(self.value(0));
@@ -462,9 +475,10 @@ impl Track {
                 out.extend_from_slice(self.value(last));
                 continue;
             }
-            while keys[seg + 1] <= t {
-                seg += 1;
+            while keys[*seg + 1] <= t {
+                *seg += 1;
             }
+            let seg = *seg;
             let (t0, t1) = (keys[seg], keys[seg + 1]);
             let dt = t1 - t0;
             let u = ((t - t0) / dt).clamp(0.0, 1.0);
@@ -749,21 +763,41 @@ pub fn validate_times(times: &[f64]) -> Result<(), TrackError> {
 /// discontinuity (a negative dot product between neighbours); each one flips
 /// the sign of everything after it.
 pub fn make_sign_continuous(quats: &mut [f64]) -> usize {
-    let mut discontinuities = 0;
-    let mut negate = false;
-    let mut prev = [0.0; 4];
-    for (i, q) in quats.chunks_exact_mut(4).enumerate() {
-        let raw = [q[0], q[1], q[2], q[3]];
-        if i > 0 && raw.iter().zip(&prev).map(|(a, b)| a * b).sum::<f64>() < 0.0 {
-            negate = !negate;
-            discontinuities += 1;
+    let mut state = SignContinuity::default();
+    state.apply(quats);
+    state.discontinuities
+}
+
+/// [`make_sign_continuous`] over a sequence given in consecutive runs: each
+/// run continues the signs of the one before.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SignContinuity {
+    /// The previous quaternion as given, if any.
+    prev: Option<[f64; 4]>,
+    /// Whether the quaternions are currently being negated.
+    negate: bool,
+    /// Sign discontinuities found so far.
+    pub discontinuities: usize,
+}
+
+impl SignContinuity {
+    /// Makes the next run of quaternions (x, y, z, w per 4 scalars)
+    /// continue the signs of those before it, in place.
+    pub fn apply(&mut self, quats: &mut [f64]) {
+        for q in quats.chunks_exact_mut(4) {
+            let raw = [q[0], q[1], q[2], q[3]];
+            if let Some(prev) = self.prev
+                && raw.iter().zip(&prev).map(|(a, b)| a * b).sum::<f64>() < 0.0
+            {
+                self.negate = !self.negate;
+                self.discontinuities += 1;
+            }
+            if self.negate {
+                q.iter_mut().for_each(|c| *c = -*c);
+            }
+            self.prev = Some(raw);
         }
-        if negate {
-            q.iter_mut().for_each(|c| *c = -*c);
-        }
-        prev = raw;
     }
-    discontinuities
 }
 
 #[cfg(test)]

@@ -29,7 +29,7 @@ pub use write::{OutputFormat, Resampled};
 use rayon::prelude::*;
 
 use crate::error::Result;
-use crate::resample::{DenseTrack, FrameRate};
+use crate::resample::{DenseFloat32, FrameRate};
 use crate::track::{RotationReport, Space};
 
 /// Options for [`resample`].
@@ -89,15 +89,14 @@ pub fn resample_model<'a>(model: &Model<'a>) -> Result<Resampled<'a>> {
             // The samplers are evaluated in parallel, and their data kept in
             // document order: the output does not depend on the threads.
             // Each worker keeps only the float32 bytes it writes.
-            let evaluated: Vec<Result<(usize, write::Encoded, DenseTrack)>> = anim
+            let evaluated: Vec<Result<(usize, write::Encoded, DenseFloat32)>> = anim
                 .samplers
                 .par_iter()
                 .filter_map(|sampler| {
                     let track = sampler.resampled()?;
-                    let dense = model.dense(a, sampler.index)?;
+                    let dense = model.dense_float32(a, sampler.index)?;
                     Some(dense.map(|mut d| {
-                        let encoded = write::Encoded::values(track.property(), &d.values);
-                        d.values = Vec::new();
+                        let encoded = write::Encoded::float32(track.property(), std::mem::take(&mut d.bytes));
                         (sampler.index, encoded, d)
                     }))
                 })

@@ -19,7 +19,10 @@ use crate::code::Code;
 use crate::error::{Error, ErrorKind, Result};
 use crate::json_path::JsonPath;
 use crate::math::Axis;
-use crate::resample::{DenseTrack, MAX_FRAMES, dense_with, frame_count_bound, seconds, time_grid};
+use crate::math::Segment;
+use crate::resample::{
+    DenseFloat32, DenseTrack, MAX_FRAMES, dense_float32, dense_with, frame_count_bound, seconds, time_grid,
+};
 use crate::track::{AxisChoice, Interpolation, MinkowskiOptions, OnInvalid, RotationReport, Space, Track, TrackError};
 
 /// Largest number of output scalars (frames × components, over all channels
@@ -113,6 +116,10 @@ pub struct AnimationFrames {
     /// The same times in f64, as the frames are evaluated.
     pub seconds: Vec<f64>,
 }
+
+/// One way of evaluating a track on its frames with its prepared segments:
+/// [`dense_with`] or [`dense_float32`].
+type Evaluator<T> = fn(&Track, &[Segment], RotationReport, &[f64]) -> std::result::Result<T, TrackError>;
 
 /// A checked asset: its animations, their frame grids for the options,
 /// and everything `resample` would refuse.
@@ -230,6 +237,16 @@ impl<'a> Model<'a> {
     /// `resample` writes them; `None` when there is no such sampler, it is
     /// not resampled or the animation has no grid.
     pub fn dense(&self, a: usize, s: usize) -> Option<Result<DenseTrack>> {
+        self.evaluate(a, s, dense_with)
+    }
+
+    /// [`Model::dense`] as float32 bytes, without holding the frames in f64.
+    pub fn dense_float32(&self, a: usize, s: usize) -> Option<Result<DenseFloat32>> {
+        self.evaluate(a, s, dense_float32)
+    }
+
+    /// Evaluates sampler `s` of animation `a` on its grid with `f`.
+    fn evaluate<T>(&self, a: usize, s: usize, f: Evaluator<T>) -> Option<Result<T>> {
         let anim = self.animations.get(a)?;
         anim.samplers.get(s)?.resampled()?;
         let frames = self.frames(a)?;
@@ -238,11 +255,12 @@ impl<'a> Model<'a> {
             Err(e) => return Some(Err(e)),
         };
         let (segments, report) = track.rotation_plan(self.space_of(a, s));
-        let dense = dense_with(&track, &segments, report, &frames.seconds);
-        Some(dense.map_err(|e| match anim.channel_of(s) {
-            Some(info) => channel_error(info, e),
-            None => track_error(e, &anim.pointer().field("samplers").index(s)),
-        }))
+        Some(
+            f(&track, &segments, report, &frames.seconds).map_err(|e| match anim.channel_of(s) {
+                Some(info) => channel_error(info, e),
+                None => track_error(e, &anim.pointer().field("samplers").index(s)),
+            }),
+        )
     }
 
     /// Refuses, before any grid is made, outputs over

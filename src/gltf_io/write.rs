@@ -45,16 +45,18 @@ pub(crate) struct Encoded {
 }
 
 impl Encoded {
-    /// A float32 output accessor of `values` for `property`.
-    pub(crate) fn values(property: Property, values: &[f64]) -> Encoded {
+    /// A float32 output accessor for `property` of `bytes`, little-endian
+    /// float32 scalars.
+    pub(crate) fn float32(property: Property, bytes: Vec<u8>) -> Encoded {
+        let scalars = bytes.len() / 4;
         let (ty, count) = match property {
-            Property::Translation | Property::Scale => ("VEC3", values.len() / 3),
-            Property::Rotation => ("VEC4", values.len() / 4),
-            Property::Weights => ("SCALAR", values.len()),
+            Property::Translation | Property::Scale => ("VEC3", scalars / 3),
+            Property::Rotation => ("VEC4", scalars / 4),
+            Property::Weights => ("SCALAR", scalars),
         };
         Encoded {
             json: json!({ "componentType": 5126, "count": count, "type": ty }),
-            data: float32_bytes(values.iter().map(|&v| v as f32)),
+            data: bytes,
         }
     }
 }
