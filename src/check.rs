@@ -18,7 +18,7 @@ use crate::gltf_io::{
     Asset, ChannelInfo, MAX_SEGMENTS_LISTED, Model, Problem, ResampleOptions, SamplerData, more_segments,
 };
 use crate::json_path::JsonPath;
-use crate::track::{Interpolation, Property};
+use crate::track::{Interpolation, Property, Space};
 
 /// Tolerance on |q| − 1 for `non-unit-key`.
 pub const UNIT_TOLERANCE: f64 = 1e-3;
@@ -121,21 +121,12 @@ fn key_findings(findings: &mut Vec<Finding>, model: &Model, a: usize, sampler: &
         return;
     };
     // A track that cannot be read again is an error finding already.
-    let (Some(Ok(track)), Ok(raw)) = (model.track(a, sampler.index), source.raw_values(model.asset())) else {
+    let Ok((track, norms)) = source.load_with_lengths(model.asset()) else {
         return;
     };
     let output = anim.pointer().field("samplers").index(sampler.index).field("output");
     let channel = anim.channel_of(sampler.index);
     let key_time = |k: usize| track.times().get(k).copied();
-    // The Euclidean length of each key as stored (the middle of a cubic triplet).
-    let (stride, offset) = match track.interpolation() {
-        Interpolation::CubicSpline => (12, 4),
-        _ => (4, 0),
-    };
-    let norms: Vec<f64> = raw
-        .chunks_exact(stride)
-        .map(|k| k[offset..offset + 4].iter().map(|c| c * c).sum::<f64>().sqrt())
-        .collect();
     let off: Vec<usize> = (0..norms.len())
         .filter(|&k| (norms[k] - 1.0).abs() > UNIT_TOLERANCE)
         .collect();
@@ -191,10 +182,29 @@ fn key_findings(findings: &mut Vec<Finding>, model: &Model, a: usize, sampler: &
 /// Findings about the frames `resample` writes for animation `a`.
 fn frame_findings(findings: &mut Vec<Finding>, model: &Model, a: usize, options: &CheckOptions) {
     let anim = &model.animations()[a];
-    for (info, sampler, _) in anim.resampled_rotations() {
-        if let Some(report) = model.rotation_report(a, sampler.index)
+    let minkowski = matches!(options.resample.space, Space::Minkowski(_));
+    for (info, sampler, source) in anim.resampled_rotations() {
+        if !minkowski && options.max_deg_per_s.is_none() {
+            continue;
+        }
+        // Read once for both kinds of finding; a track that cannot be read
+        // again is an error finding already.
+        let Ok(track) = source.load(model.asset()) else {
+            continue;
+        };
+        // With a speed limit the frames are made anyway, and with them the
+        // segments' report; a track that cannot be evaluated is an error
+        // finding already.
+        let dense = options
+            .max_deg_per_s
+            .and_then(|_| model.dense(a, sampler.index, &track))
+            .and_then(Result::ok);
+        let report = match &dense {
+            Some(d) => Some(d.report.clone()),
+            None => model.rotation_report(a, sampler.index, &track),
+        };
+        if let Some(report) = report
             && report.euclidean_fallbacks > 0
-            && let Some(Ok(track)) = model.track(a, sampler.index)
         {
             let invalid = &report.invalid_segments;
             for seg in invalid.iter().take(MAX_SEGMENTS_LISTED) {
@@ -219,9 +229,7 @@ fn frame_findings(findings: &mut Vec<Finding>, model: &Model, a: usize, options:
                 ));
             }
         }
-        let Some(limit) = options.max_deg_per_s else { continue };
-        // A track that cannot be evaluated is an error finding already.
-        let (Some(Ok(dense)), Some(frames)) = (model.dense(a, sampler.index), model.frames(a)) else {
+        let (Some(limit), Some(dense), Some(frames)) = (options.max_deg_per_s, dense, model.frames(a)) else {
             continue;
         };
         let quats = unit_frames(&dense.values);

@@ -208,7 +208,7 @@ fn channel_report(
     let Some(track) = model.track(a, info.sampler).transpose()? else {
         return Ok(None);
     };
-    let dense = model.dense(a, info.sampler).transpose()?;
+    let dense = model.dense(a, info.sampler, &track).transpose()?;
     let ctx = ChannelContext {
         info,
         sampler,

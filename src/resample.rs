@@ -7,7 +7,7 @@ use std::fmt;
 use std::str::FromStr;
 
 use crate::math::Segment;
-use crate::track::{Property, RotationReport, SignContinuity, Space, Track, TrackError, make_sign_continuous};
+use crate::track::{Property, RotationReport, SignContinuity, Space, Track, TrackError};
 
 /// Highest accepted frame rate, frames per second.
 pub const MAX_FPS: f64 = 10_000.0;
@@ -248,37 +248,14 @@ pub fn dense_with(
     report: RotationReport,
     frames: &[f64],
 ) -> Result<DenseTrack, TrackError> {
-    let mut values = Vec::new();
-    track.sample_segments(segments, frames, &mut values)?;
-    let sign_flips = if track.property() == Property::Rotation {
-        make_sign_continuous(&mut values)
-    } else {
-        0
-    };
-    // Rounded to the float32 values the file stores, in one pass.
-    let mut overflow = None;
-    for (i, v) in values.iter_mut().enumerate() {
-        let rounded = *v as f32;
-        if !rounded.is_finite() && overflow.is_none() {
-            overflow = Some(i);
-        }
-        *v = rounded as f64;
-    }
-    if let Some(i) = overflow {
-        let width = values.len() / frames.len().max(1);
-        return Err(TrackError::OutOfRange {
-            time: frames[i / width.max(1)],
-        });
-    }
+    let mut values = Vec::with_capacity(frames.len() * track.width());
+    let sign_flips = float32_frames(track, segments, frames, |v| values.push(v as f64))?;
     Ok(DenseTrack {
         values,
         report,
         sign_flips,
     })
 }
-
-/// Frames evaluated per run by [`dense_float32`].
-const RUN: usize = 1 << 14;
 
 /// A track evaluated at output frames, as the file stores them.
 #[derive(Debug, Clone, PartialEq)]
@@ -292,17 +269,39 @@ pub struct DenseFloat32 {
     pub sign_flips: usize,
 }
 
-/// [`dense_with`] written straight as float32 bytes, a run of frames at a
-/// time: only the output is held, never all the frames in f64. The same
-/// values and the same errors as [`dense_with`].
+/// [`dense_with`] written straight as float32 bytes: the same values and
+/// the same errors, without the frames in f64.
 pub fn dense_float32(
     track: &Track,
     segments: &[Segment],
     report: RotationReport,
     frames: &[f64],
 ) -> Result<DenseFloat32, TrackError> {
+    let mut bytes = Vec::with_capacity(frames.len() * track.width() * 4);
+    let sign_flips = float32_frames(track, segments, frames, |v| bytes.extend_from_slice(&v.to_le_bytes()))?;
+    Ok(DenseFloat32 {
+        bytes,
+        report,
+        sign_flips,
+    })
+}
+
+/// Frames evaluated per run by [`float32_frames`].
+const RUN: usize = 1 << 14;
+
+/// The one place where output frames are made: evaluates `track` at
+/// `frames`, a run of [`RUN`] frames at a time (the segment cursor and the
+/// signs carry across runs), makes rotations sign-continuous, and hands
+/// every scalar, rounded to the float32 the file stores, to `put`.
+/// Returns the sign discontinuities repaired; fails for the first value
+/// past the float32 range.
+fn float32_frames(
+    track: &Track,
+    segments: &[Segment],
+    frames: &[f64],
+    mut put: impl FnMut(f32),
+) -> Result<usize, TrackError> {
     let width = track.width();
-    let mut bytes = Vec::with_capacity(frames.len() * width * 4);
     let mut run_values = Vec::with_capacity(RUN.min(frames.len()) * width);
     let mut cursor = 0;
     let mut signs = SignContinuity::default();
@@ -317,19 +316,16 @@ pub fn dense_float32(
             if !rounded.is_finite() {
                 return Err(TrackError::OutOfRange { time: run[i / width] });
             }
-            bytes.extend_from_slice(&rounded.to_le_bytes());
+            put(rounded);
         }
     }
-    Ok(DenseFloat32 {
-        bytes,
-        report,
-        sign_flips: signs.discontinuities,
-    })
+    Ok(signs.discontinuities)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::track::make_sign_continuous;
 
     #[test]
     fn float32_frames_are_the_dense_frames_in_runs() {
@@ -356,13 +352,18 @@ mod tests {
         .unwrap();
         let frames: Vec<f64> = (0..=3 * RUN).map(|k| 2.0 * k as f64 / (3 * RUN) as f64).collect();
         let (segments, report) = track.rotation_plan(Space::Euclidean);
-        let dense = dense_with(&track, &segments, report.clone(), &frames).unwrap();
-        let f32s = dense_float32(&track, &segments, report, &frames).unwrap();
-        let want: Vec<u8> = dense.values.iter().flat_map(|&v| (v as f32).to_le_bytes()).collect();
+        // The reference: every frame in one pass, then the signs, then float32.
+        let mut all = Vec::new();
+        track.sample_segments(&segments, &frames, &mut all).unwrap();
+        let flips = make_sign_continuous(&mut all);
+        let want: Vec<u8> = all.iter().flat_map(|&v| (v as f32).to_le_bytes()).collect();
+        let f32s = dense_float32(&track, &segments, report.clone(), &frames).unwrap();
         assert_eq!(f32s.bytes, want);
-        assert_eq!(f32s.sign_flips, dense.sign_flips);
+        let dense = dense_with(&track, &segments, report, &frames).unwrap();
+        assert!(dense.values.iter().zip(&all).all(|(&d, &v)| d == v as f32 as f64));
+        assert_eq!((f32s.sign_flips, dense.sign_flips), (flips, flips));
         // Key 1 is stored as the far sign, and so is key 2 against it.
-        assert_eq!(f32s.sign_flips, 2);
+        assert_eq!(flips, 2);
     }
 
     #[test]

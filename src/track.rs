@@ -737,6 +737,17 @@ fn no_path_message(
     )
 }
 
+/// The Euclidean length of each rotation key in `values`, laid out as for
+/// [`Track::new`] with width 4 (for cubic splines, the value of each
+/// in-tangent / value / out-tangent triplet).
+pub fn rotation_key_lengths(interpolation: Interpolation, values: &[f64]) -> Vec<f64> {
+    let (per_key, offset) = Track::layout(interpolation, 4);
+    values
+        .chunks_exact(per_key)
+        .map(|k| DQuat::from_slice(&k[offset..offset + 4]).length())
+        .collect()
+}
+
 /// Checks that key times are non-empty, finite and strictly increasing.
 pub fn validate_times(times: &[f64]) -> Result<(), TrackError> {
     if times.is_empty() {

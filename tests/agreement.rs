@@ -185,11 +185,12 @@ const REFERENCES: &[&str] = &[
     "/bufferViews/*/buffer",
 ];
 
-type Mutation = (&'static str, fn(&mut Parts) -> bool);
+type Mutation = (&'static str, Box<dyn Fn(&mut Parts) -> bool>);
 
 /// Mutations of an asset: each returns false where it does not apply.
 fn mutations() -> Vec<Mutation> {
-    let mut out: Vec<Mutation> = vec![
+    type Edit = (&'static str, fn(&mut Parts) -> bool);
+    let edits: Vec<Edit> = vec![
         ("meshopt", |p| {
             p.json["extensionsUsed"] = json!(["EXT_meshopt_compression"]);
             true
@@ -304,30 +305,19 @@ fn mutations() -> Vec<Mutation> {
             count > 0 && p.put(input, count - 1, &[3e38])
         }),
     ];
-    for (i, _) in REFERENCES.iter().enumerate() {
-        // One mutation per kind of reference: its first occurrence, out of range.
-        const OUT_OF_RANGE: [fn(&mut Parts) -> bool; 13] = [
-            |p| out_of_range(p, 0),
-            |p| out_of_range(p, 1),
-            |p| out_of_range(p, 2),
-            |p| out_of_range(p, 3),
-            |p| out_of_range(p, 4),
-            |p| out_of_range(p, 5),
-            |p| out_of_range(p, 6),
-            |p| out_of_range(p, 7),
-            |p| out_of_range(p, 8),
-            |p| out_of_range(p, 9),
-            |p| out_of_range(p, 10),
-            |p| out_of_range(p, 11),
-            |p| out_of_range(p, 12),
-        ];
-        out.push((REFERENCES[i], OUT_OF_RANGE[i]));
+    let mut out: Vec<Mutation> = edits
+        .into_iter()
+        .map(|(name, edit)| (name, Box::new(edit) as _))
+        .collect();
+    // One mutation per kind of reference: its first occurrence, out of range.
+    for &pattern in REFERENCES {
+        out.push((pattern, Box::new(move |p: &mut Parts| out_of_range(p, pattern))));
     }
     out
 }
 
-fn out_of_range(p: &mut Parts, i: usize) -> bool {
-    match p.find(REFERENCES[i]) {
+fn out_of_range(p: &mut Parts, pattern: &str) -> bool {
+    match p.find(pattern) {
         Some(at) => p.set(&at, json!(9999)),
         None => false,
     }

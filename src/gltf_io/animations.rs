@@ -9,15 +9,13 @@
 use serde_json::{Map, Value};
 
 use super::model::{Problem, Problems};
-use std::cell::RefCell;
 use std::collections::HashMap;
-use std::rc::Rc;
 
 use super::read::{AccessorData, Asset, ComponentType, DecodeBudget, array, opt_index};
 use crate::code::Code;
 use crate::error::{Error, ErrorKind};
 use crate::json_path::JsonPath;
-use crate::track::{Interpolation, Property, Track, TrackError, validate_times};
+use crate::track::{Interpolation, Property, Track, TrackError, rotation_key_lengths, validate_times};
 
 /// A channel of an animation, with what reports and errors name it by.
 #[derive(Debug, Clone, PartialEq)]
@@ -115,20 +113,24 @@ impl TrackSource {
         (self.interpolation, self.property) == (Interpolation::Linear, Property::Rotation)
     }
 
-    /// The output values as stored (rotations not normalised).
-    pub fn raw_values(&self, asset: &Asset) -> Result<Vec<f64>, Error> {
-        Ok(asset.read_accessor(self.output, &self.path.field("output"))?.values)
-    }
-
     /// Reads and validates the track.
     pub fn load(&self, asset: &Asset) -> Result<Track, Error> {
-        let times = asset.read_accessor(self.input, &self.path.field("input"))?.values;
-        let values = self.raw_values(asset)?;
-        self.build(times, values)
+        Ok(self.load_with_lengths(asset)?.0)
     }
 
-    fn build(&self, times: Vec<f64>, values: Vec<f64>) -> Result<Track, Error> {
-        Track::new(self.property, self.interpolation, self.width, times, values).map_err(|e| track_error(e, &self.path))
+    /// Reads and validates the track, with the Euclidean length of each
+    /// rotation key as stored, before it was normalised (empty for other
+    /// properties).
+    pub fn load_with_lengths(&self, asset: &Asset) -> Result<(Track, Vec<f64>), Error> {
+        let times = asset.read_accessor(self.input, &self.path.field("input"))?.values;
+        let values = asset.read_accessor(self.output, &self.path.field("output"))?.values;
+        let lengths = match self.property {
+            Property::Rotation => rotation_key_lengths(self.interpolation, &values),
+            _ => Vec::new(),
+        };
+        let track = Track::new(self.property, self.interpolation, self.width, times, values)
+            .map_err(|e| track_error(e, &self.path))?;
+        Ok((track, lengths))
     }
 }
 
@@ -219,7 +221,10 @@ pub(crate) fn read_animations(asset: &Asset, budget: &mut DecodeBudget, problems
         return Vec::new();
     };
     let n_accessors = array(root, "accessors").map_or(0, <[Value]>::len);
-    let times = RefCell::new(HashMap::new());
+    let mut reads = Reads {
+        budget,
+        times: HashMap::new(),
+    };
     let mut out = Vec::with_capacity(animations.len());
     for (a, anim) in animations.iter().enumerate() {
         let apath = JsonPath::item("animations", a);
@@ -240,9 +245,8 @@ pub(crate) fn read_animations(asset: &Asset, budget: &mut DecodeBudget, problems
                 index: s,
                 path: apath.field("samplers").index(s),
                 n_accessors,
-                times: &times,
             };
-            data.push(reader.read(sampler, budget, problems));
+            data.push(reader.read(sampler, &mut reads, problems));
         }
         out.push(AnimationData {
             index: a,
@@ -336,12 +340,18 @@ struct SamplerReader<'a> {
     index: usize,
     path: JsonPath,
     n_accessors: usize,
-    /// Key times decoded so far in this pass, by accessor.
-    times: &'a RefCell<HashMap<usize, Rc<AccessorData>>>,
+}
+
+/// The accessor reads of one pass over an asset: its decode budget, and
+/// the key times decoded so far, by accessor, since samplers often share
+/// them.
+struct Reads<'b> {
+    budget: &'b mut DecodeBudget,
+    times: HashMap<usize, AccessorData>,
 }
 
 impl SamplerReader<'_> {
-    fn read(&self, sampler: &Value, budget: &mut DecodeBudget, problems: &mut Problems) -> SamplerData {
+    fn read(&self, sampler: &Value, reads: &mut Reads, problems: &mut Problems) -> SamplerData {
         let channel = self.channels.iter().find(|c| c.sampler == self.index);
         let mut data = SamplerData {
             index: self.index,
@@ -358,7 +368,7 @@ impl SamplerReader<'_> {
             Some(Some(p)) if uses.all(|q| q == Some(p)) => Some(p),
             _ => None,
         };
-        match self.read_keys(sampler, property, &mut data, budget) {
+        match self.read_keys(sampler, property, &mut data, reads) {
             Ok(None) => {}
             Ok(Some((e, time))) => {
                 let error = track_error(e.clone(), &self.path);
@@ -380,7 +390,7 @@ impl SamplerReader<'_> {
         sampler: &Value,
         property: Option<Property>,
         data: &mut SamplerData,
-        budget: &mut DecodeBudget,
+        reads: &mut Reads,
     ) -> Result<Option<KeyProblem>, Option<(Code, Error)>> {
         let spath = &self.path;
         let doc = |e: Error| Some((Code::InvalidDocument, e));
@@ -402,19 +412,14 @@ impl SamplerReader<'_> {
         let (input, output) = (index("input")?, index("output")?);
         let ipath = spath.field("input");
         // Samplers often share their key times: decoded once per pass.
-        let cached = self.times.borrow().get(&input).cloned();
-        let times = match cached {
-            Some(times) => times,
-            None => {
-                let times = Rc::new(
-                    self.asset
-                        .read_accessor_within(input, &ipath, budget)
-                        .map_err(accessor)?,
-                );
-                self.times.borrow_mut().insert(input, Rc::clone(&times));
-                times
-            }
-        };
+        if !reads.times.contains_key(&input) {
+            let times = self
+                .asset
+                .read_accessor_within(input, &ipath, reads.budget)
+                .map_err(accessor)?;
+            reads.times.insert(input, times);
+        }
+        let times = &reads.times[&input];
         if times.component_type != ComponentType::F32 || times.components != 1 {
             return Err(accessor(Error::invalid(
                 &ipath,
@@ -439,7 +444,7 @@ impl SamplerReader<'_> {
             return Ok(times_problem);
         };
         let (values, width) = self
-            .read_output(output, property, data.interpolation, times.len(), budget)
+            .read_output(output, property, data.interpolation, times.len(), reads.budget)
             .map_err(accessor)?;
         if times_problem.is_some() {
             return Ok(times_problem);

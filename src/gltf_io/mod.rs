@@ -333,12 +333,12 @@ mod tests {
         assert!(model.problems().is_empty());
         let frames = model.frames(0).unwrap();
         assert_eq!(frames.times, [0.0, 0.25, 0.5, 0.75, 1.0]);
-        let dense = model.dense(0, 0).unwrap().unwrap();
         let track = model.track(0, 0).unwrap().unwrap();
+        let dense = model.dense(0, 0, &track).unwrap().unwrap();
         let direct = crate::resample::dense_frames(&track, &frames.seconds, Space::Euclidean).unwrap();
         assert_eq!(dense, direct);
         // A sampler that is not resampled has no dense frames.
-        assert!(model.dense(0, 1).is_none());
+        assert!(model.dense(0, 1, &track).is_none());
     }
 
     #[test]
@@ -371,7 +371,8 @@ mod tests {
             },
         );
         assert!(fall_back.problems().is_empty());
-        assert_eq!(fall_back.rotation_report(0, 0).unwrap().euclidean_fallbacks, 1);
+        let track = fall_back.track(0, 0).unwrap().unwrap();
+        assert_eq!(fall_back.rotation_report(0, 0, &track).unwrap().euclidean_fallbacks, 1);
         // 85° and 95° about z alternate across the light cone of axis x:
         // 14 segments without a path, 10 listed and one that counts the rest.
         let about_z = |deg: f32| {

@@ -199,17 +199,14 @@ impl<'a> Model<'a> {
         }
     }
 
-    /// What happened to the Minkowski segments of sampler `s` of animation
-    /// `a`, when the space is Minkowski and it is a resampled LINEAR
-    /// rotation with a grid (computed on each call).
-    pub fn rotation_report(&self, a: usize, s: usize) -> Option<RotationReport> {
+    /// What happened to the Minkowski segments of `track`, the track of
+    /// sampler `s` of animation `a` ([`Model::track`]), when the space is
+    /// Minkowski and it is a resampled LINEAR rotation with a grid.
+    pub fn rotation_report(&self, a: usize, s: usize, track: &Track) -> Option<RotationReport> {
         let source = self.animations.get(a)?.samplers.get(s)?.resampled()?;
         self.frames(a)?;
         match self.space_of(a, s) {
-            space @ Space::Minkowski(_) if source.is_slerp() => {
-                let track = self.track(a, s)?.ok()?;
-                Some(track.rotation_plan(space).1)
-            }
+            space @ Space::Minkowski(_) if source.is_slerp() => Some(track.rotation_plan(space).1),
             _ => None,
         }
     }
@@ -233,34 +230,30 @@ impl<'a> Model<'a> {
         }
     }
 
-    /// The dense frames of sampler `s` of animation `a` on its grid, as
-    /// `resample` writes them; `None` when there is no such sampler, it is
-    /// not resampled or the animation has no grid.
-    pub fn dense(&self, a: usize, s: usize) -> Option<Result<DenseTrack>> {
-        self.evaluate(a, s, dense_with)
+    /// The dense frames of `track`, the track of sampler `s` of animation
+    /// `a` ([`Model::track`]), on its grid, as `resample` writes them;
+    /// `None` when there is no such sampler, it is not resampled or the
+    /// animation has no grid.
+    pub fn dense(&self, a: usize, s: usize, track: &Track) -> Option<Result<DenseTrack>> {
+        self.evaluate(a, s, track, dense_with)
     }
 
-    /// [`Model::dense`] as float32 bytes, without holding the frames in f64.
+    /// The dense frames of sampler `s` of animation `a` as float32 bytes,
+    /// reading its track and never holding the frames in f64.
     pub fn dense_float32(&self, a: usize, s: usize) -> Option<Result<DenseFloat32>> {
-        self.evaluate(a, s, dense_float32)
+        match self.track(a, s)? {
+            Ok(track) => self.evaluate(a, s, &track, dense_float32),
+            Err(e) => Some(Err(e)),
+        }
     }
 
-    /// Evaluates sampler `s` of animation `a` on its grid with `f`.
-    fn evaluate<T>(&self, a: usize, s: usize, f: Evaluator<T>) -> Option<Result<T>> {
+    /// Evaluates `track`, of sampler `s` of animation `a`, on its grid with `f`.
+    fn evaluate<T>(&self, a: usize, s: usize, track: &Track, f: Evaluator<T>) -> Option<Result<T>> {
         let anim = self.animations.get(a)?;
         anim.samplers.get(s)?.resampled()?;
         let frames = self.frames(a)?;
-        let track = match self.track(a, s)? {
-            Ok(track) => track,
-            Err(e) => return Some(Err(e)),
-        };
         let (segments, report) = track.rotation_plan(self.space_of(a, s));
-        Some(
-            f(&track, &segments, report, &frames.seconds).map_err(|e| match anim.channel_of(s) {
-                Some(info) => channel_error(info, e),
-                None => track_error(e, &anim.pointer().field("samplers").index(s)),
-            }),
-        )
+        Some(f(track, &segments, report, &frames.seconds).map_err(|e| sampler_error(anim, s, e)))
     }
 
     /// Refuses, before any grid is made, outputs over
@@ -333,11 +326,9 @@ impl<'a> Model<'a> {
             };
             let channel = anim.channel_of(sampler.index);
             let refuse = |e: TrackError, code: Code, time: Option<f64>| {
-                let error = match channel {
-                    Some(info) => channel_error(info, e),
-                    None => track_error(e, &anim.pointer().field("samplers").index(sampler.index)),
-                };
-                Problem::new(code, error).on(channel).at_time(time)
+                Problem::new(code, sampler_error(anim, sampler.index, e))
+                    .on(channel)
+                    .at_time(time)
             };
             if let Err(e) = track.check_frames(&frames.seconds) {
                 let (code, time) = match e {
@@ -355,10 +346,7 @@ impl<'a> Model<'a> {
                 }
                 if let Some(seg) = invalid.get(MAX_SEGMENTS_LISTED) {
                     let more = more_segments(invalid.len() - MAX_SEGMENTS_LISTED, "with no Minkowski path");
-                    let error = Error::new(ErrorKind::Invalid(more)).at(channel.map_or_else(
-                        || anim.pointer().field("samplers").index(sampler.index),
-                        ChannelInfo::pointer,
-                    ));
+                    let error = Error::new(ErrorKind::Invalid(more)).at(sampler_pointer(anim, sampler.index));
                     problems.push(
                         Problem::new(Code::NoMinkowskiPath, error)
                             .on(channel)
@@ -369,6 +357,24 @@ impl<'a> Model<'a> {
             }
         }
         self.frames[a] = Some(frames);
+    }
+}
+
+/// Where problems with sampler `s` of `anim` are named: the first channel
+/// that uses it, or the sampler itself when no channel does.
+fn sampler_pointer(anim: &AnimationData, s: usize) -> JsonPath {
+    match anim.channel_of(s) {
+        Some(info) => info.pointer(),
+        None => anim.pointer().field("samplers").index(s),
+    }
+}
+
+/// A track error of sampler `s` of `anim`, at [`sampler_pointer`], naming
+/// the channel's node when there is one.
+fn sampler_error(anim: &AnimationData, s: usize, e: TrackError) -> Error {
+    match anim.channel_of(s) {
+        Some(info) => channel_error(info, e),
+        None => track_error(e, &anim.pointer().field("samplers").index(s)),
     }
 }
 
