@@ -6,8 +6,7 @@
 use std::fmt;
 use std::str::FromStr;
 
-use crate::math::Segment;
-use crate::track::{Property, RotationReport, SignContinuity, Space, Track, TrackError};
+use crate::track::{Plan, Property, RotationReport, SignContinuity, Space, Track, TrackError};
 
 /// Highest accepted frame rate, frames per second.
 pub const MAX_FPS: f64 = 10_000.0;
@@ -236,20 +235,20 @@ pub struct DenseTrack {
 /// Evaluates `track` at `frames` (seconds, non-decreasing) in `space`: the
 /// one place where output frames are made, for writing and for reports.
 pub fn dense_frames(track: &Track, frames: &[f64], space: Space) -> Result<DenseTrack, TrackError> {
-    let (segments, report) = track.rotation_segments(space)?;
-    dense_with(track, &segments, report, frames)
+    let (plan, report) = track.rotation_segments(space)?;
+    dense_with(track, &plan, report, frames)
 }
 
 /// [`dense_frames`] with the slerp segments of a LINEAR rotation track
-/// already prepared ([`Track::rotation_plan`]) and what happened to them.
+/// planned ([`Track::rotation_plan`]) and what happened to them.
 pub fn dense_with(
     track: &Track,
-    segments: &[Segment],
+    plan: &Plan,
     report: RotationReport,
     frames: &[f64],
 ) -> Result<DenseTrack, TrackError> {
     let mut values = Vec::with_capacity(frames.len() * track.width());
-    let sign_flips = float32_frames(track, segments, frames, |v| values.push(v as f64))?;
+    let sign_flips = float32_frames(track, plan, frames, |run| values.extend(run.iter().map(|&v| v as f64)))?;
     Ok(DenseTrack {
         values,
         report,
@@ -273,12 +272,18 @@ pub struct DenseFloat32 {
 /// the same errors, without the frames in f64.
 pub fn dense_float32(
     track: &Track,
-    segments: &[Segment],
+    plan: &Plan,
     report: RotationReport,
     frames: &[f64],
 ) -> Result<DenseFloat32, TrackError> {
     let mut bytes = Vec::with_capacity(frames.len() * track.width() * 4);
-    let sign_flips = float32_frames(track, segments, frames, |v| bytes.extend_from_slice(&v.to_le_bytes()))?;
+    let sign_flips = float32_frames(track, plan, frames, |run| {
+        let start = bytes.len();
+        bytes.resize(start + 4 * run.len(), 0);
+        for (to, v) in bytes[start..].chunks_exact_mut(4).zip(run) {
+            to.copy_from_slice(&v.to_le_bytes());
+        }
+    })?;
     Ok(DenseFloat32 {
         bytes,
         report,
@@ -292,32 +297,32 @@ const RUN: usize = 1 << 14;
 /// The one place where output frames are made: evaluates `track` at
 /// `frames`, a run of [`RUN`] frames at a time (the segment cursor and the
 /// signs carry across runs), makes rotations sign-continuous, and hands
-/// every scalar, rounded to the float32 the file stores, to `put`.
+/// every run of scalars, rounded to the float32 the file stores, to `put`.
 /// Returns the sign discontinuities repaired; fails for the first value
 /// past the float32 range.
 fn float32_frames(
     track: &Track,
-    segments: &[Segment],
+    plan: &Plan,
     frames: &[f64],
-    mut put: impl FnMut(f32),
+    mut put: impl FnMut(&[f32]),
 ) -> Result<usize, TrackError> {
     let width = track.width();
     let mut run_values = Vec::with_capacity(RUN.min(frames.len()) * width);
+    let mut rounded = Vec::with_capacity(run_values.capacity());
     let mut cursor = 0;
     let mut signs = SignContinuity::default();
     for run in frames.chunks(RUN) {
         run_values.clear();
-        track.sample_segments_from(segments, run, &mut run_values, &mut cursor)?;
+        track.sample_segments_from(plan, run, &mut run_values, &mut cursor)?;
         if track.property() == Property::Rotation {
             signs.apply(&mut run_values);
         }
-        for (i, &v) in run_values.iter().enumerate() {
-            let rounded = v as f32;
-            if !rounded.is_finite() {
-                return Err(TrackError::OutOfRange { time: run[i / width] });
-            }
-            put(rounded);
+        rounded.clear();
+        rounded.extend(run_values.iter().map(|&v| v as f32));
+        if let Some(i) = rounded.iter().position(|v| !v.is_finite()) {
+            return Err(TrackError::OutOfRange { time: run[i / width] });
         }
+        put(&rounded);
     }
     Ok(signs.discontinuities)
 }
@@ -351,15 +356,15 @@ mod tests {
         )
         .unwrap();
         let frames: Vec<f64> = (0..=3 * RUN).map(|k| 2.0 * k as f64 / (3 * RUN) as f64).collect();
-        let (segments, report) = track.rotation_plan(Space::Euclidean);
+        let (plan, report) = track.rotation_plan(Space::Euclidean);
         // The reference: every frame in one pass, then the signs, then float32.
         let mut all = Vec::new();
-        track.sample_segments(&segments, &frames, &mut all).unwrap();
+        track.sample_segments(&plan, &frames, &mut all).unwrap();
         let flips = make_sign_continuous(&mut all);
         let want: Vec<u8> = all.iter().flat_map(|&v| (v as f32).to_le_bytes()).collect();
-        let f32s = dense_float32(&track, &segments, report.clone(), &frames).unwrap();
+        let f32s = dense_float32(&track, &plan, report.clone(), &frames).unwrap();
         assert_eq!(f32s.bytes, want);
-        let dense = dense_with(&track, &segments, report, &frames).unwrap();
+        let dense = dense_with(&track, &plan, report, &frames).unwrap();
         assert!(dense.values.iter().zip(&all).all(|(&d, &v)| d == v as f32 as f64));
         assert_eq!((f32s.sign_flips, dense.sign_flips), (flips, flips));
         // Key 1 is stored as the far sign, and so is key 2 against it.

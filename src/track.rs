@@ -174,6 +174,30 @@ pub struct InvalidSegment {
     pub hemisphere: Hemisphere,
 }
 
+/// The slerp segments of a track, as [`Track::rotation_plan`] prepares
+/// them for sampling.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub enum Plan {
+    /// Euclidean slerp, or a track that is not a LINEAR rotation: each
+    /// segment is prepared from its keys when a sampled time first falls
+    /// inside it, so nothing is held per segment.
+    #[default]
+    OnDemand,
+    /// One prepared segment per pair of consecutive keys (Minkowski space,
+    /// where every segment is checked before any frame is made).
+    Prepared(Vec<Segment>),
+}
+
+impl Plan {
+    /// Segment `i` of `track`, prepared already or now.
+    fn segment(&self, track: &Track, i: usize) -> Segment {
+        match self {
+            Plan::Prepared(segments) => segments[i],
+            Plan::OnDemand => Segment::euclidean_unit(track.rotation(i), track.rotation(i + 1)),
+        }
+    }
+}
+
 /// What happened to the segments of a LINEAR rotation track.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct RotationReport {
@@ -308,24 +332,38 @@ impl Track {
         interpolation: Interpolation,
         width: usize,
         times: Vec<f64>,
-        mut values: Vec<f64>,
+        values: Vec<f64>,
     ) -> Result<Track, TrackError> {
         Track::check(property, interpolation, width, &times, &values)?;
+        Ok(Track::from_checked(property, interpolation, width, times, values))
+    }
+
+    /// [`Track::new`] for keys [`Track::check`] has accepted: the same
+    /// track, without checking again.
+    pub(crate) fn from_checked(
+        property: Property,
+        interpolation: Interpolation,
+        width: usize,
+        times: Vec<f64>,
+        mut values: Vec<f64>,
+    ) -> Track {
+        debug_assert_eq!(Track::check(property, interpolation, width, &times, &values), Ok(()));
         if property == Property::Rotation {
             let (per_key, offset) = Track::layout(interpolation, width);
-            for (key, chunk) in values.chunks_exact_mut(per_key).enumerate() {
+            for chunk in values.chunks_exact_mut(per_key) {
                 let v = &mut chunk[offset..offset + 4];
-                let q = math::quat::normalize(DQuat::from_slice(v)).map_err(|_| TrackError::ZeroRotation { key })?;
-                v.copy_from_slice(&q.to_array());
+                // As math::quat::normalize, which the check guarantees succeeds.
+                let q = DQuat::from_slice(v);
+                v.copy_from_slice(&(q / q.length()).to_array());
             }
         }
-        Ok(Track {
+        Track {
             property,
             interpolation,
             width,
             times,
             values,
-        })
+        }
     }
 
     /// Whether [`Track::new`] accepts these keys, without building the
@@ -347,21 +385,27 @@ impl Track {
                 expected,
             });
         }
-        if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+        // Every check is a pass without early exit (which vectorises); the
+        // offending key is searched for only when one fails.
+        if !values.iter().fold(true, |ok, v| ok & v.is_finite()) {
+            let i = values.iter().position(|v| !v.is_finite()).unwrap_or_default();
             return Err(TrackError::NonFiniteValue { key: i / per_key });
         }
         if property == Property::Rotation {
-            for (key, chunk) in values.chunks_exact(per_key).enumerate() {
-                let v = &chunk[offset..offset + 4];
-                // As math::quat::normalize: a length that is zero, subnormal
-                // or not finite is no rotation. A squared length in [1e-300,
-                // ∞) is clearly fine; only others need the square root.
-                let len2 = DQuat::from_slice(v).length_squared();
-                if !(1e-300..f64::INFINITY).contains(&len2) {
-                    let len = len2.sqrt();
-                    if !len.is_finite() || len < f64::MIN_POSITIVE {
-                        return Err(TrackError::ZeroRotation { key });
-                    }
+            // As math::quat::normalize: a length that is zero, subnormal or
+            // not finite is no rotation. A squared length in [1e-300, ∞) is
+            // clearly fine; only others need the square root.
+            let length_squared = |chunk: &[f64]| DQuat::from_slice(&chunk[offset..offset + 4]).length_squared();
+            let fine = |len2: f64| (1e-300..f64::INFINITY).contains(&len2);
+            let rotation = |len2: f64| {
+                let len = len2.sqrt();
+                len.is_finite() && len >= f64::MIN_POSITIVE
+            };
+            let keys = values.chunks_exact(per_key);
+            if !keys.clone().fold(true, |ok, chunk| ok & fine(length_squared(chunk))) {
+                let bad = keys.map(length_squared).position(|len2| !fine(len2) && !rotation(len2));
+                if let Some(key) = bad {
+                    return Err(TrackError::ZeroRotation { key });
                 }
             }
         }
@@ -415,9 +459,9 @@ impl Track {
         &self.values[(3 * i + 2) * w..(3 * i + 3) * w]
     }
 
+    /// Rotation key `i`, of unit length (normalised by [`Track::new`]).
     fn rotation(&self, i: usize) -> DQuat {
-        let v = self.value(i);
-        DQuat::from_xyzw(v[0], v[1], v[2], v[3])
+        DQuat::from_slice(self.value(i))
     }
 
     /// Samples the track at `times` (non-decreasing), appending `width`
@@ -431,8 +475,8 @@ impl Track {
     /// [`OnInvalid::Error`], and for a cubic rotation whose spline passes
     /// through zero at one of `times`.
     pub fn sample_into(&self, times: &[f64], space: Space, out: &mut Vec<f64>) -> Result<RotationReport, TrackError> {
-        let (segments, report) = self.rotation_segments(space)?;
-        self.sample_segments(&segments, times, out)?;
+        let (plan, report) = self.rotation_segments(space)?;
+        self.sample_segments(&plan, times, out)?;
         Ok(report)
     }
 
@@ -442,13 +486,13 @@ impl Track {
         (self.interpolation, self.property) == (Interpolation::Linear, Property::Rotation)
     }
 
-    /// [`Track::sample_into`] with the slerp segments already prepared by
+    /// [`Track::sample_into`] with the slerp segments planned by
     /// [`Track::rotation_plan`] (ignored unless [`Track::is_slerp`]).
     ///
     /// Fails only for a cubic rotation whose spline passes through zero at
     /// one of `times`.
-    pub fn sample_segments(&self, segments: &[Segment], times: &[f64], out: &mut Vec<f64>) -> Result<(), TrackError> {
-        self.sample_segments_from(segments, times, out, &mut 0)
+    pub fn sample_segments(&self, plan: &Plan, times: &[f64], out: &mut Vec<f64>) -> Result<(), TrackError> {
+        self.sample_segments_from(plan, times, out, &mut 0)
     }
 
     /// [`Track::sample_segments`] from segment `*cursor` on, leaving it at
@@ -456,7 +500,7 @@ impl Track {
     /// non-decreasing times continue where the previous one stopped.
     pub fn sample_segments_from(
         &self,
-        segments: &[Segment],
+        plan: &Plan,
         times: &[f64],
         out: &mut Vec<f64>,
         cursor: &mut usize,
@@ -466,6 +510,8 @@ impl Track {
         let last = keys.len() - 1;
         // Segment cursor: keys[seg] <= t < keys[seg + 1] while inside.
         let seg = cursor;
+        // The slerp segment of the last rotation sampled, and its index.
+        let mut slerp: Option<(usize, Segment)> = None;
         for &t in times {
             if t <= keys[0] {
                 out.extend_from_slice(self.value(0));
@@ -485,7 +531,11 @@ impl Track {
             match (self.interpolation, self.property) {
                 (Interpolation::Step, _) => out.extend_from_slice(self.value(seg)),
                 (Interpolation::Linear, Property::Rotation) => {
-                    out.extend_from_slice(&segments[seg].eval(u).to_array());
+                    if slerp.as_ref().is_none_or(|&(i, _)| i != seg) {
+                        slerp = Some((seg, plan.segment(self, seg)));
+                    }
+                    let (_, segment) = slerp.as_ref().expect("prepared above");
+                    out.extend_from_slice(&segment.eval(u).to_array());
                 }
                 (Interpolation::Linear, _) => {
                     let (a, b) = (self.value(seg), self.value(seg + 1));
@@ -545,7 +595,7 @@ impl Track {
             return Ok(());
         }
         let mut out = Vec::new();
-        self.sample_segments(&[], &at, &mut out)?;
+        self.sample_segments(&Plan::OnDemand, &at, &mut out)?;
         match out.iter().position(|&v| !(v as f32).is_finite()) {
             Some(i) => Err(TrackError::OutOfRange {
                 time: at[i / self.width],
@@ -582,33 +632,30 @@ impl Track {
     /// Every segment is checked, also those no output frame falls in, so
     /// whether a track fails does not depend on the frame rate. Fails for
     /// the first segment with no Minkowski path under [`OnInvalid::Error`].
-    pub fn rotation_segments(&self, space: Space) -> Result<(Vec<Segment>, RotationReport), TrackError> {
-        let (segments, report) = self.rotation_plan(space);
+    pub fn rotation_segments(&self, space: Space) -> Result<(Plan, RotationReport), TrackError> {
+        let (plan, report) = self.rotation_plan(space);
         if let (Space::Minkowski(m), Some(first)) = (space, report.invalid_segments.first())
             && m.on_invalid == OnInvalid::Error
         {
             return Err(self.no_path_error(first));
         }
-        Ok((segments, report))
+        Ok((plan, report))
     }
 
     /// [`Track::rotation_segments`] that never fails: segments with no
     /// Minkowski path are interpolated by Euclidean slerp and listed in the
     /// report's `invalid_segments` whatever the [`OnInvalid`] policy (which
     /// decides only whether they count as `euclidean_fallbacks`).
-    pub fn rotation_plan(&self, space: Space) -> (Vec<Segment>, RotationReport) {
+    pub fn rotation_plan(&self, space: Space) -> (Plan, RotationReport) {
         let mut report = RotationReport::default();
+        let Space::Minkowski(options) = space else {
+            return (Plan::OnDemand, report);
+        };
         if !self.is_slerp() {
-            return (Vec::new(), report);
+            return (Plan::OnDemand, report);
         }
         let n = self.times.len();
         let keys: Vec<DQuat> = (0..n).map(|i| self.rotation(i)).collect();
-        let Space::Minkowski(options) = space else {
-            let segments = keys
-                .windows(2)
-                .map(|w| Segment::euclidean(w[0], w[1]).expect("keys are validated"));
-            return (segments.collect(), report);
-        };
         let axis = match options.axis {
             AxisChoice::Fixed(axis) => axis,
             AxisChoice::Auto => best_axis(&keys, options.hemisphere),
@@ -637,11 +684,11 @@ impl Track {
                         axis,
                         hemisphere: options.hemisphere,
                     });
-                    segments.push(Segment::euclidean(w[0], w[1]).expect("keys are validated"));
+                    segments.push(Segment::euclidean_unit(w[0], w[1]));
                 }
             }
         }
-        (segments, report)
+        (Plan::Prepared(segments), report)
     }
 
     /// The error that refuses segment `seg` of this track under
@@ -753,6 +800,14 @@ pub fn validate_times(times: &[f64]) -> Result<(), TrackError> {
     if times.is_empty() {
         return Err(TrackError::Empty);
     }
+    // One pass without early exit; the first bad time is searched for only
+    // when there is one.
+    let fine = times
+        .windows(2)
+        .fold(times[0].is_finite(), |ok, w| ok & w[1].is_finite() & (w[1] > w[0]));
+    if fine {
+        return Ok(());
+    }
     for (index, &time) in times.iter().enumerate() {
         if !time.is_finite() {
             return Err(TrackError::NonFiniteTime { index });
@@ -795,17 +850,17 @@ impl SignContinuity {
     /// Makes the next run of quaternions (x, y, z, w per 4 scalars)
     /// continue the signs of those before it, in place.
     pub fn apply(&mut self, quats: &mut [f64]) {
+        // Signs in files are often random, so this is written without
+        // branches on them: multiplying by −1 negates exactly.
         for q in quats.chunks_exact_mut(4) {
             let raw = [q[0], q[1], q[2], q[3]];
-            if let Some(prev) = self.prev
-                && raw.iter().zip(&prev).map(|(a, b)| a * b).sum::<f64>() < 0.0
-            {
-                self.negate = !self.negate;
-                self.discontinuities += 1;
-            }
-            if self.negate {
-                q.iter_mut().for_each(|c| *c = -*c);
-            }
+            let flip = self
+                .prev
+                .is_some_and(|prev| raw.iter().zip(&prev).map(|(a, b)| a * b).sum::<f64>() < 0.0);
+            self.negate ^= flip;
+            self.discontinuities += usize::from(flip);
+            let sign = if self.negate { -1.0 } else { 1.0 };
+            q.iter_mut().for_each(|c| *c *= sign);
             self.prev = Some(raw);
         }
     }
@@ -1002,10 +1057,13 @@ mod tests {
             msg.contains("segment 1→2") && msg.contains("opposite sides of the light cone") && msg.contains("z"),
             "{msg}"
         );
-        let (segments, report) = tr
+        let (plan, report) = tr
             .rotation_segments(minkowski(AxisChoice::Fixed(Axis::X), OnInvalid::Euclidean))
             .unwrap();
         assert_eq!(report.euclidean_fallbacks, 1);
+        let Plan::Prepared(segments) = plan else {
+            panic!("Minkowski segments are prepared")
+        };
         assert_eq!(segments[1], Segment::euclidean(keys[1], keys[2]).unwrap());
         // Sampling through the fallback is Euclidean slerp there.
         let mut out = Vec::new();

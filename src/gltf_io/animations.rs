@@ -79,7 +79,8 @@ pub enum SamplerState {
     Unreadable,
 }
 
-/// Where a sampler's keys are, checked: its [`Track`] is read again from
+/// Where a sampler's keys are, checked (only the model's pass makes one, after
+/// [`Track::check`] accepted them): its [`Track`] is read again from
 /// the asset when it is needed ([`TrackSource::load`]), so that a model of
 /// a large asset does not hold every track at once.
 #[derive(Debug, Clone, PartialEq)]
@@ -115,21 +116,33 @@ impl TrackSource {
 
     /// Reads and validates the track.
     pub fn load(&self, asset: &Asset) -> Result<Track, Error> {
-        Ok(self.load_with_lengths(asset)?.0)
+        let (times, values) = self.read(asset)?;
+        Ok(Track::from_checked(
+            self.property,
+            self.interpolation,
+            self.width,
+            times,
+            values,
+        ))
+    }
+
+    /// The key times and values as stored.
+    fn read(&self, asset: &Asset) -> Result<(Vec<f64>, Vec<f64>), Error> {
+        let times = asset.read_accessor(self.input, &self.path.field("input"))?.values;
+        let values = asset.read_accessor(self.output, &self.path.field("output"))?.values;
+        Ok((times, values))
     }
 
     /// Reads and validates the track, with the Euclidean length of each
     /// rotation key as stored, before it was normalised (empty for other
     /// properties).
     pub fn load_with_lengths(&self, asset: &Asset) -> Result<(Track, Vec<f64>), Error> {
-        let times = asset.read_accessor(self.input, &self.path.field("input"))?.values;
-        let values = asset.read_accessor(self.output, &self.path.field("output"))?.values;
+        let (times, values) = self.read(asset)?;
         let lengths = match self.property {
             Property::Rotation => rotation_key_lengths(self.interpolation, &values),
             _ => Vec::new(),
         };
-        let track = Track::new(self.property, self.interpolation, self.width, times, values)
-            .map_err(|e| track_error(e, &self.path))?;
+        let track = Track::from_checked(self.property, self.interpolation, self.width, times, values);
         Ok((track, lengths))
     }
 }

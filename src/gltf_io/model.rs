@@ -19,11 +19,12 @@ use crate::code::Code;
 use crate::error::{Error, ErrorKind, Result};
 use crate::json_path::JsonPath;
 use crate::math::Axis;
-use crate::math::Segment;
 use crate::resample::{
     DenseFloat32, DenseTrack, MAX_FRAMES, dense_float32, dense_with, frame_count_bound, seconds, time_grid,
 };
-use crate::track::{AxisChoice, Interpolation, MinkowskiOptions, OnInvalid, RotationReport, Space, Track, TrackError};
+use crate::track::{
+    AxisChoice, Interpolation, MinkowskiOptions, OnInvalid, Plan, RotationReport, Space, Track, TrackError,
+};
 
 /// Largest number of output scalars (frames × components, over all channels
 /// of the asset) one run may produce: 2²⁸, 1 GiB of float32.
@@ -119,7 +120,7 @@ pub struct AnimationFrames {
 
 /// One way of evaluating a track on its frames with its prepared segments:
 /// [`dense_with`] or [`dense_float32`].
-type Evaluator<T> = fn(&Track, &[Segment], RotationReport, &[f64]) -> std::result::Result<T, TrackError>;
+type Evaluator<T> = fn(&Track, &Plan, RotationReport, &[f64]) -> std::result::Result<T, TrackError>;
 
 /// A checked asset: its animations, their frame grids for the options,
 /// and everything `resample` would refuse.
@@ -252,8 +253,8 @@ impl<'a> Model<'a> {
         let anim = self.animations.get(a)?;
         anim.samplers.get(s)?.resampled()?;
         let frames = self.frames(a)?;
-        let (segments, report) = track.rotation_plan(self.space_of(a, s));
-        Some(f(track, &segments, report, &frames.seconds).map_err(|e| sampler_error(anim, s, e)))
+        let (plan, report) = track.rotation_plan(self.space_of(a, s));
+        Some(f(track, &plan, report, &frames.seconds).map_err(|e| sampler_error(anim, s, e)))
     }
 
     /// Refuses, before any grid is made, outputs over

@@ -26,7 +26,9 @@ pub fn normalize(q: DQuat) -> Result<DQuat, MathError> {
 /// The representative of `q` (of `q` and `−q`) whose dot product with
 /// `reference` is non-negative.
 pub fn align_sign(reference: DQuat, q: DQuat) -> DQuat {
-    if reference.dot(q) < 0.0 { -q } else { q }
+    // Without a branch (signs in files are often random): multiplying by
+    // −1 negates exactly.
+    q * if reference.dot(q) < 0.0 { -1.0 } else { 1.0 }
 }
 
 /// The rotation angle in radians, in [0, π], between the rotations `a` and
@@ -74,11 +76,16 @@ impl Segment {
     ///
     /// Fails only when a key has zero or non-finite length.
     pub fn euclidean(p: DQuat, q: DQuat) -> Result<Segment, MathError> {
-        let p = normalize(p)?;
-        let q = align_sign(p, normalize(q)?);
+        Ok(Segment::euclidean_unit(normalize(p)?, normalize(q)?))
+    }
+
+    /// [`Segment::euclidean`] for keys already of unit length (up to
+    /// rounding), which are used as they are: no normalisation, no failure.
+    pub fn euclidean_unit(p: DQuat, q: DQuat) -> Segment {
+        let q = align_sign(p, q);
         // Rounding can push the dot product of unit vectors past 1.
         let c = p.dot(q).min(1.0);
-        Ok(Segment::new(p, q, c, 1.0, 1.0))
+        Segment::new(p, q, c, 1.0, 1.0)
     }
 
     /// The segment `normalize(s0·b(1 − t; c)·p + s1·b(t; c)·q)` from its parts:
@@ -107,7 +114,7 @@ impl Segment {
         let x = self.p * (self.s0 * a) + self.q * (self.s1 * b);
         // a, b ≥ 0 and p, q lie within 90° of each other, so |x| ≥ a minimum
         // bounded away from 0: the division is safe.
-        x / x.length()
+        x * (1.0 / x.length())
     }
 }
 
@@ -191,6 +198,44 @@ mod tests {
         }
         let s = Segment::euclidean(p, p).unwrap();
         assert!((s.eval(0.4) - p).length() < 1e-15);
+    }
+
+    /// The textbook formula in f64 with the library's own sin and atan2:
+    /// `(sin((1 − t)Ω) p + sin(tΩ) q) / sin Ω`, normalised, along the
+    /// shorter arc.
+    fn textbook_slerp(p: DQuat, q: DQuat, t: f64) -> DQuat {
+        let q = if p.dot(q) < 0.0 { -q } else { q };
+        let omega = (p - q).length().atan2((p + q).length()) * 2.0;
+        let x = p * ((1.0 - t) * omega).sin() + q * (t * omega).sin();
+        x / x.length()
+    }
+
+    #[test]
+    fn evaluation_is_within_a_few_ulps_of_the_textbook_formula() {
+        // Rotations from 0.01° to just under 180° apart (Ω up to 90° on the
+        // sphere, where the inline sine is used at its widest), plus the
+        // series side near 0: every component within 1e−15, far below the
+        // float32 resolution (6e−8) the file stores.
+        let mut worst: f64 = 0.0;
+        let golden = 0.618_033_988_749_895;
+        for i in 0..20_000 {
+            let u = (i as f64 * golden).fract();
+            let degrees = match i % 4 {
+                0 => 180.0 - 1e-6 * (1.0 + 1e3 * u),
+                1 => 0.01 + 1.2 * u,
+                _ => 180.0 * u,
+            };
+            let axis = DVec3::new((3.0 * u).sin(), (5.0 * u).cos(), 0.5 + u).normalize();
+            let p = axis_angle(DVec3::new(u - 0.5, 1.0, 2.0 * u), 360.0 * (i as f64 * 0.37).fract());
+            let q = p * DQuat::from_axis_angle(axis, degrees.to_radians());
+            let segment = Segment::euclidean(p, q).unwrap();
+            for k in 1..8 {
+                let t = k as f64 / 8.0 + 0.01 * u;
+                let (got, want) = (segment.eval(t), textbook_slerp(p, q, t));
+                worst = worst.max(glam::DVec4::from(got - want).abs().max_element());
+            }
+        }
+        assert!(worst <= 1e-15, "largest component error {worst:e}");
     }
 
     #[test]
