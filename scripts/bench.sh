@@ -60,6 +60,10 @@ for a in 1x 4x; do
     n=0
     while IFS='|' read -r name cmd; do
       n=$((n + 1))
+      # Every tool writes a new file: replacing a file written a moment
+      # before costs some file systems a flush (ext4 does one on rename and
+      # on truncation), which would time the disk rather than the tool.
+      rm -f "$work"/[kgn]*-"$a".glb
       # Wall time to the microsecond from the clock; peak memory from time(1).
       start=$(date +%s%N)
       # shellcheck disable=SC2086

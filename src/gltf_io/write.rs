@@ -710,7 +710,9 @@ fn write_temp(
         fill(&mut w)?;
         w.flush()?;
     }
-    tmp.as_file().sync_all()?;
+    // No fsync: the rename makes the output appear whole or not at all,
+    // which is what an interrupted run needs, and an output can always be
+    // made again; flushing it to the disk would double the time of a run.
     Ok(tmp)
 }
 
