@@ -271,9 +271,10 @@ impl<'w> JsonDoc<'w> {
     /// One channel, pretty-printed at the depth it has in the document
     /// (two levels in), into `out`.
     fn serialise(c: &ChannelReport, out: &mut dyn std::io::Write) -> Result<()> {
-        let mut indented = Indented::new(out);
-        serde_json::to_writer_pretty(&mut indented, c).map_err(|e| ErrorKind::Json(e.to_string()))?;
-        std::io::Write::flush(&mut indented)?;
+        let mut out = std::io::BufWriter::with_capacity(1 << 16, out);
+        let mut serializer = serde_json::Serializer::with_formatter(&mut out, Nested::at_depth(2));
+        c.serialize(&mut serializer).map_err(|e| ErrorKind::Json(e.to_string()))?;
+        std::io::Write::flush(&mut out)?;
         Ok(())
     }
 
@@ -353,44 +354,83 @@ pub fn to_json(file: &str, report: &Report) -> String {
     String::from_utf8(out).expect("JSON is UTF-8")
 }
 
-/// A writer that indents every line after the first by four spaces (JSON
-/// strings hold no raw newlines, so only the layout's newlines are met),
-/// gathering what it writes into blocks of [`Indented::BLOCK`] bytes.
-struct Indented<'w> {
-    out: &'w mut dyn std::io::Write,
-    block: Vec<u8>,
+/// serde_json's pretty layout (two spaces per level) for a value that
+/// starts `depth` levels into a document: the bytes `to_writer_pretty`
+/// writes, with every line after the first indented `depth` levels more.
+struct Nested {
+    depth: usize,
+    has_value: bool,
 }
 
-impl<'w> Indented<'w> {
-    const BLOCK: usize = 1 << 16;
+impl Nested {
+    fn at_depth(depth: usize) -> Nested {
+        Nested { depth, has_value: false }
+    }
 
-    fn new(out: &'w mut dyn std::io::Write) -> Indented<'w> {
-        Indented {
-            out,
-            block: Vec::with_capacity(Indented::BLOCK + 64),
+    fn line<W: ?Sized + std::io::Write>(&self, out: &mut W, separator: &[u8]) -> std::io::Result<()> {
+        const SPACES: &[u8; 64] = &[b' '; 64];
+        out.write_all(separator)?;
+        let mut indent = 2 * self.depth;
+        while indent > 0 {
+            let n = indent.min(SPACES.len());
+            out.write_all(&SPACES[..n])?;
+            indent -= n;
         }
+        Ok(())
+    }
+
+    fn open<W: ?Sized + std::io::Write>(&mut self, out: &mut W, bracket: &[u8]) -> std::io::Result<()> {
+        self.depth += 1;
+        self.has_value = false;
+        out.write_all(bracket)
+    }
+
+    fn close<W: ?Sized + std::io::Write>(&mut self, out: &mut W, bracket: &[u8]) -> std::io::Result<()> {
+        self.depth -= 1;
+        if self.has_value {
+            self.line(out, b"\n")?;
+        }
+        out.write_all(bracket)
     }
 }
 
-impl std::io::Write for Indented<'_> {
-    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
-        for &b in buf {
-            self.block.push(b);
-            if b == b'\n' {
-                self.block.extend_from_slice(b"    ");
-            }
-        }
-        if self.block.len() >= Indented::BLOCK {
-            self.out.write_all(&self.block)?;
-            self.block.clear();
-        }
-        Ok(buf.len())
+impl serde_json::ser::Formatter for Nested {
+    fn begin_array<W: ?Sized + std::io::Write>(&mut self, out: &mut W) -> std::io::Result<()> {
+        self.open(out, b"[")
     }
 
-    fn flush(&mut self) -> std::io::Result<()> {
-        self.out.write_all(&self.block)?;
-        self.block.clear();
-        self.out.flush()
+    fn end_array<W: ?Sized + std::io::Write>(&mut self, out: &mut W) -> std::io::Result<()> {
+        self.close(out, b"]")
+    }
+
+    fn begin_array_value<W: ?Sized + std::io::Write>(&mut self, out: &mut W, first: bool) -> std::io::Result<()> {
+        self.line(out, if first { b"\n" } else { b",\n" })
+    }
+
+    fn end_array_value<W: ?Sized + std::io::Write>(&mut self, _: &mut W) -> std::io::Result<()> {
+        self.has_value = true;
+        Ok(())
+    }
+
+    fn begin_object<W: ?Sized + std::io::Write>(&mut self, out: &mut W) -> std::io::Result<()> {
+        self.open(out, b"{")
+    }
+
+    fn end_object<W: ?Sized + std::io::Write>(&mut self, out: &mut W) -> std::io::Result<()> {
+        self.close(out, b"}")
+    }
+
+    fn begin_object_key<W: ?Sized + std::io::Write>(&mut self, out: &mut W, first: bool) -> std::io::Result<()> {
+        self.line(out, if first { b"\n" } else { b",\n" })
+    }
+
+    fn begin_object_value<W: ?Sized + std::io::Write>(&mut self, out: &mut W) -> std::io::Result<()> {
+        out.write_all(b": ")
+    }
+
+    fn end_object_value<W: ?Sized + std::io::Write>(&mut self, _: &mut W) -> std::io::Result<()> {
+        self.has_value = true;
+        Ok(())
     }
 }
 
@@ -554,4 +594,27 @@ pub fn to_text(file: &str, report: &Report) -> String {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    #[test]
+    fn nested_layout_is_the_pretty_layout_indented() {
+        let value = json!({
+            "a": [1, 2.5, {"b": [], "c": {}}],
+            "d": {"e": [[true, null], "x"], "f": {"g": -0.0}},
+            "h": []
+        });
+        let pretty = serde_json::to_string_pretty(&value).unwrap();
+        for depth in [0, 1, 2, 40] {
+            let mut out = Vec::new();
+            let mut serializer = serde_json::Serializer::with_formatter(&mut out, Nested::at_depth(depth));
+            value.serialize(&mut serializer).unwrap();
+            let want = pretty.replace('\n', &format!("\n{}", "  ".repeat(depth)));
+            assert_eq!(String::from_utf8(out).unwrap(), want, "depth {depth}");
+        }
+    }
 }
