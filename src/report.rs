@@ -273,7 +273,8 @@ impl<'w> JsonDoc<'w> {
     fn serialise(c: &ChannelReport, out: &mut dyn std::io::Write) -> Result<()> {
         let mut out = std::io::BufWriter::with_capacity(1 << 16, out);
         let mut serializer = serde_json::Serializer::with_formatter(&mut out, Nested::at_depth(2));
-        c.serialize(&mut serializer).map_err(|e| ErrorKind::Json(e.to_string()))?;
+        c.serialize(&mut serializer)
+            .map_err(|e| ErrorKind::Json(e.to_string()))?;
         std::io::Write::flush(&mut out)?;
         Ok(())
     }
@@ -364,7 +365,10 @@ struct Nested {
 
 impl Nested {
     fn at_depth(depth: usize) -> Nested {
-        Nested { depth, has_value: false }
+        Nested {
+            depth,
+            has_value: false,
+        }
     }
 
     fn line<W: ?Sized + std::io::Write>(&self, out: &mut W, separator: &[u8]) -> std::io::Result<()> {

@@ -21,7 +21,7 @@
 use glam::DQuat;
 
 use super::quat::{Segment, align_sign, normalize};
-use super::split::{MinkowskiSegment, SplitHemisphere, SplitQuat, rescale_pair};
+use super::split::{SplitHemisphere, SplitQuat, rescale_pair};
 use super::{MathError, kernel};
 
 /// The rotation axis that plays the timelike role.
@@ -139,10 +139,12 @@ pub fn check_path(h0: DQuat, h1: DQuat, axis: Axis, hemisphere: Hemisphere) -> R
 /// [`Segment::minkowski`] with the segment's norms and hemisphere outcome.
 pub fn minkowski_info(h0: DQuat, h1: DQuat, axis: Axis, hemisphere: Hemisphere) -> Result<MinkowskiInfo, MathError> {
     let (h0, start, euclid, rule) = representatives(h0, h1, hemisphere)?;
-    let seg = MinkowskiSegment::new(to_split(h0, axis), to_split(start, axis), rule)?;
-    let q = if seg.flipped { -start } else { start };
-    let (n0, n1) = (split_norm(h0, axis), split_norm(q, axis));
-    let segment = Segment::new(h0, q, seg.c, 1.0 / n0.abs().sqrt(), 1.0 / n1.abs().sqrt());
+    // The checks and c of MinkowskiSegment::new; the kernel is prepared
+    // once, for the Euclidean form of the segment.
+    let pair = rescale_pair(to_split(h0, axis), to_split(start, axis), rule)?;
+    let q = if pair.flipped { -start } else { start };
+    let (n0, n1) = (pair.n0, pair.n1);
+    let segment = Segment::new(h0, q, pair.c, 1.0 / n0.abs().sqrt(), 1.0 / n1.abs().sqrt());
     Ok(MinkowskiInfo {
         segment,
         n0,
@@ -180,6 +182,7 @@ pub fn time_at_arc_fraction(segment: &Segment, fraction: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::math::split::MinkowskiSegment;
     use glam::DVec3;
     use proptest::prelude::*;
 

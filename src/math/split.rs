@@ -517,7 +517,14 @@ impl MinkowskiSegment {
     /// when `c ≤ −1 + TOL_ANTI` for the chosen representative (p⁻¹q has no
     /// real logarithm; `SplitHemisphere::Lorentz` never fails this way).
     pub fn new(p: SplitQuat, q: SplitQuat, hemisphere: SplitHemisphere) -> Result<MinkowskiSegment, MathError> {
-        let (p, q, c, sigma, flipped) = rescale_pair(p, q, hemisphere)?;
+        let Rescaled {
+            p,
+            q,
+            c,
+            sigma,
+            flipped,
+            ..
+        } = rescale_pair(p, q, hemisphere)?;
         Ok(MinkowskiSegment {
             p,
             q,
@@ -547,13 +554,28 @@ impl MinkowskiSegment {
     }
 }
 
+/// A pair of keys rescaled to |N| = 1 by [`rescale_pair`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Rescaled {
+    /// The first key, |N| = 1.
+    pub p: SplitQuat,
+    /// The second key's representative, |N| = 1.
+    pub q: SplitQuat,
+    /// `σ B(p, q)`.
+    pub c: f64,
+    /// The sheet: the sign of N.
+    pub sigma: f64,
+    /// Whether `q` is the negated second key.
+    pub flipped: bool,
+    /// N of the keys as given.
+    pub n0: f64,
+    /// N of the second key as given.
+    pub n1: f64,
+}
+
 /// The checks and rescaling of [`MinkowskiSegment::new`], without preparing
-/// the kernel: `(p, q, c, sigma, flipped)`.
-pub(crate) fn rescale_pair(
-    p: SplitQuat,
-    q: SplitQuat,
-    hemisphere: SplitHemisphere,
-) -> Result<(SplitQuat, SplitQuat, f64, f64, bool), MathError> {
+/// the kernel.
+pub(crate) fn rescale_pair(p: SplitQuat, q: SplitQuat, hemisphere: SplitHemisphere) -> Result<Rescaled, MathError> {
     let (n0, n1) = (checked_norm(p)?, checked_norm(q)?);
     if n0 * n1 < 0.0 {
         return Err(MathError::MixedSign { n0, n1 });
@@ -571,7 +593,15 @@ pub(crate) fn rescale_pair(
     if c <= -1.0 + TOL_ANTI {
         return Err(MathError::NoGeodesic { c });
     }
-    Ok((p, q, c, sigma, flipped))
+    Ok(Rescaled {
+        p,
+        q,
+        c,
+        sigma,
+        flipped,
+        n0,
+        n1,
+    })
 }
 
 /// N of a key, rejecting near-null and non-finite keys (|N|/|x|² ≤ TOL_NULL).
