@@ -100,4 +100,7 @@ done
 echo
 awk -v a="$(median 1 1x 2)" -v b="$(median 1 4x 2)" -v ma="$(median 1 1x 3)" -v mb="$(median 1 4x 3)" \
   'BEGIN { printf "keyslerp resample 4x / 1x: time %.2f, memory %.2f\n", b / a, mb / ma }'
+# The timed runs leave no outputs behind (each run deletes them first).
+$k resample "$work/1x.glb" -o "$work/k-1x.glb" -q
+"$native" -i "$work/1x.glb" -o "$work/g-1x.glb" -af 30 -noq >/dev/null
 echo "output sizes (1x): keyslerp $(stat -c %s "$work/k-1x.glb") bytes (float32), native gltfpack $(stat -c %s "$work/g-1x.glb") bytes (int16)"

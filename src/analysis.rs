@@ -70,24 +70,74 @@ pub struct VelocityProfile {
 /// increasing `times`. A single frame has V = 0 and speed 0.
 pub fn velocity_profile(times: &[f64], frames: &[DQuat]) -> VelocityProfile {
     assert_eq!(times.len(), frames.len(), "one time per frame");
-    let n = frames.len();
-    let chord: Vec<f64> = frames.windows(2).map(|w| (w[1] - w[0]).length()).collect();
-    let rate: Vec<f64> = (0..n.saturating_sub(1))
-        .map(|i| angle_between(frames[i], frames[i + 1]).to_degrees() / (times[i + 1] - times[i]))
-        .collect();
-    let both_sides = |side: &[f64], i: usize| match (i.checked_sub(1).map(|j| side[j]), side.get(i)) {
-        (Some(a), Some(&b)) => 0.5 * (a + b),
-        (Some(a), None) => a,
-        (None, Some(&b)) => b,
-        (None, None) => 0.0,
+    let mut velocity = Vec::with_capacity(frames.len());
+    let mut speed_deg_per_s = Vec::with_capacity(frames.len());
+    let mut scan = ProfileScan::default();
+    let mut put = |v, s| {
+        velocity.push(v);
+        speed_deg_per_s.push(s);
     };
-    let velocity: Vec<f64> = (0..n).map(|i| both_sides(&chord, i)).collect();
-    let speed_deg_per_s: Vec<f64> = (0..n).map(|i| both_sides(&rate, i)).collect();
+    for (&t, &q) in times.iter().zip(frames) {
+        scan.push(t, q, &mut put);
+    }
+    scan.finish(&mut put);
     VelocityProfile {
         velocity_stats: Stats::of(&velocity),
         speed_stats: Stats::of(&speed_deg_per_s),
         velocity,
         speed_deg_per_s,
+    }
+}
+
+/// [`velocity_profile`] of frames given one at a time, in O(1) memory:
+/// each frame's V and angular speed are handed on as soon as the frame
+/// after it is known (the last one by [`ProfileScan::finish`]), the same
+/// values `velocity_profile` stores.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ProfileScan {
+    /// The last frame pushed and its time.
+    last: Option<(f64, DQuat)>,
+    /// The chord and the angular rate of the step before the last frame.
+    before: Option<(f64, f64)>,
+    /// Frames pushed.
+    frames: usize,
+}
+
+impl ProfileScan {
+    /// Adds the next run of float32 rotation frames (x, y, z, w per 4
+    /// scalars, as the file stores them), normalised as [`unit_frames`]
+    /// does; `times` holds the times of every frame, of this run and the
+    /// ones before.
+    pub fn push_float32(&mut self, times: &[f64], run: &[f32], put: &mut impl FnMut(f64, f64)) {
+        for q in run.chunks_exact(4) {
+            let q = DQuat::from_xyzw(q[0] as f64, q[1] as f64, q[2] as f64, q[3] as f64).normalize();
+            self.push(times[self.frames], q, put);
+        }
+    }
+
+    /// Adds frame `q` at time `t` (unit, sign-aligned with the frame
+    /// before, later than it), handing the previous frame's V and speed to
+    /// `put`.
+    pub fn push(&mut self, t: f64, q: DQuat, put: &mut impl FnMut(f64, f64)) {
+        if let Some((t0, q0)) = self.last {
+            let step = ((q - q0).length(), angle_between(q0, q).to_degrees() / (t - t0));
+            let (v, s) = match self.before {
+                Some((chord, rate)) => (0.5 * (chord + step.0), 0.5 * (rate + step.1)),
+                None => step,
+            };
+            put(v, s);
+            self.before = Some(step);
+        }
+        self.last = Some((t, q));
+        self.frames += 1;
+    }
+
+    /// Hands the last frame's V and speed to `put` (zero for a single frame).
+    pub fn finish(self, put: &mut impl FnMut(f64, f64)) {
+        if self.last.is_some() {
+            let (v, s) = self.before.unwrap_or((0.0, 0.0));
+            put(v, s);
+        }
     }
 }
 

@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use glam::DQuat;
 use serde::Serialize;
 
-use crate::analysis::{key_stats, unit_frames, velocity_profile};
+use crate::analysis::{ProfileScan, key_stats};
 pub use crate::code::{Code, Severity};
 use crate::gltf_io::{
     Asset, ChannelInfo, MAX_SEGMENTS_LISTED, Model, Problem, ResampleOptions, SamplerData, more_segments,
@@ -193,14 +193,21 @@ fn frame_findings(findings: &mut Vec<Finding>, model: &Model, a: usize, options:
             continue;
         };
         // With a speed limit the frames are made anyway, and with them the
-        // segments' report; a track that cannot be evaluated is an error
-        // finding already.
-        let dense = options
-            .max_deg_per_s
-            .and_then(|_| model.dense(a, sampler.index, &track))
-            .and_then(Result::ok);
-        let report = match &dense {
-            Some(d) => Some(d.report.clone()),
+        // segments' report; they are scanned as they are made, never held.
+        // A track that cannot be evaluated is an error finding already.
+        let frames = model.frames(a);
+        let speed = options.max_deg_per_s.zip(frames).and_then(|(limit, frames)| {
+            let mut over = OverSpeed::new(limit);
+            let mut scan = ProfileScan::default();
+            let mut put = |_, speed| over.add(speed);
+            let scanned = model.scan(a, sampler.index, &track, |run| {
+                scan.push_float32(&frames.seconds, run, &mut put)
+            });
+            scan.finish(&mut put);
+            Some((scanned?.ok()?.0, over))
+        });
+        let report = match &speed {
+            Some((report, _)) => Some(report.clone()),
             None => model.rotation_report(a, sampler.index, &track),
         };
         if let Some(report) = report
@@ -229,28 +236,54 @@ fn frame_findings(findings: &mut Vec<Finding>, model: &Model, a: usize, options:
                 ));
             }
         }
-        let (Some(limit), Some(dense), Some(frames)) = (options.max_deg_per_s, dense, model.frames(a)) else {
+        let (Some((_, over)), Some(frames)) = (speed, frames) else {
             continue;
         };
-        let quats = unit_frames(&dense.values);
-        let profile = velocity_profile(&frames.seconds, &quats);
-        let over: Vec<usize> = (0..quats.len())
-            .filter(|&i| profile.speed_deg_per_s[i] > limit)
-            .collect();
-        if let Some(&first) = over.first() {
+        if let Some(first) = over.first {
             findings.push(Finding::new(
                 Code::OverSpeed,
                 info.pointer(),
                 Some(info),
                 Some(frames.seconds[first]),
                 format!(
-                    "angular speed reaches {:.1}°/s (limit {limit}°/s) at {} of {} frames",
-                    profile.speed_stats.max,
-                    over.len(),
-                    quats.len()
+                    "angular speed reaches {:.1}°/s (limit {}°/s) at {} of {} frames",
+                    over.max, over.limit, over.count, over.frames
                 ),
             ));
         }
+    }
+}
+
+/// The frames of a channel over a speed limit, counted as they are made.
+struct OverSpeed {
+    limit: f64,
+    /// Frames seen.
+    frames: usize,
+    /// Frames over the limit, and the first of them.
+    count: usize,
+    first: Option<usize>,
+    /// The largest speed, as [`crate::analysis::Stats`] finds it.
+    max: f64,
+}
+
+impl OverSpeed {
+    fn new(limit: f64) -> OverSpeed {
+        OverSpeed {
+            limit,
+            frames: 0,
+            count: 0,
+            first: None,
+            max: f64::NEG_INFINITY,
+        }
+    }
+
+    fn add(&mut self, speed: f64) {
+        if speed > self.limit {
+            self.count += 1;
+            self.first.get_or_insert(self.frames);
+        }
+        self.max = self.max.max(speed);
+        self.frames += 1;
     }
 }
 

@@ -70,7 +70,7 @@ fn draw(root: &DrawingArea<SVGBackend, plotters::coord::Shift>, report: &Report,
     } else {
         "Euclidean".to_string()
     };
-    let points = c.times.iter().copied().zip(c.speed_deg_per_s.iter().copied());
+    let points = envelope(&c.times, &c.speed_deg_per_s, (x0, x1));
     chart
         .draw_series(LineSeries::new(points, PRIMARY.stroke_width(4)))?
         .label(primary)
@@ -81,7 +81,7 @@ fn draw(root: &DrawingArea<SVGBackend, plotters::coord::Shift>, report: &Report,
         } else {
             "Euclidean"
         };
-        let points = c.times.iter().copied().zip(cmp.speed_deg_per_s.iter().copied());
+        let points = envelope(&c.times, &cmp.speed_deg_per_s, (x0, x1));
         chart
             .draw_series(LineSeries::new(points, OTHER.stroke_width(1)))?
             .label(label)
@@ -94,6 +94,46 @@ fn draw(root: &DrawingArea<SVGBackend, plotters::coord::Shift>, report: &Report,
         .position(SeriesLabelPosition::UpperRight)
         .draw()?;
     Ok(())
+}
+
+/// The points of a line through `(times[i], values[i])` that a graph
+/// [`WIDTH`] pixels wide over `range` can show: all of them when there are
+/// at most four per pixel column, otherwise, in each column, the first, the
+/// lowest, the highest and the last, in time order. The line drawn through
+/// them covers the same pixels, and a clip of millions of frames makes a
+/// graph of a few thousand points.
+fn envelope(times: &[f64], values: &[f64], range: (f64, f64)) -> Vec<(f64, f64)> {
+    let columns = WIDTH as usize;
+    let points = times.iter().copied().zip(values.iter().copied());
+    if times.len() <= 4 * columns {
+        return points.collect();
+    }
+    let scale = columns as f64 / (range.1 - range.0);
+    let column = |t: f64| (((t - range.0) * scale) as usize).min(columns - 1);
+    let mut out = Vec::with_capacity(4 * columns);
+    let mut points = points.peekable();
+    while let Some(first) = points.next() {
+        let col = column(first.0);
+        let (mut low, mut high, mut last) = (first, first, first);
+        while let Some(&p) = points.peek().filter(|p| column(p.0) == col) {
+            if p.1 < low.1 {
+                low = p;
+            }
+            if p.1 > high.1 {
+                high = p;
+            }
+            last = p;
+            points.next();
+        }
+        let mut kept = [first, low, high, last];
+        kept.sort_by(|a, b| a.0.total_cmp(&b.0));
+        for (i, p) in kept.iter().enumerate() {
+            if i == 0 || p.0 != kept[i - 1].0 {
+                out.push(*p);
+            }
+        }
+    }
+    out
 }
 
 fn escape(s: &str) -> String {
@@ -170,4 +210,37 @@ pub fn write_plots(title: &str, report: &Report, dir: &Path) -> Result<usize> {
     let index = dir.join("index.html");
     std::fs::write(&index, index_html(title, report)).map_err(|e| Error::new(ErrorKind::Io(e)).in_file(&index))?;
     Ok(report.channels.len())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn envelope_keeps_small_series_and_every_column_extreme() {
+        let times: Vec<f64> = (0..100).map(|i| i as f64).collect();
+        let values: Vec<f64> = times.iter().map(|t| t.sin()).collect();
+        let all: Vec<(f64, f64)> = times.iter().copied().zip(values.iter().copied()).collect();
+        assert_eq!(envelope(&times, &values, (0.0, 99.0)), all);
+
+        let n = 1_000_000;
+        let times: Vec<f64> = (0..n).map(|i| i as f64 / n as f64).collect();
+        let values: Vec<f64> = times.iter().map(|t| (t * 977.0).sin() + (t * 31.0).cos()).collect();
+        let kept = envelope(&times, &values, (0.0, 1.0));
+        assert!(kept.len() <= 4 * WIDTH as usize && kept.len() >= WIDTH as usize);
+        assert!(kept.windows(2).all(|w| w[0].0 < w[1].0), "in time order");
+        assert_eq!(kept[0], (times[0], values[0]));
+        assert_eq!(*kept.last().unwrap(), (times[n - 1], values[n - 1]));
+        // Every column's lowest and highest value is among the points kept.
+        let column = |t: f64| ((t * WIDTH as f64) as usize).min(WIDTH as usize - 1);
+        let mut extremes = vec![(f64::INFINITY, f64::NEG_INFINITY); WIDTH as usize];
+        for (&t, &v) in times.iter().zip(&values) {
+            let e = &mut extremes[column(t)];
+            *e = (e.0.min(v), e.1.max(v));
+        }
+        for (col, &(low, high)) in extremes.iter().enumerate() {
+            let shown: Vec<f64> = kept.iter().filter(|p| column(p.0) == col).map(|p| p.1).collect();
+            assert!(shown.contains(&low) && shown.contains(&high), "column {col}");
+        }
+    }
 }

@@ -4,11 +4,13 @@
 use glam::DQuat;
 use serde::Serialize;
 
-use crate::analysis::{KeyStats, Stats, key_norms, key_stats, unit_frames, velocity_profile};
+use crate::analysis::{
+    KeyStats, ProfileScan, Stats, VelocityProfile, key_norms, key_stats, unit_frames, velocity_profile,
+};
 use crate::error::{ErrorKind, Result};
-use crate::gltf_io::{AnimationData, Asset, ChannelInfo, Model, ResampleOptions, SamplerData};
+use crate::gltf_io::{AnimationData, Asset, ChannelInfo, Model, ResampleOptions, SamplerData, channel_error};
 use crate::json_path::JsonPath;
-use crate::resample::{DenseTrack, dense_frames};
+use crate::resample::float32_frames;
 use crate::track::{Interpolation, MinkowskiOptions, OnInvalid, Property, RotationReport, Space, Track};
 use rayon::prelude::*;
 
@@ -208,14 +210,17 @@ fn channel_report(
     let Some(track) = model.track(a, info.sampler).transpose()? else {
         return Ok(None);
     };
-    let dense = model.dense(a, info.sampler, &track).transpose()?;
+    let frames = match (sampler.resampled(), model.frames(a)) {
+        (Some(_), Some(_)) => Frames::Resampled(model, a),
+        _ => Frames::Keys,
+    };
     let ctx = ChannelContext {
         info,
         sampler,
         track: &track,
         seconds,
     };
-    ctx.report(dense, options.resample.space, options.compare).map(Some)
+    ctx.report(frames, options.resample.space, options.compare).map(Some)
 }
 
 /// Above this many frames per animation, the JSON report is made one
@@ -438,6 +443,17 @@ impl serde_json::ser::Formatter for Nested {
     }
 }
 
+/// Which frames a channel's profile is made of.
+enum Frames<'m> {
+    /// The keys: a channel `resample` keeps as it is.
+    Keys,
+    /// The dense frames of animation `a` of the model, as `resample`
+    /// writes them.
+    Resampled(&'m Model<'m>, usize),
+    /// Dense frames on the animation's grid in another space.
+    InSpace(Space),
+}
+
 /// One rotation channel and the frame times of its animation.
 struct ChannelContext<'a> {
     info: &'a ChannelInfo,
@@ -447,23 +463,49 @@ struct ChannelContext<'a> {
 }
 
 impl ChannelContext<'_> {
-    /// The frames `resample` writes for this channel given its `dense`
-    /// frames (`None` for a channel kept as it is), their times, and the
-    /// rotation report.
-    fn frames(&self, dense: Option<DenseTrack>) -> (Vec<f64>, Vec<DQuat>, RotationReport) {
-        match dense {
-            Some(dense) => (self.seconds.to_vec(), unit_frames(&dense.values), dense.report),
-            None => {
+    /// The frame times, velocity profile and rotation report of this
+    /// channel's `frames`. Dense frames are scanned as they are made, a run
+    /// of float32 frames at a time, and never held.
+    fn profile(&self, frames: Frames) -> Result<(Vec<f64>, VelocityProfile, RotationReport)> {
+        let mut velocity = Vec::with_capacity(self.seconds.len());
+        let mut speed_deg_per_s = Vec::with_capacity(self.seconds.len());
+        let mut put = |v, s| {
+            velocity.push(v);
+            speed_deg_per_s.push(s);
+        };
+        let mut scan = ProfileScan::default();
+        let mut each = |run: &[f32]| scan.push_float32(self.seconds, run, &mut put);
+        let (info, track) = (self.info, self.track);
+        let rotation = match frames {
+            Frames::Keys => {
                 // Kept as it is: the frames are the keys, sign-aligned for V.
-                let track = self.track;
                 let mut values: Vec<f64> = (0..track.times().len()).flat_map(|i| track.value(i).to_vec()).collect();
                 crate::track::make_sign_continuous(&mut values);
-                (track.times().to_vec(), unit_frames(&values), RotationReport::default())
+                let profile = velocity_profile(track.times(), &unit_frames(&values));
+                return Ok((track.times().to_vec(), profile, RotationReport::default()));
             }
-        }
+            Frames::Resampled(model, a) => {
+                let scanned = model.scan(a, info.sampler, track, &mut each);
+                scanned.expect("a resampled channel with a grid")?.0
+            }
+            Frames::InSpace(space) => {
+                let (plan, rotation) = track.rotation_segments(space).map_err(|e| channel_error(info, e))?;
+                float32_frames(track, &plan, self.seconds, &mut each).map_err(|e| channel_error(info, e))?;
+                rotation
+            }
+        };
+        scan.finish(&mut put);
+        let profile = VelocityProfile {
+            velocity_stats: Stats::of(&velocity),
+            speed_stats: Stats::of(&speed_deg_per_s),
+            velocity,
+            speed_deg_per_s,
+        };
+        Ok((self.seconds.to_vec(), profile, rotation))
     }
 
-    fn report(&self, dense: Option<DenseTrack>, space: Space, compare: bool) -> Result<ChannelReport> {
+    /// The report of the channel, whose frames are `frames`.
+    fn report(&self, frames: Frames, space: Space, compare: bool) -> Result<ChannelReport> {
         let (info, track) = (self.info, self.track);
         let keys: Vec<DQuat> = (0..track.times().len())
             .map(|i| DQuat::from_slice(track.value(i)))
@@ -474,8 +516,7 @@ impl ChannelContext<'_> {
             half_turns,
             ..
         } = key_stats(&keys);
-        let (times, frames, rotation) = self.frames(dense);
-        let profile = velocity_profile(&times, &frames);
+        let (times, profile, rotation) = self.profile(frames)?;
         let minkowski = match (space, rotation.axis) {
             (Space::Minkowski(_), Some(axis)) if track.interpolation() == Interpolation::Linear => {
                 let norms = key_norms(&keys, axis);
@@ -495,14 +536,11 @@ impl ChannelContext<'_> {
         };
         let compare = if compare {
             let other = other_space(space);
-            let dense = match self.sampler.resampled() {
-                Some(_) => {
-                    Some(dense_frames(track, self.seconds, other).map_err(|e| crate::gltf_io::channel_error(info, e))?)
-                }
-                None => None,
+            let frames = match self.sampler.resampled() {
+                Some(_) => Frames::InSpace(other),
+                None => Frames::Keys,
             };
-            let (t, f, _) = self.frames(dense);
-            let p = velocity_profile(&t, &f);
+            let (_, p, _) = self.profile(frames)?;
             Some(Comparison {
                 space: other.name(),
                 speed_stats: p.speed_stats,

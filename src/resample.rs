@@ -300,7 +300,7 @@ const RUN: usize = 1 << 14;
 /// every run of scalars, rounded to the float32 the file stores, to `put`.
 /// Returns the sign discontinuities repaired; fails for the first value
 /// past the float32 range.
-fn float32_frames(
+pub fn float32_frames(
     track: &Track,
     plan: &Plan,
     frames: &[f64],

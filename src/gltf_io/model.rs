@@ -20,7 +20,8 @@ use crate::error::{Error, ErrorKind, Result};
 use crate::json_path::JsonPath;
 use crate::math::Axis;
 use crate::resample::{
-    DenseFloat32, DenseTrack, MAX_FRAMES, dense_float32, dense_with, frame_count_bound, seconds, time_grid,
+    DenseFloat32, DenseTrack, MAX_FRAMES, dense_float32, dense_with, float32_frames, frame_count_bound, seconds,
+    time_grid,
 };
 use crate::track::{
     AxisChoice, Interpolation, MinkowskiOptions, OnInvalid, Plan, RotationReport, Space, Track, TrackError,
@@ -117,10 +118,6 @@ pub struct AnimationFrames {
     /// The same times in f64, as the frames are evaluated.
     pub seconds: Vec<f64>,
 }
-
-/// One way of evaluating a track on its frames with its prepared segments:
-/// [`dense_with`] or [`dense_float32`].
-type Evaluator<T> = fn(&Track, &Plan, RotationReport, &[f64]) -> std::result::Result<T, TrackError>;
 
 /// A checked asset: its animations, their frame grids for the options,
 /// and everything `resample` would refuse.
@@ -248,8 +245,30 @@ impl<'a> Model<'a> {
         }
     }
 
+    /// The frames of [`Model::dense`] handed to `each` a run at a time, as
+    /// the float32 the file stores, without holding them; returns what
+    /// happened to the segments and the sign discontinuities repaired.
+    pub fn scan(
+        &self,
+        a: usize,
+        s: usize,
+        track: &Track,
+        each: impl FnMut(&[f32]),
+    ) -> Option<Result<(RotationReport, usize)>> {
+        self.evaluate(a, s, track, |track, plan, report, frames| {
+            let flips = float32_frames(track, plan, frames, each)?;
+            Ok((report, flips))
+        })
+    }
+
     /// Evaluates `track`, of sampler `s` of animation `a`, on its grid with `f`.
-    fn evaluate<T>(&self, a: usize, s: usize, track: &Track, f: Evaluator<T>) -> Option<Result<T>> {
+    fn evaluate<T>(
+        &self,
+        a: usize,
+        s: usize,
+        track: &Track,
+        f: impl FnOnce(&Track, &Plan, RotationReport, &[f64]) -> std::result::Result<T, TrackError>,
+    ) -> Option<Result<T>> {
         let anim = self.animations.get(a)?;
         anim.samplers.get(s)?.resampled()?;
         let frames = self.frames(a)?;
