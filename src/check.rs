@@ -15,7 +15,7 @@ use serde::Serialize;
 use crate::analysis::{ProfileScan, key_stats};
 pub use crate::code::{Code, Severity};
 use crate::gltf_io::{
-    Asset, ChannelInfo, MAX_SEGMENTS_LISTED, Model, Problem, ResampleOptions, SamplerData, more_segments,
+    Asset, ChannelInfo, MAX_SEGMENTS_LISTED, Model, Problem, ReadRoots, ResampleOptions, SamplerData, more_segments,
 };
 use crate::json_path::JsonPath;
 use crate::track::{Interpolation, Property, Space};
@@ -346,8 +346,19 @@ pub struct FileResult {
 /// Checks one file: reads it, finds, applies `allow`, decides the status
 /// (`fail` when a finding at or above `fail_on` is not allowed).
 pub fn check_file(path: &Path, options: &CheckOptions, allow: &[Allow], fail_on: Severity) -> FileResult {
+    check_file_within(path, &ReadRoots::asset_folder(), options, allow, fail_on)
+}
+
+/// [`check_file`] reading buffer files from the folders of `roots`.
+pub fn check_file_within(
+    path: &Path,
+    roots: &ReadRoots,
+    options: &CheckOptions,
+    allow: &[Allow],
+    fail_on: Severity,
+) -> FileResult {
     let file = path.display().to_string();
-    match Asset::open(path).map(|asset| check_asset(&asset, options)) {
+    match Asset::open_within(path, roots).map(|asset| check_asset(&asset, options)) {
         Err(e) => FileResult {
             file,
             status: FileStatus::Error,
@@ -373,36 +384,10 @@ pub fn check_file(path: &Path, options: &CheckOptions, allow: &[Allow], fail_on:
 /// within each folder; symbolic links to folders are not followed.
 /// A path that does not exist is returned as it is, so it is reported.
 pub fn collect_inputs(paths: &[PathBuf]) -> Vec<PathBuf> {
-    fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
-        let Ok(entries) = std::fs::read_dir(dir) else {
-            out.push(dir.to_path_buf());
-            return;
-        };
-        let mut entries: Vec<_> = entries.filter_map(|e| e.ok()).collect();
-        entries.sort_by_key(|e| e.file_name());
-        for e in entries {
-            let p = e.path();
-            let is_dir = e.file_type().is_ok_and(|t| t.is_dir());
-            if is_dir {
-                walk(&p, out);
-            } else if p
-                .extension()
-                .and_then(|x| x.to_str())
-                .is_some_and(|x| x.eq_ignore_ascii_case("gltf") || x.eq_ignore_ascii_case("glb"))
-            {
-                out.push(p);
-            }
-        }
-    }
-    let mut out = Vec::new();
-    for p in paths {
-        if p.is_dir() {
-            walk(p, &mut out);
-        } else {
-            out.push(p.clone());
-        }
-    }
-    out
+    crate::batch::find_inputs(paths, None)
+        .into_iter()
+        .map(|(p, _)| p)
+        .collect()
 }
 
 /// Counts of a check over several files.

@@ -59,6 +59,9 @@ pub enum ErrorKind {
     /// The requested operation or output is not possible.
     #[error("{0}")]
     Usage(String),
+    /// The asset names a file outside the folders that may be read.
+    #[error("{0}")]
+    Forbidden(String),
 }
 
 impl Error {
@@ -140,6 +143,7 @@ impl Clone for Error {
             },
             ErrorKind::Unsupported(s) => ErrorKind::Unsupported(s.clone()),
             ErrorKind::OutputTooLarge(s) => ErrorKind::OutputTooLarge(s.clone()),
+            ErrorKind::Forbidden(s) => ErrorKind::Forbidden(s.clone()),
             ErrorKind::Usage(s) => ErrorKind::Usage(s.clone()),
         };
         Error {

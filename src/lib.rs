@@ -30,6 +30,7 @@
 #![warn(missing_docs, clippy::print_stdout, clippy::print_stderr)]
 
 pub mod analysis;
+pub mod batch;
 pub mod check;
 pub mod code;
 pub mod error;
@@ -44,7 +45,8 @@ pub mod track;
 
 pub use error::{Error, ErrorKind, Result};
 pub use gltf_io::{
-    AnimationSummary, Asset, Model, OutputFormat, Problem, ResampleOptions, Resampled, resample, resample_model,
+    AnimationSummary, Asset, Model, OutputFormat, Problem, ReadRoots, ResampleOptions, Resampled, resample,
+    resample_model,
 };
 pub use json_path::JsonPath;
 pub use math::{Axis, Hemisphere};

@@ -33,6 +33,46 @@ pub struct Asset {
     pub(crate) buffer_files: Vec<PathBuf>,
 }
 
+/// The folders an asset's buffer files may be read from: the folder of
+/// the asset itself, and any others allowed. Assets may come from people a
+/// pipeline cannot trust, and a buffer URI such as `../../etc/passwd` or
+/// `file:///home/user/.ssh/id_rsa` would copy that file into the output.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct ReadRoots {
+    /// Folders, canonical (absolute, symbolic links resolved).
+    extra: Vec<PathBuf>,
+}
+
+impl ReadRoots {
+    /// Only the asset's own folder.
+    pub fn asset_folder() -> ReadRoots {
+        ReadRoots::default()
+    }
+
+    /// The asset's folder and every folder in `allowed` (which must exist).
+    pub fn allowing(allowed: &[PathBuf]) -> std::result::Result<ReadRoots, Error> {
+        let extra = allowed
+            .iter()
+            .map(|dir| match dir.canonicalize() {
+                Ok(c) if c.is_dir() => Ok(c),
+                Ok(_) => Err(Error::new(ErrorKind::Usage(format!(
+                    "{} is not a folder",
+                    dir.display()
+                )))),
+                Err(e) => Err(Error::new(ErrorKind::Usage(format!("{}: {e}", dir.display())))),
+            })
+            .collect::<std::result::Result<_, _>>()?;
+        Ok(ReadRoots { extra })
+    }
+
+    /// The folders for an asset whose folder is `base` (canonical when it exists).
+    fn with_base(&self, base: Option<&Path>) -> Vec<PathBuf> {
+        let mut roots: Vec<PathBuf> = base.and_then(|b| b.canonicalize().ok()).into_iter().collect();
+        roots.extend(self.extra.iter().cloned());
+        roots
+    }
+}
+
 /// Where a buffer's bytes are.
 #[derive(Debug, Clone)]
 enum Buffer {
@@ -77,19 +117,31 @@ impl DecodeBudget {
 impl Asset {
     /// Reads a `.gltf` (with external or `data:` buffers) or a `.glb`.
     /// Errors name `path`.
+    ///
+    /// Buffer files are read only from the asset's own folder
+    /// ([`Asset::open_within`] allows others).
     pub fn open(path: impl AsRef<Path>) -> Result<Asset> {
+        Asset::open_within(path, &ReadRoots::asset_folder())
+    }
+
+    /// [`Asset::open`] reading buffer files from the folders of `roots`:
+    /// a buffer URI that is a path (relative, absolute or `file:`) must,
+    /// after percent-decoding and following symbolic links, lie inside one
+    /// of them, or the asset is refused before anything is read from it.
+    pub fn open_within(path: impl AsRef<Path>, roots: &ReadRoots) -> Result<Asset> {
         let path = path.as_ref();
         let bytes = std::fs::read(path).map_err(|e| Error::new(ErrorKind::Io(e)).in_file(path))?;
         let base = path
             .parent()
             .map(|p| if p.as_os_str().is_empty() { Path::new(".") } else { p });
-        let mut asset = Asset::from_vec(bytes, base).map_err(|e| e.in_file(path))?;
+        let mut asset = Asset::parse(bytes, base, roots).map_err(|e| e.in_file(path))?;
         asset.source = Some(path.to_path_buf());
         Ok(asset)
     }
 
     /// Parses an asset held in memory. External buffer URIs resolve against
-    /// `base_dir`; without one only embedded buffers are accepted.
+    /// `base_dir`, and only files inside it are read; without one only
+    /// embedded buffers are accepted.
     pub fn from_slice(bytes: &[u8], base_dir: Option<&Path>) -> Result<Asset> {
         Asset::from_vec(bytes.to_vec(), base_dir)
     }
@@ -97,6 +149,10 @@ impl Asset {
     /// [`Asset::from_slice`] taking the bytes: a GLB's binary chunk is used
     /// where it lies, not copied.
     pub fn from_vec(bytes: Vec<u8>, base_dir: Option<&Path>) -> Result<Asset> {
+        Asset::parse(bytes, base_dir, &ReadRoots::asset_folder())
+    }
+
+    fn parse(bytes: Vec<u8>, base_dir: Option<&Path>, roots: &ReadRoots) -> Result<Asset> {
         let (json, bin) = split_container(&bytes)?;
         let root = parse_json(json)?;
         // Where the binary chunk lies in the file.
@@ -113,7 +169,7 @@ impl Asset {
             buffer_files: Vec::new(),
         };
         asset.check_version()?;
-        asset.load_buffers(bin, bytes.len())?;
+        asset.load_buffers(bin, bytes.len(), &roots.with_base(base_dir))?;
         if asset.buffers.iter().any(|b| matches!(b, Buffer::Glb(_))) {
             asset.glb = bytes;
         }
@@ -137,6 +193,12 @@ impl Asset {
     /// `byteLength`.
     pub fn buffers(&self) -> impl Iterator<Item = &[u8]> {
         (0..self.buffers.len()).filter_map(|i| self.buffer(i))
+    }
+
+    /// The buffer files the asset was read from, as resolved from its
+    /// folder, in document order.
+    pub fn buffer_files(&self) -> &[PathBuf] {
+        &self.buffer_files
     }
 
     /// The path the asset was opened from, if any.
@@ -167,7 +229,12 @@ impl Asset {
 
     /// Loads every buffer; `bin` is where a GLB's binary chunk lies in its
     /// file of `file_len` bytes.
-    fn load_buffers(&mut self, mut bin: Option<std::ops::Range<usize>>, file_len: usize) -> Result<()> {
+    fn load_buffers(
+        &mut self,
+        mut bin: Option<std::ops::Range<usize>>,
+        file_len: usize,
+        roots: &[PathBuf],
+    ) -> Result<()> {
         let buffers = array(&self.root, "buffers")?;
         let base_dir = self.base_dir.as_deref();
         let mut files = Vec::new();
@@ -196,7 +263,7 @@ impl Asset {
                     }
                 },
                 Some(Value::String(uri)) => {
-                    let (data, file) = load_uri(uri, base_dir, byte_length, &path.field("uri"))?;
+                    let (data, file) = load_uri(uri, base_dir, roots, byte_length, &path.field("uri"))?;
                     files.extend(file);
                     data
                 }
@@ -558,12 +625,14 @@ impl ComponentType {
     }
 }
 
-/// Loads a buffer URI: a base64 `data:` URI, or a regular file relative to
-/// `base_dir`, of which at most `byte_length` bytes are read (devices,
-/// pipes and folders are refused).
+/// Loads a buffer URI: a base64 `data:` URI, or a regular file (a path
+/// relative to `base_dir`, an absolute path or a `file:` URI) inside one of
+/// `roots`, of which at most `byte_length` bytes are read (devices, pipes
+/// and folders are refused).
 fn load_uri(
     uri: &str,
     base_dir: Option<&Path>,
+    roots: &[PathBuf],
     byte_length: u64,
     path: &JsonPath,
 ) -> Result<(Vec<u8>, Option<PathBuf>)> {
@@ -576,13 +645,36 @@ fn load_uri(
             .map_err(|e| Error::invalid(path, format!("bad base64 in data: URI: {e}")))?;
         return Ok((data, None));
     }
-    let file = resolve_relative_uri(uri, base_dir).ok_or_else(|| {
+    let file = resolve_file_uri(uri, base_dir).ok_or_else(|| {
         Error::new(ErrorKind::Unsupported(format!(
-            "buffer URI {uri:?} is not a relative file reference"
+            "buffer URI {uri:?} is not a file reference"
         )))
         .at(path)
     })?;
     let cannot = |e: std::io::Error| Error::invalid(path, format!("cannot read buffer file {}: {e}", file.display()));
+    // Where the file is, before anything is opened: only files inside the
+    // roots are read. The name is checked first as written (`..` taken
+    // lexically), so that a file outside cannot be probed for existence,
+    // then with symbolic links followed.
+    let inside = |p: &Path| roots.iter().any(|root| p.starts_with(root));
+    let written = lexical_absolute(&file, base_dir);
+    let real = match written.as_deref().filter(|w| inside(w)) {
+        Some(_) => file.canonicalize().map_err(cannot)?,
+        None => written.unwrap_or_else(|| file.clone()),
+    };
+    if !inside(&real) {
+        let folder = roots.first().map_or("none".to_string(), |r| r.display().to_string());
+        return Err(Error::new(ErrorKind::Forbidden(format!(
+            "buffer file {} is outside the folders that may be read (the asset's folder {folder}{})",
+            real.display(),
+            if roots.len() > 1 {
+                " and the folders allowed"
+            } else {
+                ""
+            }
+        )))
+        .at(path));
+    }
     // Look before opening: opening a named pipe would block.
     let meta = std::fs::metadata(&file).map_err(cannot)?;
     if !meta.is_file() {
@@ -635,6 +727,65 @@ fn parse_json(json: &[u8]) -> Result<Map<String, Value>> {
         Ok(Value::Object(map)) => Ok(map),
         Ok(_) => Err(ErrorKind::NotGltf("the JSON document is not an object".into()).into()),
         Err(e) => Err(ErrorKind::Json(e.to_string()).into()),
+    }
+}
+
+/// `path` made absolute, `..` and `.` taken away lexically: a path below
+/// `base` continues from `base`'s canonical form (so a linked asset folder
+/// stays itself), any other relative path from the current folder's; `None`
+/// when that folder cannot be resolved.
+fn lexical_absolute(path: &Path, base: Option<&Path>) -> Option<PathBuf> {
+    use std::path::Component;
+    let (mut out, rest) = match base.and_then(|b| Some((b.canonicalize().ok()?, path.strip_prefix(b).ok()?))) {
+        Some((base, rest)) => (base, rest),
+        None if path.is_absolute() => (PathBuf::new(), path),
+        None => (std::env::current_dir().ok()?.canonicalize().ok()?, path),
+    };
+    for c in rest.components() {
+        match c {
+            Component::ParentDir => {
+                out.pop();
+            }
+            Component::CurDir => {}
+            other => out.push(other),
+        }
+    }
+    Some(out)
+}
+
+/// The file a buffer URI names: a relative reference resolved against
+/// `base`, an absolute path, or a `file:` URI (`file:///path`,
+/// `file://localhost/path`, `file:/path`), percent-decoded; `None` for other
+/// schemes, other hosts, and relative references without a base.
+fn resolve_file_uri(uri: &str, base: Option<&Path>) -> Option<PathBuf> {
+    let decode = |p: &str| {
+        percent_encoding::percent_decode_str(p)
+            .decode_utf8()
+            .ok()
+            .map(|d| PathBuf::from(d.as_ref()))
+    };
+    let scheme = uri.split_once(':').map(|(s, rest)| (s.to_ascii_lowercase(), rest));
+    match scheme {
+        Some((s, rest)) if s == "file" => {
+            let rest = match rest.strip_prefix("//") {
+                Some(after) => {
+                    let (host, path) = after.split_at(after.find('/')?);
+                    if !(host.is_empty() || host.eq_ignore_ascii_case("localhost")) {
+                        return None;
+                    }
+                    path
+                }
+                None => rest,
+            };
+            let file = decode(rest)?;
+            if file.is_absolute() {
+                Some(file)
+            } else {
+                Some(base?.join(file))
+            }
+        }
+        _ if uri.starts_with('/') => decode(uri),
+        _ => resolve_relative_uri(uri, base),
     }
 }
 

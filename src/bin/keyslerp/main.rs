@@ -12,8 +12,10 @@ use keyslerp::check::{self, Allow, CheckOptions, Severity};
 use keyslerp::report::{self, ReportOptions};
 use keyslerp::track::TrackError;
 use keyslerp::{
-    Asset, AxisChoice, ErrorKind, FrameRate, Hemisphere, MinkowskiOptions, OnInvalid, ResampleOptions, Space,
+    Asset, AxisChoice, ErrorKind, FrameRate, Hemisphere, MinkowskiOptions, OnInvalid, ReadRoots, ResampleOptions, Space,
 };
+
+mod batch;
 
 /// Dense resampling of glTF 2.0 animations by slerp.
 #[derive(Debug, Parser)]
@@ -59,18 +61,67 @@ struct FrameArgs {
     on_invalid: Option<OnInvalid>,
 }
 
+/// Folders buffer files may be read from, shared by every command.
+#[derive(Debug, clap::Args)]
+struct ReadArgs {
+    /// Also read buffer files from DIR (by default only files inside the
+    /// folder of each asset are read). Repeatable.
+    #[arg(long, value_name = "DIR")]
+    allow_root: Vec<PathBuf>,
+}
+
+impl ReadArgs {
+    fn roots(&self) -> Result<ReadRoots, String> {
+        ReadRoots::allowing(&self.allow_root).map_err(|e| format!("--allow-root {e}"))
+    }
+}
+
 #[derive(Debug, clap::Args)]
 struct ResampleArgs {
-    /// Input .gltf or .glb.
-    input: PathBuf,
-    /// Output file: .glb writes binary glTF, .gltf writes JSON plus a .bin beside it.
+    /// Input .gltf or .glb files, and folders to resample every .gltf and
+    /// .glb below.
+    #[arg(required = true)]
+    inputs: Vec<PathBuf>,
+    /// Output: a file (.glb writes binary glTF, .gltf writes JSON plus a
+    /// .bin beside it) for one input file, a folder otherwise.
     #[arg(short, long)]
     output: PathBuf,
+    /// The format of outputs written into a folder [default: the input's].
+    #[arg(long, value_enum, value_name = "FORMAT")]
+    to: Option<ToFormat>,
     #[command(flatten)]
     frames: FrameArgs,
+    #[command(flatten)]
+    read: ReadArgs,
+    /// Files processed at the same time [default: the number of cores].
+    #[arg(short, long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
+    jobs: Option<u16>,
+    /// Stop at the first file that fails.
+    #[arg(long)]
+    fail_fast: bool,
+    /// Results on standard output: nothing (text, on standard error) or one
+    /// JSON object per file and a summary (json).
+    #[arg(long, value_enum, default_value_t = ResampleFormat::Text)]
+    format: ResampleFormat,
+    /// Write a Makefile-syntax dependency file naming, for every output, the
+    /// files it was made from.
+    #[arg(long, value_name = "FILE")]
+    depfile: Option<PathBuf>,
     /// Print no summary line on success (warnings are still printed).
     #[arg(short, long)]
     quiet: bool,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum ToFormat {
+    Glb,
+    Gltf,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, ValueEnum)]
+enum ResampleFormat {
+    Text,
+    Json,
 }
 
 #[derive(Debug, clap::Args)]
@@ -79,6 +130,8 @@ struct ReportArgs {
     input: PathBuf,
     #[command(flatten)]
     frames: FrameArgs,
+    #[command(flatten)]
+    read: ReadArgs,
     /// Output format on standard output.
     #[arg(long, value_enum, default_value_t = ReportFormat::Text)]
     format: ReportFormat,
@@ -97,6 +150,8 @@ struct CheckArgs {
     inputs: Vec<PathBuf>,
     #[command(flatten)]
     frames: FrameArgs,
+    #[command(flatten)]
+    read: ReadArgs,
     /// Output format on standard output.
     #[arg(long, value_enum, default_value_t = CheckFormat::Text)]
     format: CheckFormat,
@@ -152,7 +207,7 @@ fn parse_limit(s: &str) -> Result<f64, String> {
 }
 
 /// Exit status for errors of any kind (usage, I/O, invalid asset).
-const EXIT_ERROR: u8 = 2;
+pub(crate) const EXIT_ERROR: u8 = 2;
 
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
@@ -215,30 +270,8 @@ fn options(args: &FrameArgs) -> Result<ResampleOptions, String> {
 
 fn resample(args: ResampleArgs) -> Result<u8, String> {
     let options = options(&args.frames)?;
-    if keyslerp::OutputFormat::from_path(&args.output).is_none() {
-        return Err(format!(
-            "{}: output file name must end in .glb or .gltf",
-            args.output.display()
-        ));
-    }
-    let asset = Asset::open(&args.input).map_err(|e| e.to_string())?;
-    let out = keyslerp::resample(&asset, &options).map_err(|e| with_hint(e.in_file(&args.input)))?;
-    out.write(&args.output).map_err(|e| e.to_string())?;
-    warn_about(&out, &args.input);
-    if !args.quiet {
-        let s = out.summaries();
-        let channels: usize = s.iter().map(|a| a.resampled_channels).sum();
-        let kept: usize = s.iter().map(|a| a.kept_channels).sum();
-        let frames: usize = s.iter().map(|a| a.frames).sum();
-        let flips: usize = s.iter().map(|a| a.sign_flips_repaired).sum();
-        eprintln!(
-            "keyslerp: wrote {}: {} animation(s), {channels} channel(s) resampled at {} fps ({frames} frames), {kept} kept, {flips} sign flip(s) repaired",
-            args.output.display(),
-            s.len(),
-            options.rate
-        );
-    }
-    Ok(0)
+    let roots = args.read.roots()?;
+    batch::resample(&args, &options, &roots)
 }
 
 fn report(args: ReportArgs) -> Result<u8, String> {
@@ -246,7 +279,7 @@ fn report(args: ReportArgs) -> Result<u8, String> {
         resample: options(&args.frames)?,
         compare: args.compare,
     };
-    let asset = Asset::open(&args.input).map_err(|e| e.to_string())?;
+    let asset = Asset::open_within(&args.input, &args.read.roots()?).map_err(|e| with_hint(e))?;
     let file = args.input.display().to_string();
     let refused = |e: keyslerp::Error| with_hint(e.in_file(&args.input));
     if let (ReportFormat::Json, None) = (args.format, &args.plot) {
@@ -289,10 +322,11 @@ fn check(args: CheckArgs) -> Result<u8, String> {
         FailOn::Warning => Severity::Warning,
         FailOn::Error => Severity::Error,
     };
+    let roots = args.read.roots()?;
     let inputs = check::collect_inputs(&args.inputs);
     let results: Vec<check::FileResult> = inputs
         .iter()
-        .map(|p| check::check_file(p, &options, &args.allow, fail_on))
+        .map(|p| check::check_file_within(p, &roots, &options, &args.allow, fail_on))
         .collect();
     let text = match args.format {
         CheckFormat::Text => check::to_text(&results),
@@ -326,7 +360,7 @@ fn space(args: &FrameArgs) -> Result<Space, String> {
 
 /// Warnings about the Minkowski interpolation of the input `file`, printed
 /// even with --quiet.
-fn warn_about(out: &keyslerp::Resampled, file: &Path) {
+fn warnings(out: &keyslerp::Resampled, file: &Path) -> Vec<String> {
     let mut total = keyslerp::RotationReport::default();
     for s in out.summaries() {
         total.add(&s.rotation);
@@ -350,11 +384,11 @@ fn warn_about(out: &keyslerp::Resampled, file: &Path) {
             "segment(s) turn the long way in SO(3) under --hemisphere lorentz",
         ),
     ];
-    for (count, what) in warnings {
-        if count > 0 {
-            eprintln!("keyslerp: warning: {}: {count} {what}", file.display());
-        }
-    }
+    warnings
+        .into_iter()
+        .filter(|(count, _)| *count > 0)
+        .map(|(count, what)| format!("{}: {count} {what}", file.display()))
+        .collect()
 }
 
 /// The error as one line, with what the user can do about an output too
@@ -362,6 +396,7 @@ fn warn_about(out: &keyslerp::Resampled, file: &Path) {
 fn with_hint(e: keyslerp::Error) -> String {
     let hint = match &e.kind {
         ErrorKind::OutputTooLarge(_) => " (use a lower --fps)".to_string(),
+        ErrorKind::Forbidden(_) => " (--allow-root DIR allows another folder)".to_string(),
         ErrorKind::Channel { source, .. } => match &**source {
             TrackError::NoMinkowskiPath { reason, valid_axes, .. } => {
                 let mut ways = Vec::new();
