@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Sets up what the test suite needs on a fresh machine, then runs every test:
 #   - Node packages the tests run (the Khronos glTF-Validator), in tests/js;
+#   - make and Debian's ninja-build, which the depfile tests drive;
 #   - Debian's Chromium, which renders the report pages to pictures
 #     (override with KEYSLERP_CHROMIUM);
 #   - Blender as a Python module (PyPI bpy 5.0.1, Python 3.11), in a venv
@@ -20,6 +21,12 @@ if ! command -v node >/dev/null 2>&1; then
 fi
 if [ ! -f tests/js/node_modules/gltf-validator/package.json ]; then
   (cd tests/js && npm ci --no-audit --no-fund --loglevel=error)
+fi
+
+# Make and Ninja, which the depfile tests drive.
+if ! command -v make >/dev/null 2>&1 || ! command -v ninja >/dev/null 2>&1; then
+  echo "test.sh: installing make and ninja-build" >&2
+  apt_install make ninja-build
 fi
 
 if [ -z "${KEYSLERP_CHROMIUM:-}" ] && [ ! -x /usr/bin/chromium ]; then

@@ -279,7 +279,7 @@ fn report(args: ReportArgs) -> Result<u8, String> {
         resample: options(&args.frames)?,
         compare: args.compare,
     };
-    let asset = Asset::open_within(&args.input, &args.read.roots()?).map_err(|e| with_hint(e))?;
+    let asset = Asset::open_within(&args.input, &args.read.roots()?).map_err(with_hint)?;
     let file = args.input.display().to_string();
     let refused = |e: keyslerp::Error| with_hint(e.in_file(&args.input));
     if let (ReportFormat::Json, None) = (args.format, &args.plot) {
