@@ -432,3 +432,159 @@ fn ninja_rebuilds_only_the_output_of_a_touched_buffer() {
             .unwrap()
     });
 }
+
+/// A tiny asset whose one rotation channel lasts `seconds`: at a high rate
+/// its output takes a while to write.
+fn long_clip(dir: &Path, seconds: f32) -> PathBuf {
+    let mut bin = Vec::new();
+    for t in [0.0f32, seconds] {
+        bin.extend(t.to_le_bytes());
+    }
+    let h = std::f32::consts::FRAC_1_SQRT_2;
+    for q in [[0.0f32, 0.0, 0.0, 1.0], [0.0, h, 0.0, h]] {
+        bin.extend(q.iter().flat_map(|c| c.to_le_bytes()));
+    }
+    std::fs::write(dir.join("long.bin"), &bin).unwrap();
+    let doc = serde_json::json!({
+        "asset": {"version": "2.0"},
+        "nodes": [{"name": "spinner"}],
+        "buffers": [{"uri": "long.bin", "byteLength": bin.len()}],
+        "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 8}, {"buffer": 0, "byteOffset": 8, "byteLength": 32}],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": 2, "type": "SCALAR", "min": [0.0], "max": [seconds]},
+            {"bufferView": 1, "componentType": 5126, "count": 2, "type": "VEC4"}
+        ],
+        "animations": [{"samplers": [{"input": 0, "output": 1}], "channels": [{"sampler": 0, "target": {"node": 0, "path": "rotation"}}]}]
+    });
+    let file = dir.join("long.gltf");
+    std::fs::write(&file, serde_json::to_vec(&doc).unwrap()).unwrap();
+    file
+}
+
+#[test]
+#[cfg(unix)]
+fn an_interrupted_run_leaves_nothing_behind() {
+    let work = tempfile::tempdir().unwrap();
+    let input = long_clip(work.path(), 1000.0);
+    for signal in ["INT", "TERM"] {
+        let out = work.path().join("out");
+        std::fs::create_dir(&out).unwrap();
+        // 10 M frames: 160 MB of rotations, a few tenths of a second of writing.
+        let mut child = keyslerp()
+            .args([
+                "resample",
+                input.to_str().unwrap(),
+                "-o",
+                out.join("long.glb").to_str().unwrap(),
+                "--fps",
+                "10000",
+            ])
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let temporary = |dir: &Path| {
+            std::fs::read_dir(dir)
+                .unwrap()
+                .any(|e| e.unwrap().file_name().to_string_lossy().ends_with(".tmp"))
+        };
+        let start = std::time::Instant::now();
+        while !temporary(&out) {
+            assert!(start.elapsed().as_secs() < 60, "no temporary file appeared");
+            assert!(
+                child.try_wait().unwrap().is_none(),
+                "finished before it could be interrupted"
+            );
+            std::thread::sleep(std::time::Duration::from_millis(1));
+        }
+        let killed = std::process::Command::new("kill")
+            .args([&format!("-{signal}"), &child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(killed.success());
+        let done = child.wait_with_output().unwrap();
+        assert_eq!(
+            done.status.code(),
+            Some(130),
+            "SIG{signal}: {}",
+            String::from_utf8_lossy(&done.stderr)
+        );
+        assert_eq!(String::from_utf8(done.stderr).unwrap(), "keyslerp: interrupted\n");
+        let left: Vec<_> = std::fs::read_dir(&out)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert!(left.is_empty(), "SIG{signal} left {left:?}");
+        std::fs::remove_dir(&out).unwrap();
+    }
+}
+
+/// Runs `args` under a pseudo-terminal, as a user at a terminal would, and
+/// returns what it printed there.
+#[cfg(unix)]
+fn at_a_terminal(args: &[&str], cwd: &Path) -> String {
+    let script = r#"
+import os, pty, sys
+pid, fd = pty.fork()
+if pid == 0:
+    os.environ.pop("CI", None)
+    os.execv(sys.argv[1], sys.argv[1:])
+out = b""
+while True:
+    try:
+        chunk = os.read(fd, 65536)
+    except OSError:
+        break
+    if not chunk:
+        break
+    out += chunk
+os.waitpid(pid, 0)
+sys.stdout.buffer.write(out)
+"#;
+    let out = std::process::Command::new("python3")
+        .arg("-c")
+        .arg(script)
+        .arg(env!("CARGO_BIN_EXE_keyslerp"))
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+#[test]
+#[cfg(unix)]
+fn a_terminal_sees_a_progress_bar_and_a_pipe_does_not() {
+    let work = tempfile::tempdir().unwrap();
+    let lib = work.path().join("lib");
+    std::fs::create_dir(&lib).unwrap();
+    // Slow enough files that the bar is drawn while they are made.
+    for i in 0..3 {
+        let dir = lib.join(format!("clip{i}"));
+        std::fs::create_dir(&dir).unwrap();
+        long_clip(&dir, 200.0);
+    }
+    let args = ["resample", "lib", "-o", "out", "-j", "1", "--fps", "2000"];
+    let terminal = at_a_terminal(&args, work.path());
+    assert!(terminal.contains("/3 files"), "{terminal:?}");
+    assert!(terminal.contains("lib/clip"), "the file being worked on: {terminal:?}");
+    assert!(
+        terminal.contains("keyslerp: resampled 3 file(s), 0 failed"),
+        "{terminal:?}"
+    );
+    std::fs::remove_dir_all(work.path().join("out")).unwrap();
+    // Through a pipe (and with CI unset, so only the pipe decides): lines only.
+    let piped = keyslerp()
+        .args(args)
+        .env_remove("CI")
+        .current_dir(work.path())
+        .output()
+        .unwrap();
+    assert!(piped.status.success());
+    let text = String::from_utf8(piped.stderr).unwrap();
+    assert!(
+        !text.contains("files,") && !text.contains('\r') && !text.contains('\u{1b}'),
+        "{text:?}"
+    );
+    assert_eq!(text.lines().count(), 4, "{text}");
+}

@@ -492,8 +492,15 @@ fn absurd_clip_lengths_are_refused_before_allocating() {
 
 #[test]
 fn buffers_must_be_regular_files() {
+    // Outside the asset's folder: refused before the file system is asked.
     let b = Broken::json(|j| j["buffers"][0]["uri"] = json!("../../../../../../../../dev/zero"));
-    all_commands_refuse(&b, &[], &["buffers[0].uri", "not a regular file"]);
+    all_commands_refuse(
+        &b,
+        &[],
+        &["buffers[0].uri", "/dev/zero is outside the folders that may be read"],
+    );
+    // Allowed, and still refused as a device.
+    all_commands_refuse(&b, &["--allow-root", "/dev"], &["buffers[0].uri", "not a regular file"]);
     let b = Broken::json(|j| j["buffers"][0]["uri"] = json!("fifo.bin"));
     let made = std::process::Command::new("mkfifo")
         .arg(b.dir.path().join("fifo.bin"))

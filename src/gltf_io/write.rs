@@ -638,8 +638,7 @@ impl Resampled<'_> {
             OutputFormat::Glb => {
                 self.refuse_overwrite(path)?;
                 let tmp = write_temp(dir, path, |w| self.write_glb(dir, w)).map_err(in_file)?;
-                tmp.persist(path)
-                    .map_err(|e| in_file(Error::new(ErrorKind::Io(e.error))))?;
+                tmp.persist(path).map_err(in_file)?;
             }
             OutputFormat::Gltf => {
                 let bin_path = path.with_extension("bin");
@@ -661,13 +660,9 @@ impl Resampled<'_> {
                 if bin_uri.is_some() {
                     let bin_tmp =
                         write_temp(dir, &bin_path, |w| Ok(self.bin.write_to(w)?)).map_err(|e| e.in_file(&bin_path))?;
-                    bin_tmp
-                        .persist(&bin_path)
-                        .map_err(|e| Error::new(ErrorKind::Io(e.error)).in_file(&bin_path))?;
+                    bin_tmp.persist(&bin_path).map_err(|e| e.in_file(&bin_path))?;
                 }
-                json_tmp
-                    .persist(path)
-                    .map_err(|e| in_file(Error::new(ErrorKind::Io(e.error))))?;
+                json_tmp.persist(path).map_err(in_file)?;
             }
         }
         Ok(())
@@ -688,6 +683,89 @@ impl Resampled<'_> {
     }
 }
 
+/// The temporary files being written, so that an interrupted run can
+/// remove them ([`remove_temporary_files`]); once that has run, no new one
+/// may be made.
+static IN_FLIGHT: std::sync::Mutex<(bool, Vec<PathBuf>)> = std::sync::Mutex::new((false, Vec::new()));
+
+/// Removes every temporary file being written (each output appears only
+/// when complete, by a rename), and makes any later attempt to write one
+/// fail: for a handler of Ctrl-C or SIGTERM, before the process exits.
+pub fn remove_temporary_files() {
+    let mut in_flight = IN_FLIGHT.lock().unwrap_or_else(|e| e.into_inner());
+    in_flight.0 = true;
+    for path in in_flight.1.drain(..) {
+        let _ = std::fs::remove_file(path);
+    }
+}
+
+/// A temporary file, listed in [`IN_FLIGHT`] until it is renamed into
+/// place or dropped (which removes it).
+struct Temporary {
+    file: Option<tempfile::NamedTempFile>,
+}
+
+fn interrupted() -> Error {
+    Error::new(ErrorKind::Io(std::io::Error::new(
+        std::io::ErrorKind::Interrupted,
+        "interrupted",
+    )))
+}
+
+impl Temporary {
+    fn new(dir: &Path) -> Result<Temporary> {
+        let file = tempfile::Builder::new()
+            .prefix(".keyslerp-")
+            .suffix(".tmp")
+            .tempfile_in(dir)?;
+        let mut in_flight = IN_FLIGHT.lock().unwrap_or_else(|e| e.into_inner());
+        if in_flight.0 {
+            return Err(interrupted());
+        }
+        in_flight.1.push(file.path().to_path_buf());
+        Ok(Temporary { file: Some(file) })
+    }
+
+    fn file_mut(&mut self) -> &mut tempfile::NamedTempFile {
+        self.file
+            .as_mut()
+            .expect("a temporary is not used after it is persisted")
+    }
+
+    fn persist(mut self, target: &Path) -> Result<()> {
+        let file = self.file.take().expect("a temporary is persisted once");
+        let path = file.path().to_path_buf();
+        let mut in_flight = IN_FLIGHT.lock().unwrap_or_else(|e| e.into_inner());
+        in_flight.1.retain(|p| *p != path);
+        if in_flight.0 {
+            return Err(interrupted());
+        }
+        // Renamed under the lock: an interruption either removes the
+        // temporary file first or finds the output complete.
+        file.persist(target).map_err(|e| Error::new(ErrorKind::Io(e.error)))?;
+        Ok(())
+    }
+}
+
+impl Drop for Temporary {
+    fn drop(&mut self) {
+        if let Some(file) = &self.file {
+            let mut in_flight = IN_FLIGHT.lock().unwrap_or_else(|e| e.into_inner());
+            in_flight.1.retain(|p| p != file.path());
+        }
+    }
+}
+
+/// Writes `bytes` to `path` through a temporary file renamed into place.
+pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    let tmp = write_temp(dir, path, |w| Ok(w.write_all(bytes)?)).map_err(|e| e.in_file(path))?;
+    tmp.persist(path).map_err(|e| e.in_file(path))
+}
+
 /// Writes a new temporary file in `dir` with `fill`, to be renamed over
 /// `target`. The file gets `target`'s permissions when it exists, otherwise
 /// rw-r--r-- (temporary files start out private).
@@ -695,11 +773,9 @@ fn write_temp(
     dir: &Path,
     target: &Path,
     fill: impl FnOnce(&mut dyn std::io::Write) -> Result<()>,
-) -> Result<tempfile::NamedTempFile> {
-    let mut tmp = tempfile::Builder::new()
-        .prefix(".keyslerp-")
-        .suffix(".tmp")
-        .tempfile_in(dir)?;
+) -> Result<Temporary> {
+    let mut temporary = Temporary::new(dir)?;
+    let tmp = temporary.file_mut();
     let permissions = match std::fs::metadata(target) {
         Ok(m) => m.permissions(),
         Err(_) => default_permissions(tmp.as_file().metadata()?.permissions()),
@@ -713,7 +789,7 @@ fn write_temp(
     // No fsync: the rename makes the output appear whole or not at all,
     // which is what an interrupted run needs, and an output can always be
     // made again; flushing it to the disk would double the time of a run.
-    Ok(tmp)
+    Ok(temporary)
 }
 
 #[cfg(unix)]

@@ -2,6 +2,7 @@
 //! each holding one asset at a time, and their results are reported in
 //! input order.
 
+use std::collections::BTreeMap;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -80,55 +81,155 @@ pub fn resample(args: &ResampleArgs, options: &ResampleOptions, roots: &ReadRoot
         });
         plan(&find_inputs(&args.inputs, Some(&args.output)), &args.output, to).map_err(|e| e.to_string())?
     };
-    let workers = args
-        .jobs
-        .map_or_else(
-            || std::thread::available_parallelism().map_or(1, |n| n.get()),
-            usize::from,
-        )
-        .min(jobs.len().max(1));
-    let outcomes = run(&jobs, workers, args.fail_fast, |job| {
-        resample_one(job, options, roots, !single)
+    // An interrupted run leaves no temporary file and no partial output.
+    let _ = ctrlc::set_handler(|| {
+        keyslerp::gltf_io::remove_temporary_files();
+        eprintln!("keyslerp: interrupted");
+        std::process::exit(130);
     });
-    report(args, &jobs, &outcomes, single)
+    let mut results = Results::new(args, single);
+    let bar = Progress::new(jobs.len(), !single);
+    run(
+        jobs.len(),
+        workers(args.jobs, jobs.len()),
+        args.fail_fast,
+        |i| {
+            bar.started(&jobs[i].input);
+            let start = Instant::now();
+            let result = resample_one(&jobs[i], options, roots, !single);
+            let failed = result.is_err();
+            let outcome = Outcome {
+                result,
+                seconds: start.elapsed().as_secs_f64(),
+            };
+            (outcome, failed)
+        },
+        |i, outcome| {
+            bar.suspend(|| results.add(&jobs[i], &outcome));
+            bar.done();
+        },
+    );
+    bar.finish();
+    results.finish(jobs.len())
 }
 
-/// Runs `work` on every job on `workers` threads, each taking the next job
-/// when it is done with one; with `fail_fast`, no job starts after one
-/// failed. The outcomes are in job order (`None` for jobs not run).
-fn run(
-    jobs: &[Job],
+/// The number of workers: `--jobs`, or the number of cores, and no more
+/// than there are jobs.
+pub fn workers(jobs: Option<u16>, count: usize) -> usize {
+    jobs.map_or_else(
+        || std::thread::available_parallelism().map_or(1, |n| n.get()),
+        usize::from,
+    )
+    .min(count.max(1))
+}
+
+/// Runs `work` on jobs `0..count` on `workers` threads, each taking the
+/// next job when it is done with one (so at most `workers` are in hand at
+/// once), and hands each result to `done` in job order, as soon as every
+/// job before it is done. `work` also says whether the job failed; with
+/// `fail_fast`, no job starts after one failed, and `done` is not called
+/// for jobs not run.
+pub fn run<T: Send>(
+    count: usize,
     workers: usize,
     fail_fast: bool,
-    work: impl Fn(&Job) -> Result<Written, String> + Sync,
-) -> Vec<Option<Outcome>> {
-    let next = AtomicUsize::new(0);
+    work: impl Fn(usize) -> (T, bool) + Sync,
+    done: impl FnMut(usize, T) + Send,
+) {
+    struct InOrder<T, F> {
+        next: usize,
+        waiting: BTreeMap<usize, Option<T>>,
+        done: F,
+    }
+    let next_job = AtomicUsize::new(0);
     let failed = AtomicBool::new(false);
-    let outcomes: Mutex<Vec<Option<Outcome>>> = Mutex::new((0..jobs.len()).map(|_| None).collect());
+    let order = Mutex::new(InOrder {
+        next: 0,
+        waiting: BTreeMap::new(),
+        done,
+    });
     std::thread::scope(|scope| {
         for _ in 0..workers {
             scope.spawn(|| {
                 loop {
-                    if fail_fast && failed.load(Ordering::SeqCst) {
+                    let i = next_job.fetch_add(1, Ordering::SeqCst);
+                    if i >= count {
                         break;
                     }
-                    let i = next.fetch_add(1, Ordering::SeqCst);
-                    let Some(job) = jobs.get(i) else { break };
-                    let start = Instant::now();
-                    let result = work(job);
-                    if result.is_err() {
-                        failed.store(true, Ordering::SeqCst);
-                    }
-                    let outcome = Outcome {
-                        result,
-                        seconds: start.elapsed().as_secs_f64(),
+                    let result = if fail_fast && failed.load(Ordering::SeqCst) {
+                        None
+                    } else {
+                        let (result, bad) = work(i);
+                        if bad {
+                            failed.store(true, Ordering::SeqCst);
+                        }
+                        Some(result)
                     };
-                    outcomes.lock().expect("no worker panics")[i] = Some(outcome);
+                    let mut order = order.lock().expect("no worker panics");
+                    order.waiting.insert(i, result);
+                    while let Some(result) = {
+                        let next = order.next;
+                        order.waiting.remove(&next)
+                    } {
+                        let next = order.next;
+                        order.next += 1;
+                        if let Some(result) = result {
+                            (order.done)(next, result);
+                        }
+                    }
                 }
             });
         }
     });
-    outcomes.into_inner().expect("no worker panics")
+}
+
+/// A progress bar on standard error, on a terminal only (never in CI or on
+/// a pipe): files done of total, the file being worked on, time left.
+pub struct Progress {
+    bar: Option<indicatif::ProgressBar>,
+}
+
+impl Progress {
+    pub fn new(total: usize, wanted: bool) -> Progress {
+        use std::io::IsTerminal as _;
+        let shown = wanted && std::io::stderr().is_terminal() && std::env::var_os("CI").is_none();
+        let bar = shown.then(|| {
+            let bar =
+                indicatif::ProgressBar::with_draw_target(Some(total as u64), indicatif::ProgressDrawTarget::stderr());
+            bar.set_style(
+                indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} files, {eta} left: {wide_msg}")
+                    .expect("a valid template"),
+            );
+            bar
+        });
+        Progress { bar }
+    }
+
+    pub fn started(&self, file: &Path) {
+        if let Some(bar) = &self.bar {
+            bar.set_message(file.display().to_string());
+        }
+    }
+
+    pub fn done(&self) {
+        if let Some(bar) = &self.bar {
+            bar.inc(1);
+        }
+    }
+
+    /// Runs `f`, which prints, with the bar out of the way.
+    pub fn suspend<R>(&self, f: impl FnOnce() -> R) -> R {
+        match &self.bar {
+            Some(bar) => bar.suspend(f),
+            None => f(),
+        }
+    }
+
+    pub fn finish(&self) {
+        if let Some(bar) = &self.bar {
+            bar.finish_and_clear();
+        }
+    }
 }
 
 /// Reads, resamples and writes one job's output (creating its folder in a
@@ -153,136 +254,144 @@ fn resample_one(job: &Job, options: &ResampleOptions, roots: &ReadRoots, batch: 
     })
 }
 
-/// Prints the results, writes the depfile, and gives the exit status.
-fn report(args: &ResampleArgs, jobs: &[Job], outcomes: &[Option<Outcome>], single: bool) -> Result<u8, String> {
-    let mut stdout = std::io::stdout().lock();
-    let (mut resampled, mut failed, mut not_run, mut total_frames) = (0, 0, 0, 0);
-    let mut depfile = String::new();
-    for (job, outcome) in jobs.iter().zip(outcomes) {
-        let Some(outcome) = outcome else {
-            not_run += 1;
-            continue;
+/// The results of a run, printed file by file in input order.
+struct Results<'a> {
+    args: &'a ResampleArgs,
+    single: bool,
+    resampled: usize,
+    failed: usize,
+    frames: usize,
+    depfile: String,
+    /// The error of a one-file run, which `main` prints.
+    error: Option<String>,
+    /// The first failure to write to standard output.
+    stdout: Option<String>,
+}
+
+impl<'a> Results<'a> {
+    fn new(args: &'a ResampleArgs, single: bool) -> Results<'a> {
+        Results {
+            args,
+            single,
+            resampled: 0,
+            failed: 0,
+            frames: 0,
+            depfile: String::new(),
+            error: None,
+            stdout: None,
+        }
+    }
+
+    fn add(&mut self, job: &Job, outcome: &Outcome) {
+        let args = self.args;
+        let mut line = JsonLine {
+            input: job.input.display().to_string(),
+            output: job.output.display().to_string(),
+            status: "ok",
+            error: None,
+            animations: 0,
+            channels: 0,
+            frames: 0,
+            sign_flips_repaired: 0,
+            seconds: outcome.seconds,
         };
-        let (line, error) = match &outcome.result {
+        match &outcome.result {
             Ok(written) => {
-                resampled += 1;
+                self.resampled += 1;
                 for warning in &written.warnings {
                     eprintln!("keyslerp: warning: {warning}");
                 }
                 let s = &written.summaries;
-                let channels: usize = s.iter().map(|a| a.resampled_channels).sum();
+                line.animations = s.len();
+                line.channels = s.iter().map(|a| a.resampled_channels).sum();
+                line.frames = s.iter().map(|a| a.frames).sum();
+                line.sign_flips_repaired = s.iter().map(|a| a.sign_flips_repaired).sum();
                 let kept: usize = s.iter().map(|a| a.kept_channels).sum();
-                let frames: usize = s.iter().map(|a| a.frames).sum();
-                let flips: usize = s.iter().map(|a| a.sign_flips_repaired).sum();
-                total_frames += frames;
+                self.frames += line.frames;
                 let mut targets = vec![job.output.clone()];
                 if OutputFormat::from_path(&job.output) == Some(OutputFormat::Gltf) {
                     targets.push(job.output.with_extension("bin"));
                 }
                 for target in targets {
-                    depfile.push_str(&depfile_rule(&target, &written.sources));
+                    self.depfile.push_str(&depfile_rule(&target, &written.sources));
                 }
                 if args.format == ResampleFormat::Text && !args.quiet {
                     eprintln!(
-                        "keyslerp: wrote {}: {} animation(s), {channels} channel(s) resampled at {} fps ({frames} frames), {kept} kept, {flips} sign flip(s) repaired",
+                        "keyslerp: wrote {}: {} animation(s), {} channel(s) resampled at {} fps ({} frames), {kept} kept, {} sign flip(s) repaired",
                         job.output.display(),
                         s.len(),
-                        args.frames.fps
+                        line.channels,
+                        args.frames.fps,
+                        line.frames,
+                        line.sign_flips_repaired
                     );
                 }
-                (
-                    JsonLine {
-                        input: job.input.display().to_string(),
-                        output: job.output.display().to_string(),
-                        status: "ok",
-                        error: None,
-                        animations: s.len(),
-                        channels,
-                        frames,
-                        sign_flips_repaired: flips,
-                        seconds: outcome.seconds,
-                    },
-                    None,
-                )
             }
             Err(message) => {
-                failed += 1;
-                (
-                    JsonLine {
-                        input: job.input.display().to_string(),
-                        output: job.output.display().to_string(),
-                        status: "error",
-                        error: Some(message),
-                        animations: 0,
-                        channels: 0,
-                        frames: 0,
-                        sign_flips_repaired: 0,
-                        seconds: outcome.seconds,
-                    },
-                    Some(message),
-                )
-            }
-        };
-        match args.format {
-            ResampleFormat::Text => {
-                if let Some(message) = error {
-                    if single {
-                        // The one-file run ends with its error, as `main` prints it.
-                        return Err(message.clone());
+                self.failed += 1;
+                line.status = "error";
+                line.error = Some(message);
+                if args.format == ResampleFormat::Text {
+                    if self.single {
+                        self.error = Some(message.clone());
+                    } else {
+                        eprintln!("keyslerp: error: {}", crate::one_line(message));
                     }
-                    eprintln!("keyslerp: error: {}", crate::one_line(message));
                 }
             }
-            ResampleFormat::Json => {
-                let text = serde_json::to_string(&line).expect("plain data serialises");
-                writeln!(stdout, "{text}").map_err(|e| format!("cannot write to standard output: {e}"))?;
-            }
+        }
+        if args.format == ResampleFormat::Json {
+            self.print(&serde_json::to_string(&line).expect("plain data serialises"));
         }
     }
-    if let Some(path) = &args.depfile {
-        write_atomically(path, depfile.as_bytes())?;
-    }
-    match args.format {
-        ResampleFormat::Text if !single && !args.quiet => {
-            let skipped = if not_run > 0 {
-                format!(", {not_run} not run")
-            } else {
-                String::new()
-            };
-            eprintln!(
-                "keyslerp: resampled {resampled} file(s), {failed} failed{skipped}, {total_frames} frames written"
-            );
-        }
-        ResampleFormat::Json => {
-            let summary = JsonSummary {
-                summary: true,
-                files: jobs.len(),
-                resampled,
-                failed,
-                not_run,
-                frames: total_frames,
-            };
-            let text = serde_json::to_string(&summary).expect("plain data serialises");
-            writeln!(stdout, "{text}").map_err(|e| format!("cannot write to standard output: {e}"))?;
-        }
-        ResampleFormat::Text => {}
-    }
-    Ok(if failed > 0 || not_run > 0 { EXIT_ERROR } else { 0 })
-}
 
-/// Writes `bytes` to a new file beside `path` and renames it into place.
-fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), String> {
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    let fail = |e: std::io::Error| format!("{}: cannot write the depfile: {e}", path.display());
-    let mut tmp = tempfile::Builder::new()
-        .prefix(".keyslerp-")
-        .suffix(".tmp")
-        .tempfile_in(dir)
-        .map_err(fail)?;
-    tmp.write_all(bytes).map_err(fail)?;
-    tmp.persist(path).map_err(|e| fail(e.error))?;
-    Ok(())
+    fn print(&mut self, line: &str) {
+        let mut stdout = std::io::stdout().lock();
+        if let Err(e) = writeln!(stdout, "{line}").and_then(|()| stdout.flush())
+            && self.stdout.is_none()
+        {
+            self.stdout = Some(format!("cannot write to standard output: {e}"));
+        }
+    }
+
+    /// Writes the depfile and the total; the exit status.
+    fn finish(mut self, jobs: usize) -> Result<u8, String> {
+        if let Some(error) = self.error.take() {
+            return Err(error);
+        }
+        let args = self.args;
+        if let Some(path) = &args.depfile {
+            keyslerp::gltf_io::write_atomically(path, self.depfile.as_bytes()).map_err(|e| e.to_string())?;
+        }
+        let not_run = jobs - self.resampled - self.failed;
+        match args.format {
+            ResampleFormat::Text if !self.single && !args.quiet => {
+                let skipped = if not_run > 0 {
+                    format!(", {not_run} not run")
+                } else {
+                    String::new()
+                };
+                eprintln!(
+                    "keyslerp: resampled {} file(s), {} failed{skipped}, {} frames written",
+                    self.resampled, self.failed, self.frames
+                );
+            }
+            ResampleFormat::Json => {
+                let summary = JsonSummary {
+                    summary: true,
+                    files: jobs,
+                    resampled: self.resampled,
+                    failed: self.failed,
+                    not_run,
+                    frames: self.frames,
+                };
+                self.print(&serde_json::to_string(&summary).expect("plain data serialises"));
+            }
+            ResampleFormat::Text => {}
+        }
+        if let Some(e) = self.stdout {
+            return Err(e);
+        }
+        Ok(if self.failed > 0 || not_run > 0 { EXIT_ERROR } else { 0 })
+    }
 }

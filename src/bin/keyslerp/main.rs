@@ -165,6 +165,9 @@ struct CheckArgs {
     /// The least severity that fails a file.
     #[arg(long, value_enum, default_value_t = FailOn::Warning)]
     fail_on: FailOn,
+    /// Files checked at the same time [default: the number of cores].
+    #[arg(short, long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
+    jobs: Option<u16>,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -324,10 +327,26 @@ fn check(args: CheckArgs) -> Result<u8, String> {
     };
     let roots = args.read.roots()?;
     let inputs = check::collect_inputs(&args.inputs);
-    let results: Vec<check::FileResult> = inputs
-        .iter()
-        .map(|p| check::check_file_within(p, &roots, &options, &args.allow, fail_on))
-        .collect();
+    // The files on the workers of `resample`, their results in order.
+    let mut results = Vec::with_capacity(inputs.len());
+    let progress = batch::Progress::new(inputs.len(), inputs.len() > 1);
+    batch::run(
+        inputs.len(),
+        batch::workers(args.jobs, inputs.len()),
+        false,
+        |i| {
+            progress.started(&inputs[i]);
+            (
+                check::check_file_within(&inputs[i], &roots, &options, &args.allow, fail_on),
+                false,
+            )
+        },
+        |_, result| {
+            results.push(result);
+            progress.done();
+        },
+    );
+    progress.finish();
     let text = match args.format {
         CheckFormat::Text => check::to_text(&results),
         CheckFormat::Json => check::to_json(&results),
