@@ -676,14 +676,15 @@ fn load_uri(
         .at(path));
     }
     // Look before opening: opening a named pipe would block.
-    let meta = std::fs::metadata(&file).map_err(cannot)?;
+    // The place checked is the place opened.
+    let meta = std::fs::metadata(&real).map_err(cannot)?;
     if !meta.is_file() {
         return Err(Error::invalid(
             path,
             format!("buffer {} is not a regular file", file.display()),
         ));
     }
-    let f = std::fs::File::open(&file).map_err(cannot)?;
+    let f = std::fs::File::open(&real).map_err(cannot)?;
     let mut data = Vec::with_capacity(meta.len().min(byte_length) as usize);
     std::io::Read::read_to_end(&mut std::io::Read::take(f, byte_length), &mut data).map_err(cannot)?;
     Ok((data, Some(file)))

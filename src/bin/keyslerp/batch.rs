@@ -58,6 +58,9 @@ struct JsonSummary {
 pub fn resample(args: &ResampleArgs, options: &ResampleOptions, roots: &ReadRoots) -> Result<u8, String> {
     let single = args.inputs.len() == 1 && !args.inputs[0].is_dir();
     let jobs = if single {
+        if args.to.is_some() {
+            return Err("--to applies only when the output is a folder (several inputs or a folder)".into());
+        }
         if OutputFormat::from_path(&args.output).is_none() {
             return Err(format!(
                 "{}: output file name must end in .glb or .gltf",
