@@ -94,6 +94,17 @@ pub fn check_asset(asset: &Asset, options: &CheckOptions) -> Vec<Finding> {
     let model = Model::new(asset, &options.resample);
     let mut findings: Vec<Finding> = model.problems().iter().map(Finding::of_problem).collect();
     for (a, anim) in model.animations().iter().enumerate() {
+        for info in &anim.channels {
+            if let Some(pointer) = &info.unknown_pointer {
+                findings.push(Finding::new(
+                    Code::UnknownPointer,
+                    info.pointer(),
+                    Some(info),
+                    None,
+                    format!("KHR_animation_pointer {pointer:?} is not a property the extension lists as animatable; the channel is kept as it is"),
+                ));
+            }
+        }
         for sampler in &anim.samplers {
             key_findings(&mut findings, &model, a, sampler);
         }

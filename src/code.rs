@@ -84,6 +84,7 @@ codes! {
     NonUnitKey "non-unit-key" Warning "rotation keys are not unit length (beyond 1e-3)",
     SignFlip "sign-flip" Warning "consecutive rotation keys lie in opposite hemispheres (negative dot product)",
     HalfTurn "half-turn" Warning "consecutive rotation keys are 180° ± 1° apart: the direction hangs on their signs",
+    UnknownPointer "unknown-pointer" Warning "a KHR_animation_pointer channel animates something the extension does not list: it is kept as it is, not resampled",
     OverSpeed "over-speed" Error "the resampled rotation turns faster than the check's speed limit (a limit of the check, not of resampling)",
 }
 

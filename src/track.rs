@@ -39,6 +39,10 @@ pub enum Property {
     Scale,
     /// One weight per morph target, interpolated linearly.
     Weights,
+    /// A float or a vector of that many floats (1 to 4) animated through a
+    /// `KHR_animation_pointer` (material factors, texture transforms,
+    /// camera and light values), interpolated component-wise.
+    Vector(usize),
 }
 
 /// The interpolation space for linear rotation segments.

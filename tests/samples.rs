@@ -161,7 +161,9 @@ fn pointer_channels_extras_and_unknown_extensions_survive() {
     for key in ["extras", "extensions"] {
         assert_eq!(aa["samplers"][0][key], ba["samplers"][0][key], "samplers[0].{key}");
     }
-    // The pointer channel's sampler is untouched and its data is the same.
+    // The pointer channel (to /nodes/1/rotation) is resampled like a node
+    // channel: on the shared frame grid, its frames the slerp of its keys
+    // (glam's, an independent evaluation), up to sign.
     let input_bin = {
         let uri = a["buffers"][0]["uri"].as_str().unwrap();
         use base64::Engine as _;
@@ -172,19 +174,36 @@ fn pointer_channels_extras_and_unknown_extensions_survive() {
     let output_bin = std::fs::read(dir.path().join("out.bin")).unwrap();
     assert_eq!(b["buffers"][0]["uri"], "out.bin");
     let (ps, qs) = (&aa["samplers"][1], &ba["samplers"][1]);
-    assert!(qs.get("interpolation").is_none());
-    for key in ["input", "output"] {
-        let (i, j) = (ps[key].as_u64().unwrap() as usize, qs[key].as_u64().unwrap() as usize);
-        assert_eq!(
-            floats(&a, &input_bin, i),
-            floats(&b, &output_bin, j),
-            "pointer sampler {key}"
-        );
+    assert_eq!(qs["interpolation"], "LINEAR");
+    assert_eq!(qs["input"], ba["samplers"][0]["input"], "one grid for the animation");
+    let key_times = floats(&a, &input_bin, ps["input"].as_u64().unwrap() as usize);
+    let keys: Vec<glam::DQuat> = floats(&a, &input_bin, ps["output"].as_u64().unwrap() as usize)
+        .chunks(4)
+        .map(|q| glam::DQuat::from_xyzw(q[0] as f64, q[1] as f64, q[2] as f64, q[3] as f64).normalize())
+        .collect();
+    let frame_times = floats(&b, &output_bin, qs["input"].as_u64().unwrap() as usize);
+    let frames = floats(&b, &output_bin, qs["output"].as_u64().unwrap() as usize);
+    assert_eq!(frames.len(), 4 * frame_times.len());
+    assert!(frame_times.len() > key_times.len());
+    for (i, &t) in frame_times.iter().enumerate() {
+        let t = t as f64;
+        let k = key_times
+            .iter()
+            .rposition(|&kt| kt as f64 <= t)
+            .unwrap()
+            .min(key_times.len() - 2);
+        let (t0, t1) = (key_times[k] as f64, key_times[k + 1] as f64);
+        let want = keys[k].slerp(keys[k + 1], ((t - t0) / (t1 - t0)).clamp(0.0, 1.0));
+        let f = &frames[4 * i..4 * i + 4];
+        let got = glam::DQuat::from_xyzw(f[0] as f64, f[1] as f64, f[2] as f64, f[3] as f64);
+        let want = if got.dot(want) < 0.0 { -want } else { want };
+        let error = glam::DVec4::from(got - want).abs().max_element();
+        assert!(error < 1e-6, "frame {i} at {t}: {got:?} against {want:?}");
     }
     // The asset uses an extension keyslerp does not know, which might refer
     // to accessors or buffer views by index: nothing is removed or renumbered.
     let (old, new) = (a["accessors"].as_array().unwrap(), b["accessors"].as_array().unwrap());
-    assert_eq!(new.len(), old.len() + 2, "one time accessor and one output appended");
+    assert_eq!(new.len(), old.len() + 3, "one time accessor and two outputs appended");
     for (i, acc) in old.iter().enumerate() {
         assert_eq!(acc["count"], new[i]["count"], "accessors[{i}]");
         assert_eq!(acc["type"], new[i]["type"], "accessors[{i}]");

@@ -9,6 +9,7 @@
 use serde_json::{Map, Value};
 
 use super::model::{Problem, Problems};
+use super::pointer::PointerTarget;
 use std::collections::HashMap;
 
 use super::read::{AccessorData, Asset, ComponentType, DecodeBudget, array, opt_index};
@@ -34,9 +35,14 @@ pub struct ChannelInfo {
     pub node_name: Option<String>,
     /// `target.path` as the file states it.
     pub path: String,
-    /// The node property driven, for translation, rotation, scale and weights
-    /// channels with a node.
+    /// The property driven: for translation, rotation, scale and weights
+    /// channels with a node, and for `KHR_animation_pointer` channels to
+    /// the properties that extension lists (a pointer to a node property
+    /// gives `node` too).
     pub property: Option<Property>,
+    /// The pointer of a `KHR_animation_pointer` channel to something the
+    /// extension does not list: kept as it is.
+    pub unknown_pointer: Option<String>,
 }
 
 impl ChannelInfo {
@@ -227,7 +233,7 @@ impl AnimationData {
 /// Reads every animation of `asset`, recording what is wrong in `problems`.
 pub(crate) fn read_animations(asset: &Asset, budget: &mut DecodeBudget, problems: &mut Problems) -> Vec<AnimationData> {
     let root = &asset.root;
-    let (Some(animations), Some(nodes)) = (
+    let (Some(animations), Some(_)) = (
         problems.ok(Code::InvalidDocument, array(root, "animations")),
         problems.ok(Code::InvalidDocument, array(root, "nodes")),
     ) else {
@@ -248,7 +254,7 @@ pub(crate) fn read_animations(asset: &Asset, budget: &mut DecodeBudget, problems
             continue;
         };
         let name = anim.get("name").and_then(Value::as_str).map(str::to_string);
-        let channels = read_channels(a, &name, channel_values, samplers.len(), nodes, &apath, problems);
+        let channels = read_channels(a, &name, channel_values, samplers.len(), root, &apath, problems);
         let mut data = Vec::with_capacity(samplers.len());
         for (s, sampler) in samplers.iter().enumerate() {
             let reader = SamplerReader {
@@ -276,10 +282,11 @@ fn read_channels(
     animation_name: &Option<String>,
     channels: &[Value],
     samplers: usize,
-    nodes: &[Value],
+    root: &Map<String, Value>,
     apath: &JsonPath,
     problems: &mut Problems,
 ) -> Vec<ChannelInfo> {
+    let nodes = array(root, "nodes").unwrap_or(&[]);
     let mut out = Vec::with_capacity(channels.len());
     for (c, channel) in channels.iter().enumerate() {
         let cpath = apath.field("channels").index(c);
@@ -317,11 +324,46 @@ fn read_channels(
             continue;
         }
         let path = target.get("path").and_then(Value::as_str).unwrap_or("").to_string();
+        let mut node = node;
+        let mut unknown_pointer = None;
         let property = match (node, path.as_str()) {
             (Some(_), "translation") => Some(Property::Translation),
             (Some(_), "rotation") => Some(Property::Rotation),
             (Some(_), "scale") => Some(Property::Scale),
             (Some(_), "weights") => Some(Property::Weights),
+            (None, "pointer") => {
+                // KHR_animation_pointer: node properties are node channels,
+                // other listed properties are resampled component-wise.
+                let ppath = tpath
+                    .field("extensions")
+                    .field("KHR_animation_pointer")
+                    .field("pointer");
+                let pointer = target.pointer("/extensions/KHR_animation_pointer/pointer");
+                let Some(pointer) = pointer.and_then(Value::as_str) else {
+                    problems.push(Problem::new(
+                        Code::InvalidDocument,
+                        Error::invalid(ppath, "missing or not a string"),
+                    ));
+                    continue;
+                };
+                match super::pointer::resolve(pointer, root) {
+                    Ok(PointerTarget::Node { node: n, property }) => {
+                        node = Some(n);
+                        Some(property)
+                    }
+                    Ok(PointerTarget::MeshWeights { .. }) => Some(Property::Weights),
+                    Ok(PointerTarget::Vector { width }) => Some(Property::Vector(width)),
+                    Ok(PointerTarget::Discrete) => None,
+                    Ok(PointerTarget::Unknown) => {
+                        unknown_pointer = Some(pointer.to_string());
+                        None
+                    }
+                    Err(why) => {
+                        problems.push(Problem::new(Code::InvalidReference, Error::invalid(ppath, why)));
+                        continue;
+                    }
+                }
+            }
             _ => None,
         };
         let node_name = node
@@ -337,6 +379,7 @@ fn read_channels(
             node_name,
             path,
             property,
+            unknown_pointer,
         });
     }
     out
@@ -501,17 +544,23 @@ impl SamplerReader<'_> {
             Property::Translation | Property::Scale => ("VEC3", 3),
             Property::Rotation => ("VEC4", 4),
             Property::Weights => ("SCALAR", 1),
+            Property::Vector(w) => (["SCALAR", "VEC2", "VEC3", "VEC4"][w.clamp(1, 4) - 1], w),
+        };
+        let what = match property {
+            Property::Vector(_) => format!("the pointer's {want_type} property"),
+            _ => format!("{property:?} channels"),
         };
         if data.components != want {
             return Err(Error::invalid(
                 &opath,
-                format!("accessors[{output}] must be of type {want_type} for {property:?} channels"),
+                format!("accessors[{output}] must be of type {want_type} for {what}"),
             ));
         }
-        // Translation and scale outputs are float; rotations and weights may
-        // also be normalized integers (glTF 2.0 §5.2 "animation.sampler").
+        // Translation, scale and pointer outputs are float; rotations and
+        // weights may also be normalized integers (glTF 2.0 §5.2
+        // "animation.sampler").
         let component_ok = match property {
-            Property::Translation | Property::Scale => data.component_type == ComponentType::F32,
+            Property::Translation | Property::Scale | Property::Vector(_) => data.component_type == ComponentType::F32,
             Property::Rotation | Property::Weights => {
                 data.component_type == ComponentType::F32
                     || (data.normalized && data.component_type != ComponentType::U32)
@@ -519,7 +568,7 @@ impl SamplerReader<'_> {
         };
         if !component_ok {
             let allowed = match property {
-                Property::Translation | Property::Scale => "FLOAT",
+                Property::Translation | Property::Scale | Property::Vector(_) => "FLOAT",
                 _ => "FLOAT or normalized BYTE, UNSIGNED_BYTE, SHORT or UNSIGNED_SHORT",
             };
             return Err(Error::invalid(
@@ -579,17 +628,26 @@ impl SamplerReader<'_> {
             .iter()
             .filter(|c| c.get("sampler").and_then(Value::as_u64) == Some(self.index as u64))
         {
-            let mesh_targets = channel
-                .pointer("/target/node")
-                .and_then(Value::as_u64)
-                .and_then(|n| nodes?.get(n as usize)?.get("mesh")?.as_u64())
-                .and_then(|m| {
-                    meshes?
-                        .get(m as usize)?
-                        .pointer("/primitives/0/targets")?
-                        .as_array()
-                        .map(Vec::len)
-                });
+            // The mesh of the target node, or the mesh a pointer names.
+            let pointed = channel
+                .pointer("/target/extensions/KHR_animation_pointer/pointer")
+                .and_then(Value::as_str)
+                .and_then(|p| super::pointer::resolve(p, root).ok());
+            let mesh = match pointed {
+                Some(PointerTarget::MeshWeights { mesh }) => Some(mesh as u64),
+                Some(PointerTarget::Node { node, .. }) => nodes.and_then(|n| n.get(node)?.get("mesh")?.as_u64()),
+                _ => channel
+                    .pointer("/target/node")
+                    .and_then(Value::as_u64)
+                    .and_then(|n| nodes?.get(n as usize)?.get("mesh")?.as_u64()),
+            };
+            let mesh_targets = mesh.and_then(|m| {
+                meshes?
+                    .get(m as usize)?
+                    .pointer("/primitives/0/targets")?
+                    .as_array()
+                    .map(Vec::len)
+            });
             if let Some(n) = mesh_targets
                 && n != targets
             {

@@ -16,6 +16,7 @@
 
 mod animations;
 mod model;
+mod pointer;
 mod read;
 mod refs;
 mod write;
@@ -48,8 +49,12 @@ pub struct AnimationSummary {
     pub frames: usize,
     /// Channels whose samplers were replaced by dense frames.
     pub resampled_channels: usize,
-    /// Channels kept as they were (STEP, or not targeting a node property).
+    /// Channels kept as they were (STEP, or not targeting a property that
+    /// is resampled).
     pub kept_channels: usize,
+    /// `KHR_animation_pointer` channels kept because the extension does not
+    /// list what they animate.
+    pub unknown_pointers: usize,
     /// Rotation frames negated to keep consecutive frames in one hemisphere.
     pub sign_flips_repaired: usize,
     /// What happened to LINEAR rotation segments, summed over the channels
@@ -82,6 +87,7 @@ pub fn resample_model<'a>(model: &Model<'a>) -> Result<Resampled<'a>> {
             } else {
                 summary.kept_channels += 1;
             }
+            summary.unknown_pointers += usize::from(c.unknown_pointer.is_some());
         }
         if let Some(frames) = model.frames(a) {
             let time_accessor = builder.push_times(&frames.times);

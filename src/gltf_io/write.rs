@@ -52,7 +52,10 @@ impl Encoded {
         let (ty, count) = match property {
             Property::Translation | Property::Scale => ("VEC3", scalars / 3),
             Property::Rotation => ("VEC4", scalars / 4),
-            Property::Weights => ("SCALAR", scalars),
+            Property::Weights | Property::Vector(1) => ("SCALAR", scalars),
+            Property::Vector(2) => ("VEC2", scalars / 2),
+            Property::Vector(3) => ("VEC3", scalars / 3),
+            Property::Vector(_) => ("VEC4", scalars / 4),
         };
         Encoded {
             json: json!({ "componentType": 5126, "count": count, "type": ty }),

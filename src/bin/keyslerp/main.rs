@@ -381,8 +381,10 @@ fn space(args: &FrameArgs) -> Result<Space, String> {
 /// even with --quiet.
 fn warnings(out: &keyslerp::Resampled, file: &Path) -> Vec<String> {
     let mut total = keyslerp::RotationReport::default();
+    let mut unknown_pointers = 0;
     for s in out.summaries() {
         total.add(&s.rotation);
+        unknown_pointers += s.unknown_pointers;
     }
     let near_null = format!(
         "key(s) lie near the light cone (|N| < {}): strong timing distortion",
@@ -401,6 +403,10 @@ fn warnings(out: &keyslerp::Resampled, file: &Path) -> Vec<String> {
         (
             total.long_way_segments,
             "segment(s) turn the long way in SO(3) under --hemisphere lorentz",
+        ),
+        (
+            unknown_pointers,
+            "KHR_animation_pointer channel(s) animate something the extension does not list and were kept as they are",
         ),
     ];
     warnings
