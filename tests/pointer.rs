@@ -282,7 +282,10 @@ fn pointers_that_do_not_resolve_or_fit_are_refused_by_every_command() {
         // The same path and words, with the finding code between them.
         let text = String::from_utf8(checked.stdout).unwrap();
         let (path, words) = message.split_once(": ").unwrap();
-        let line = text.lines().find(|l| l.contains(path)).unwrap_or_else(|| panic!("{text}"));
+        let line = text
+            .lines()
+            .find(|l| l.contains(path))
+            .unwrap_or_else(|| panic!("{text}"));
         assert!(line.contains(": error ") && line.ends_with(words), "{pointer}: {line}");
     }
 }

@@ -1,0 +1,158 @@
+// Plays glTF files in three.js, as a web page would: GLTFLoader (with the
+// KHR_animation_pointer plugin) and an AnimationMixer. For each file given
+// and each animation, it sets the mixer to every key time of the clip and
+// prints one JSON line:
+//   {"file", "animation", "times": [t...],
+//    "nodes": {"<node index>": {"translation": [[x,y,z]...], "rotation": [[x,y,z,w]...],
+//                               "scale": [...], "weights": [[w...]...]}}}
+// with the properties of every node the clip animates, as three.js shows
+// them at those times. Images are not decoded (Node.js has no image
+// decoder): textures are taken out of the document before loading, which
+// leaves every animation as it was.
+import fs from 'node:fs';
+import path from 'node:path';
+import * as THREE from 'three';
+import { GLTFLoader } from 'three/examples/jsm/loaders/GLTFLoader.js';
+import { GLTFAnimationPointerExtension } from '@needle-tools/three-animation-pointer';
+
+// Node.js has no ProgressEvent, which three.js's FileLoader raises.
+globalThis.ProgressEvent ??= class ProgressEvent extends Event {
+  constructor(type, init = {}) {
+    super(type);
+    Object.assign(this, init);
+  }
+};
+
+/** The JSON document and binary chunk of a .gltf or .glb file. */
+function readGltf(file) {
+  const bytes = fs.readFileSync(file);
+  if (bytes.subarray(0, 4).toString() === 'glTF') {
+    const jsonLength = bytes.readUInt32LE(12);
+    const json = JSON.parse(bytes.subarray(20, 20 + jsonLength).toString());
+    const binStart = 20 + jsonLength;
+    const bin = binStart + 8 <= bytes.length ? bytes.subarray(binStart + 8, binStart + 8 + bytes.readUInt32LE(binStart)) : null;
+    return { json, bin };
+  }
+  return { json: JSON.parse(bytes.toString()), bin: null };
+}
+
+/** The document with external buffers inlined as data: URIs (or the GLB
+ * chunk) and without textures, ready for GLTFLoader.parse. */
+function prepare(file) {
+  const { json, bin } = readGltf(file);
+  const dir = path.dirname(file);
+  for (const [i, buffer] of (json.buffers ?? []).entries()) {
+    let data;
+    if (buffer.uri === undefined) {
+      data = bin;
+    } else if (!buffer.uri.startsWith('data:')) {
+      data = fs.readFileSync(path.resolve(dir, decodeURIComponent(buffer.uri)));
+    }
+    if (data) {
+      buffer.uri = `data:application/octet-stream;base64,${Buffer.from(data).toString('base64')}`;
+    }
+    json.buffers[i] = buffer;
+  }
+  const stripTextures = (value) => {
+    if (Array.isArray(value)) {
+      value.forEach(stripTextures);
+    } else if (value && typeof value === 'object') {
+      for (const key of Object.keys(value)) {
+        if (/Texture$/.test(key) && value[key] && typeof value[key] === 'object' && 'index' in value[key]) {
+          delete value[key];
+        } else {
+          stripTextures(value[key]);
+        }
+      }
+    }
+  };
+  stripTextures(json.materials);
+  delete json.textures;
+  delete json.images;
+  delete json.samplers;
+  return JSON.stringify(json);
+}
+
+async function load(file) {
+  const loader = new GLTFLoader();
+  loader.register((parser) => new GLTFAnimationPointerExtension(parser));
+  return new Promise((resolve, reject) => loader.parse(prepare(file), '', resolve, reject));
+}
+
+/** The object three.js made for each node index. */
+function nodeObjects(gltf) {
+  const objects = new Map();
+  for (const [object, association] of gltf.parser.associations) {
+    if (object.isObject3D && association.nodes !== undefined && !objects.has(association.nodes)) {
+      objects.set(association.nodes, object);
+    }
+  }
+  return objects;
+}
+
+/** The morph weights three.js shows for a node: its mesh's, or the first of
+ * its primitives'. */
+function influences(object) {
+  if (object.morphTargetInfluences) return object.morphTargetInfluences;
+  const child = object.children.find((c) => c.isMesh && c.morphTargetInfluences);
+  return child ? child.morphTargetInfluences : null;
+}
+
+for (const file of process.argv.slice(2)) {
+  const gltf = await load(file);
+  const objects = nodeObjects(gltf);
+  // Tracks name their target by uuid or name: a node's object, or for
+  // morph weights the meshes of its primitives.
+  const byUuid = new Map();
+  const byName = new Map();
+  for (const [index, object] of objects) {
+    object.traverse((o) => {
+      if (o === object || (o.isMesh && ![...objects.values()].includes(o))) {
+        byUuid.set(o.uuid, index);
+        if (o.name) byName.set(THREE.PropertyBinding.sanitizeNodeName(o.name), index);
+      }
+    });
+  }
+  for (const [a, clip] of gltf.animations.entries()) {
+    const mixer = new THREE.AnimationMixer(gltf.scene);
+    const action = mixer.clipAction(clip);
+    action.setLoop(THREE.LoopOnce);
+    action.clampWhenFinished = true;
+    action.play();
+    const times = [...new Set(clip.tracks.flatMap((t) => [...t.times]))].sort((x, y) => x - y);
+    const animated = new Map();
+    for (const track of clip.tracks) {
+      // The pointer plugin names node tracks ".nodes.NAME.property".
+      const pointed = /^\.nodes\.(.+)\.(\w+)$/.exec(track.name);
+      const binding = pointed
+        ? { nodeName: pointed[1], propertyName: pointed[2] }
+        : THREE.PropertyBinding.parseTrackName(track.name);
+      const index = byUuid.get(binding.nodeName) ?? byName.get(binding.nodeName);
+      if (index === undefined) continue;
+      const property = { position: 'translation', quaternion: 'rotation', scale: 'scale', morphTargetInfluences: 'weights' }[binding.propertyName];
+      if (!property) continue;
+      if (!animated.has(index)) animated.set(index, new Set());
+      animated.get(index).add(property);
+    }
+    const nodes = {};
+    for (const [index, properties] of animated) {
+      nodes[index] = Object.fromEntries([...properties].map((p) => [p, []]));
+    }
+    for (const t of times) {
+      mixer.setTime(t);
+      for (const [index, properties] of animated) {
+        const object = objects.get(index);
+        for (const p of properties) {
+          const value = {
+            translation: () => object.position.toArray(),
+            rotation: () => object.quaternion.toArray(),
+            scale: () => object.scale.toArray(),
+            weights: () => [...(influences(object) ?? [])],
+          }[p]();
+          nodes[index][p].push(value);
+        }
+      }
+    }
+    console.log(JSON.stringify({ file, animation: a, times, nodes }));
+  }
+}
