@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Sets up what the test suite needs on a fresh machine, then runs every test:
 #   - Node packages the tests run (the Khronos glTF-Validator, three.js and
-#     its KHR_animation_pointer plugin), in tests/js;
+#     its KHR_animation_pointer plugin, gltfpack), in tests/js;
 #   - make and Debian's ninja-build, which the depfile tests drive;
 #   - Debian's Chromium, which renders the report pages to pictures
 #     (override with KEYSLERP_CHROMIUM);
@@ -21,7 +21,8 @@ if ! command -v node >/dev/null 2>&1; then
   apt_install nodejs npm
 fi
 if [ ! -f tests/js/node_modules/gltf-validator/package.json ] || [ ! -f tests/js/node_modules/three/package.json ] \
-  || [ ! -f tests/js/node_modules/@needle-tools/three-animation-pointer/package.json ]; then
+  || [ ! -f tests/js/node_modules/@needle-tools/three-animation-pointer/package.json ] \
+  || [ ! -f tests/js/node_modules/gltfpack/package.json ]; then
   (cd tests/js && npm ci --no-audit --no-fund --loglevel=error)
 fi
 

@@ -35,10 +35,12 @@ pub fn option_sets() -> Vec<ResampleOptions> {
         ResampleOptions {
             rate: "30000/1001".parse().expect("a valid rate"),
             space: minkowski(OnInvalid::Error, Hemisphere::Euclidean),
+            decode_meshopt: false,
         },
         ResampleOptions {
             rate: "24".parse().expect("a valid rate"),
             space: minkowski(OnInvalid::Euclidean, Hemisphere::Lorentz),
+            decode_meshopt: true,
         },
     ]
 }

@@ -15,6 +15,7 @@
 //!   file beside a `.gltf`).
 
 mod animations;
+mod compression;
 mod model;
 mod pointer;
 mod read;
@@ -40,6 +41,11 @@ pub struct ResampleOptions {
     pub rate: FrameRate,
     /// Interpolation space for LINEAR rotation segments.
     pub space: Space,
+    /// Write meshopt-compressed buffer views decoded, without
+    /// `EXT_meshopt_compression` / `KHR_meshopt_compression` and their
+    /// fallback buffer, for tools that have no decoder. By default they are
+    /// kept compressed, byte for byte.
+    pub decode_meshopt: bool,
 }
 
 /// What [`resample`] did, per animation.
@@ -77,7 +83,7 @@ pub fn resample<'a>(asset: &'a Asset, options: &ResampleOptions) -> Result<Resam
 /// Fails with the model's first problem, if it has any.
 pub fn resample_model<'a>(model: &Model<'a>) -> Result<Resampled<'a>> {
     model.ensure_ok()?;
-    let mut builder = write::Builder::new(model.asset());
+    let mut builder = write::Builder::new(model.asset(), model.options().decode_meshopt);
     let mut summaries = Vec::with_capacity(model.animations().len());
     for (a, anim) in model.animations().iter().enumerate() {
         let mut summary = AnimationSummary::default();
@@ -300,7 +306,6 @@ mod tests {
         keys[2][0] = f32::NAN;
         let a = spinner(
             |d| {
-                d["extensionsUsed"] = json!(["KHR_meshopt_compression"]);
                 d["meshes"] = json!([{ "primitives": [{ "attributes": { "POSITION": 99 } }] }]);
             },
             &keys,
@@ -314,7 +319,6 @@ mod tests {
         assert_eq!(
             found,
             [
-                (Code::UnsupportedExtension, "extensionsUsed[0]".to_string()),
                 (
                     Code::InvalidReference,
                     "meshes[0].primitives[0].attributes.POSITION".to_string()
@@ -322,8 +326,8 @@ mod tests {
                 (Code::NonFiniteValue, "animations[0].samplers[0].output".to_string()),
             ]
         );
-        assert_eq!(model.problems()[2].node_name.as_deref(), Some("Spinner"));
-        assert_eq!(model.problems()[2].time, Some(1.0));
+        assert_eq!(model.problems()[1].node_name.as_deref(), Some("Spinner"));
+        assert_eq!(model.problems()[1].time, Some(1.0));
         let e = resample(&a, &ResampleOptions::default()).unwrap_err();
         assert_eq!(e.to_string(), model.problems()[0].error.to_string());
     }

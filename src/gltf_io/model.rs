@@ -41,17 +41,8 @@ pub fn more_segments(n: usize, what: &str) -> String {
     format!("and {n} more segment(s) {what} on this channel")
 }
 
-/// Extensions whose data would not survive repacking.
-const UNSUPPORTED_EXTENSIONS: &[(&str, &str)] = &[
-    (
-        "EXT_meshopt_compression",
-        "compressed buffer views would not survive repacking",
-    ),
-    (
-        "KHR_meshopt_compression",
-        "compressed buffer views would not survive repacking",
-    ),
-];
+/// Extensions whose data would not survive repacking (none at present).
+const UNSUPPORTED_EXTENSIONS: &[(&str, &str)] = &[];
 
 /// One thing `resample` refuses: its finding code, the error, and the node
 /// and time it concerns.
@@ -435,7 +426,7 @@ fn check_references(asset: &Asset, problems: &mut Problems) {
 fn check_buffer_views(asset: &Asset, problems: &mut Problems) {
     let n = array(&asset.root, "bufferViews").map_or(0, <[Value]>::len);
     for i in 0..n {
-        if let Err(e) = asset.view_bytes(i) {
+        if let Err(e) = asset.check_view(i) {
             problems.push(Problem::new(Code::InvalidBufferView, e));
         }
     }

@@ -31,6 +31,9 @@ pub struct Asset {
     pub(crate) base_dir: Option<PathBuf>,
     /// Files the asset references (external buffers), resolved.
     pub(crate) buffer_files: Vec<PathBuf>,
+    /// The decoded bytes of each meshopt-compressed buffer view, made when
+    /// first read.
+    decoded: Vec<std::sync::OnceLock<std::result::Result<Vec<u8>, Error>>>,
 }
 
 /// The folders an asset's buffer files may be read from: the folder of
@@ -80,6 +83,9 @@ enum Buffer {
     Glb(std::ops::Range<usize>),
     /// Loaded from a `data:` URI or a file.
     Owned(Vec<u8>),
+    /// A meshopt fallback buffer: this many bytes, with no data, which only
+    /// compressed views refer to.
+    Fallback(u64),
 }
 
 /// How many more scalars accessor reads may decode, shared by the reads
@@ -167,9 +173,12 @@ impl Asset {
             source: None,
             base_dir: base_dir.map(Path::to_path_buf),
             buffer_files: Vec::new(),
+            decoded: Vec::new(),
         };
         asset.check_version()?;
         asset.load_buffers(bin, bytes.len(), &roots.with_base(base_dir))?;
+        let views = array(&asset.root, "bufferViews").map_or(0, <[Value]>::len);
+        asset.decoded = (0..views).map(|_| std::sync::OnceLock::new()).collect();
         if asset.buffers.iter().any(|b| matches!(b, Buffer::Glb(_))) {
             asset.glb = bytes;
         }
@@ -181,7 +190,13 @@ impl Asset {
         match self.buffers.get(i)? {
             Buffer::Glb(range) => self.glb.get(range.clone()),
             Buffer::Owned(data) => Some(data),
+            Buffer::Fallback(_) => Some(&[]),
         }
+    }
+
+    /// Whether buffer `i` is a meshopt fallback buffer (no data of its own).
+    pub(crate) fn is_fallback(&self, i: usize) -> bool {
+        matches!(self.buffers.get(i), Some(Buffer::Fallback(_)))
     }
 
     /// The JSON document's root object.
@@ -242,6 +257,16 @@ impl Asset {
         for (i, buffer) in buffers.iter().enumerate() {
             let path = JsonPath::item("buffers", i);
             let byte_length = req_u64(buffer, "byteLength", &path)?;
+            let fallback = super::compression::EXTENSIONS.iter().any(|name| {
+                buffer
+                    .pointer(&format!("/extensions/{name}/fallback"))
+                    .and_then(Value::as_bool)
+                    == Some(true)
+            });
+            if fallback && buffer.get("uri").is_none() {
+                loaded.push(Buffer::Fallback(byte_length));
+                continue;
+            }
             let data = match buffer.get("uri") {
                 None => match (i, bin.take()) {
                     (0, Some(range)) if range.end <= file_len => {
@@ -498,6 +523,33 @@ impl Asset {
     /// The bytes of bufferView `view` and its stride, after checking
     /// everything the view says against its buffer.
     pub(crate) fn view_bytes(&self, view: usize) -> Result<(&[u8], Option<u64>)> {
+        let (bytes, stride, compressed) = self.view_parts(view)?;
+        let Some(c) = compressed else {
+            return Ok((bytes, stride));
+        };
+        let path = JsonPath::item("bufferViews", view);
+        let decoded = self.decoded[view].get_or_init(|| c.decode(bytes, &path));
+        match decoded {
+            Ok(d) => Ok((d, stride)),
+            Err(e) => Err(e.clone()),
+        }
+    }
+
+    /// Checks buffer view `view` without decoding it.
+    pub(crate) fn check_view(&self, view: usize) -> Result<()> {
+        self.view_parts(view).map(|_| ())
+    }
+
+    /// The encoded bytes of buffer view `view` and its compression, when it
+    /// is meshopt-compressed.
+    pub(crate) fn compressed_view(&self, view: usize) -> Result<Option<(&[u8], super::compression::Compressed)>> {
+        let (bytes, _, compressed) = self.view_parts(view)?;
+        Ok(compressed.map(|c| (bytes, c)))
+    }
+
+    /// The bytes of buffer view `view` as stored (for a compressed view,
+    /// its encoded bytes), its byte stride, and its compression.
+    fn view_parts(&self, view: usize) -> Result<(&[u8], Option<u64>, Option<super::compression::Compressed>)> {
         let views = array(&self.root, "bufferViews")?;
         let path = JsonPath::item("bufferViews", view);
         let v = views
@@ -506,15 +558,50 @@ impl Asset {
         if !v.is_object() {
             return Err(Error::invalid(&path, "must be an object"));
         }
-        let buffer = opt_index(v, "buffer", &path)?.ok_or_else(|| Error::invalid(path.field("buffer"), "missing"))?;
+        let compressed = super::compression::Compressed::of_view(v, &path)?;
+        let mut buffer =
+            opt_index(v, "buffer", &path)?.ok_or_else(|| Error::invalid(path.field("buffer"), "missing"))?;
+        if compressed.is_none() && self.is_fallback(buffer) {
+            return Err(Error::invalid(
+                path.field("buffer"),
+                format!("buffers[{buffer}] is a meshopt fallback buffer, with no data"),
+            ));
+        }
+        // The fallback range must lie in its buffer too, though it is never
+        // read: the encoded bytes are read instead.
+        let mut path = path;
+        let mut range = None;
+        if let Some(c) = &compressed {
+            let own = self.buffers.get(buffer).map_or(0, |b| match b {
+                Buffer::Fallback(n) => *n,
+                _ => u64::MAX,
+            });
+            let end = opt_u64(v, "byteOffset", &path)?
+                .unwrap_or(0)
+                .saturating_add(req_u64(v, "byteLength", &path)?);
+            if own != u64::MAX && end > own {
+                return Err(Error::invalid(
+                    &path,
+                    format!("bytes ..{end} lie outside buffers[{buffer}] ({own} bytes)"),
+                ));
+            }
+            buffer = c.buffer;
+            path = path.field("extensions").field(c.extension);
+            range = Some((c.offset, c.length));
+        }
         let data = self.buffer(buffer).ok_or_else(|| {
             Error::invalid(
                 path.field("buffer"),
                 format!("index {buffer} out of range ({} buffers)", self.buffers.len()),
             )
         })?;
-        let offset = opt_u64(v, "byteOffset", &path)?.unwrap_or(0);
-        let length = req_u64(v, "byteLength", &path)?;
+        let (offset, length) = match range {
+            Some(r) => r,
+            None => (
+                opt_u64(v, "byteOffset", &path)?.unwrap_or(0),
+                req_u64(v, "byteLength", &path)?,
+            ),
+        };
         let end = offset.saturating_add(length);
         if end > data.len() as u64 {
             return Err(Error::invalid(
@@ -525,16 +612,17 @@ impl Asset {
                 ),
             ));
         }
-        let stride = opt_u64(v, "byteStride", &path)?;
+        let vpath = JsonPath::item("bufferViews", view);
+        let stride = opt_u64(v, "byteStride", &vpath)?;
         if let Some(s) = stride
             && !(4..=252).contains(&s)
         {
             return Err(Error::invalid(
-                path.field("byteStride"),
+                vpath.field("byteStride"),
                 format!("{s} is not between 4 and 252"),
             ));
         }
-        Ok((&data[offset as usize..end as usize], stride))
+        Ok((&data[offset as usize..end as usize], stride, compressed))
     }
 }
 

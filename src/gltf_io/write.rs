@@ -83,14 +83,17 @@ pub(crate) struct Builder<'a> {
     asset: &'a Asset,
     accessors: Vec<NewAccessor>,
     replaced: Vec<Replacement>,
+    /// Write meshopt-compressed views decoded.
+    decode_meshopt: bool,
 }
 
 impl<'a> Builder<'a> {
-    pub(crate) fn new(asset: &'a Asset) -> Builder<'a> {
+    pub(crate) fn new(asset: &'a Asset, decode_meshopt: bool) -> Builder<'a> {
         Builder {
             asset,
             accessors: Vec::new(),
             replaced: Vec::new(),
+            decode_meshopt,
         }
     }
 
@@ -178,22 +181,33 @@ impl<'a> Builder<'a> {
             }
         }
         let new_data: Vec<Vec<u8>> = this.accessors.into_iter().map(|a| a.data).collect();
-        let bin = pack(&mut root, asset, &view_slots, new_data)?;
+        let (bin, fallback) = pack(&mut root, asset, &view_slots, new_data, this.decode_meshopt)?;
 
-        if bin.len > 0 {
+        if bin.len > 0 || fallback.is_some() {
             let mut buffer = match array_first(&asset.root, "buffers") {
                 Some(Value::Object(b)) => b.clone(),
                 _ => Map::new(),
             };
             buffer.shift_remove("uri");
+            buffer.shift_remove("extensions");
             buffer.insert("byteLength".into(), json!(bin.len));
-            insert_at_original(
-                &mut root,
-                &asset.root,
-                "buffers",
-                "bufferViews",
-                Value::Array(vec![Value::Object(buffer)]),
-            );
+            let mut buffers = vec![Value::Object(buffer)];
+            // Compressed views keep their own ranges in a fallback buffer
+            // with no data, as the extension requires.
+            if let Some((extension, length)) = fallback {
+                buffers.push(json!({ "byteLength": length, "extensions": { extension: { "fallback": true } } }));
+            }
+            insert_at_original(&mut root, &asset.root, "buffers", "bufferViews", Value::Array(buffers));
+        }
+        if this.decode_meshopt {
+            for key in ["extensionsUsed", "extensionsRequired"] {
+                if let Some(Value::Array(names)) = root.get_mut(key) {
+                    names.retain(|n| !n.as_str().is_some_and(|n| super::compression::EXTENSIONS.contains(&n)));
+                    if names.is_empty() {
+                        root.shift_remove(key);
+                    }
+                }
+            }
         }
 
         let mut inputs: Vec<PathBuf> = asset.buffer_files.clone();
@@ -297,12 +311,21 @@ fn views_of(acc: &Value) -> Vec<usize> {
 /// Packs the kept views (from the input's buffers) and the new data into
 /// one buffer, in view index order, each 4-byte aligned; rewrites every
 /// view to point into it and returns the buffer as pieces to write.
+///
+/// A meshopt-compressed view keeps its encoded bytes, which go into the
+/// buffer with its extension object pointing at them, while the view's own
+/// range moves into a fallback buffer (buffer 1, with no data): then the
+/// extension's name and the fallback buffer's length are returned too.
+/// With `decode_meshopt` such a view is written decoded instead, without
+/// its extension object.
 fn pack<'a>(
     root: &mut Map<String, Value>,
     asset: &'a Asset,
     view_slots: &SlotPlan,
     new_data: Vec<Vec<u8>>,
-) -> Result<Bin<'a>> {
+    decode_meshopt: bool,
+) -> Result<(Bin<'a>, Option<(&'static str, usize)>)> {
+    let mut fallback: Option<(&'static str, usize)> = None;
     enum Source {
         Old(usize, Value),
         New(Vec<u8>),
@@ -323,10 +346,39 @@ fn pack<'a>(
         let offset = bin.len;
         match source {
             Source::Old(i, mut view) => {
-                bin.push(Piece::Input(asset.view_bytes(i)?.0));
-                if let Some(obj) = view.as_object_mut() {
-                    obj.insert("buffer".into(), json!(0));
-                    obj.insert("byteOffset".into(), json!(offset));
+                let compressed = asset.compressed_view(i)?;
+                let Some(obj) = view.as_object_mut() else {
+                    views.push(view);
+                    continue;
+                };
+                match compressed {
+                    Some((encoded, c)) if !decode_meshopt => {
+                        bin.push(Piece::Input(encoded));
+                        let (name, at) = fallback.get_or_insert((c.extension, 0));
+                        let length = obj.get("byteLength").and_then(Value::as_u64).unwrap_or(0) as usize;
+                        obj.insert("buffer".into(), json!(1));
+                        obj.insert("byteOffset".into(), json!(*at));
+                        *at = (*at + length).next_multiple_of(4);
+                        if let Some(Value::Object(ext)) = obj.get_mut("extensions").and_then(|e| e.get_mut(*name)) {
+                            ext.insert("buffer".into(), json!(0));
+                            ext.insert("byteOffset".into(), json!(offset));
+                        }
+                    }
+                    compressed => {
+                        bin.push(Piece::Input(asset.view_bytes(i)?.0));
+                        obj.insert("buffer".into(), json!(0));
+                        obj.insert("byteOffset".into(), json!(offset));
+                        if compressed.is_some()
+                            && let Some(Value::Object(extensions)) = obj.get_mut("extensions")
+                        {
+                            for name in super::compression::EXTENSIONS {
+                                extensions.shift_remove(name);
+                            }
+                            if extensions.is_empty() {
+                                obj.shift_remove("extensions");
+                            }
+                        }
+                    }
                 }
                 views.push(view);
             }
@@ -338,7 +390,7 @@ fn pack<'a>(
     }
     bin.pad4();
     put_array(root, "accessors", "bufferViews", views);
-    Ok(bin)
+    Ok((bin, fallback))
 }
 
 /// The output's one binary buffer, as the pieces it is written from: no
@@ -504,6 +556,9 @@ const INDEX_SAFE_EXTENSIONS: &[&str] = &[
     "KHR_xmp_json_ld",
     "KHR_node_visibility",
     "KHR_materials_variants",
+    // Buffer references only, which the packing pass rewrites.
+    "EXT_meshopt_compression",
+    "KHR_meshopt_compression",
 ];
 
 /// Whether the document uses an extension that might refer to accessors or
@@ -933,7 +988,8 @@ mod tests {
         let mut root = asset.root.clone();
         // View 0 goes; the new data (2 bytes) takes its slot.
         let slots = SlotPlan::new(&[true, false], 1);
-        let bin = pack(&mut root, &asset, &slots, vec![vec![0xaa, 0xbb]]).unwrap();
+        let (bin, fallback) = pack(&mut root, &asset, &slots, vec![vec![0xaa, 0xbb]], false).unwrap();
+        assert_eq!(fallback, None);
         assert_eq!(bin.len, 12);
         assert_eq!(bin.to_vec(), [0xaa, 0xbb, 0, 0, 5, 6, 7, 8, 9, 10, 0, 0]);
         assert_eq!(
@@ -947,7 +1003,7 @@ mod tests {
         let mut bad = asset.clone();
         bad.root["bufferViews"][1]["byteLength"] = json!(600);
         let mut root = bad.root.clone();
-        let e = pack(&mut root, &bad, &SlotPlan::new(&[true, false], 0), Vec::new()).unwrap_err();
+        let e = pack(&mut root, &bad, &SlotPlan::new(&[true, false], 0), Vec::new(), false).unwrap_err();
         assert_eq!(e.pointer.unwrap().to_string(), "bufferViews[1]");
     }
 

@@ -52,6 +52,22 @@ pub fn asset_name(file: &Path) -> String {
     format!("{folder}-{stem}")
 }
 
+/// Runs the npm gltfpack that scripts/test.sh installs into tests/js.
+pub fn gltfpack(args: &[&str]) {
+    let cli = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/js/node_modules/gltfpack/cli.js");
+    assert!(
+        cli.is_file(),
+        "{} is missing; scripts/test.sh installs it",
+        cli.display()
+    );
+    let out = Command::new("node").arg(cli).args(args).output().unwrap();
+    assert!(
+        out.status.success(),
+        "gltfpack {args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
 pub fn keyslerp() -> Command {
     Command::new(env!("CARGO_BIN_EXE_keyslerp"))
 }

@@ -1,7 +1,8 @@
 // Plays glTF files in three.js, as a web page would: GLTFLoader (with the
-// KHR_animation_pointer plugin) and an AnimationMixer. For each file given
+// KHR_animation_pointer plugin and the meshopt decoder) and an
+// AnimationMixer. For each file given
 // and each animation, it sets the mixer to every key time of the clip and
-// prints one JSON line:
+// prints one JSON line (`A=B` plays A at the key times of B's clips):
 //   {"file", "animation", "times": [t...],
 //    "nodes": {"<node index>": {"translation": [[x,y,z]...], "rotation": [[x,y,z,w]...],
 //                               "scale": [...], "weights": [[w...]...]}}}
@@ -14,6 +15,7 @@ import path from 'node:path';
 import * as THREE from 'three';
 import { GLTFLoader } from 'three/examples/jsm/loaders/GLTFLoader.js';
 import { GLTFAnimationPointerExtension } from '@needle-tools/three-animation-pointer';
+import { MeshoptDecoder } from 'three/examples/jsm/libs/meshopt_decoder.module.js';
 
 // Node.js has no ProgressEvent, which three.js's FileLoader raises.
 globalThis.ProgressEvent ??= class ProgressEvent extends Event {
@@ -76,6 +78,8 @@ function prepare(file) {
 async function load(file) {
   const loader = new GLTFLoader();
   loader.register((parser) => new GLTFAnimationPointerExtension(parser));
+  await MeshoptDecoder.ready;
+  loader.setMeshoptDecoder(MeshoptDecoder);
   return new Promise((resolve, reject) => loader.parse(prepare(file), '', resolve, reject));
 }
 
@@ -98,7 +102,29 @@ function influences(object) {
   return child ? child.morphTargetInfluences : null;
 }
 
-for (const file of process.argv.slice(2)) {
+// `A=B` plays A at the key times of B's clips (the same animation index).
+const clipTimes = async (file) =>
+  (await load(file)).animations.map((clip) => [...new Set(clip.tracks.flatMap((t) => [...t.times]))].sort((x, y) => x - y));
+
+// `--geometry A` prints A's mesh attributes as three.js decoded them:
+// {"file", "geometry": [{attribute name: [numbers]}...]}, meshes in scene order.
+const args = process.argv.slice(2);
+if (args[0] === '--geometry') {
+  for (const file of args.slice(1)) {
+    const gltf = await load(file);
+    const geometry = [];
+    gltf.scene.traverse((o) => {
+      if (o.isMesh) {
+        geometry.push(Object.fromEntries(Object.entries(o.geometry.attributes).map(([k, a]) => [k, [...a.array]])));
+      }
+    });
+    console.log(JSON.stringify({ file, geometry }));
+  }
+}
+
+for (const arg of args[0] === '--geometry' ? [] : args) {
+  const [file, timesFrom] = arg.split('=');
+  const given = timesFrom ? await clipTimes(timesFrom) : null;
   const gltf = await load(file);
   const objects = nodeObjects(gltf);
   // Tracks name their target by uuid or name: a node's object, or for
@@ -119,7 +145,7 @@ for (const file of process.argv.slice(2)) {
     action.setLoop(THREE.LoopOnce);
     action.clampWhenFinished = true;
     action.play();
-    const times = [...new Set(clip.tracks.flatMap((t) => [...t.times]))].sort((x, y) => x - y);
+    const times = given ? given[a] : [...new Set(clip.tracks.flatMap((t) => [...t.times]))].sort((x, y) => x - y);
     const animated = new Map();
     for (const track of clip.tracks) {
       // The pointer plugin names node tracks ".nodes.NAME.property".

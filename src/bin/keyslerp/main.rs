@@ -107,6 +107,11 @@ struct ResampleArgs {
     /// files it was made from.
     #[arg(long, value_name = "FILE")]
     depfile: Option<PathBuf>,
+    /// Write meshopt-compressed buffer views decoded, without
+    /// EXT_meshopt_compression / KHR_meshopt_compression, for tools that
+    /// have no decoder (Blender); by default they stay compressed.
+    #[arg(long)]
+    decode_meshopt: bool,
     /// Print no summary line on success (warnings are still printed).
     #[arg(short, long)]
     quiet: bool,
@@ -268,11 +273,15 @@ fn options(args: &FrameArgs) -> Result<ResampleOptions, String> {
     Ok(ResampleOptions {
         rate: args.fps,
         space: space(args)?,
+        decode_meshopt: false,
     })
 }
 
 fn resample(args: ResampleArgs) -> Result<u8, String> {
-    let options = options(&args.frames)?;
+    let options = ResampleOptions {
+        decode_meshopt: args.decode_meshopt,
+        ..options(&args.frames)?
+    };
     let roots = args.read.roots()?;
     batch::resample(&args, &options, &roots)
 }
