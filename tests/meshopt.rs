@@ -65,33 +65,14 @@ fn compressed_views(file: &Path) -> Vec<(Value, Vec<u8>)> {
 }
 
 fn validator_errors(files: &[&Path]) -> Vec<u64> {
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/js/validate.mjs");
-    let out = std::process::Command::new("node")
-        .arg(script)
-        .args(files)
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    String::from_utf8(out.stdout)
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str::<Value>(l).unwrap()["numErrors"].as_u64().unwrap())
+    common::node_json_lines("validate.mjs", files)
+        .iter()
+        .map(|r| r["numErrors"].as_u64().unwrap())
         .collect()
 }
 
 fn play(files: &[&Path]) -> Vec<Value> {
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/js/play.mjs");
-    let out = std::process::Command::new("node")
-        .arg(script)
-        .args(files)
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    String::from_utf8(out.stdout)
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect()
+    common::node_json_lines("play.mjs", files)
 }
 
 /// The largest difference between two players' node values, rotations
@@ -214,19 +195,8 @@ fn compressed_assets_resample_keep_their_compression_and_play_as_the_input() {
         }
         // The geometry keyslerp decodes (`--decode-meshopt`) is what
         // three.js's decoder makes of the compressed input, value for value.
-        let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/js/play.mjs");
-        let out = std::process::Command::new("node")
-            .arg(script)
-            .arg("--geometry")
-            .args([&compressed, &decoded])
-            .output()
-            .unwrap();
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-        let geometry: Vec<Value> = String::from_utf8(out.stdout)
-            .unwrap()
-            .lines()
-            .map(|l| serde_json::from_str(l).unwrap())
-            .collect();
+        let args = [Path::new("--geometry"), &compressed, &decoded];
+        let geometry = common::node_json_lines("play.mjs", &args);
         assert!(
             !geometry[0]["geometry"].as_array().unwrap().is_empty(),
             "{name}: no mesh"

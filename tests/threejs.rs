@@ -16,22 +16,7 @@ use serde_json::Value;
 
 /// Runs the player on `files`: one JSON line per file and animation.
 fn play(files: &[PathBuf]) -> Vec<Value> {
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/js/play.mjs");
-    let out = std::process::Command::new("node")
-        .arg(&script)
-        .args(files)
-        .output()
-        .expect("node must be installed (scripts/test.sh)");
-    assert!(
-        out.status.success(),
-        "three.js failed (npm ci in tests/js?): {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout)
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect()
+    common::node_json_lines("play.mjs", files)
 }
 
 fn name(p: Property) -> &'static str {

@@ -68,6 +68,27 @@ pub fn gltfpack(args: &[&str]) {
     );
 }
 
+/// Runs the Node.js script `tests/js/NAME` with `args` and parses the JSON
+/// object it prints on each line.
+pub fn node_json_lines<A: AsRef<std::ffi::OsStr>>(name: &str, args: &[A]) -> Vec<Value> {
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/js").join(name);
+    let out = Command::new("node")
+        .arg(&script)
+        .args(args)
+        .output()
+        .expect("node must be installed (scripts/test.sh)");
+    assert!(
+        out.status.success(),
+        "{name} failed (npm ci in tests/js?): {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect()
+}
+
 pub fn keyslerp() -> Command {
     Command::new(env!("CARGO_BIN_EXE_keyslerp"))
 }
