@@ -10,6 +10,7 @@ use std::path::Path;
 
 use base64::Engine as _;
 use common::{keyslerp, read_json};
+
 use serde_json::{Value, json};
 
 /// Key times, then one output accessor per channel: (type, floats per key
@@ -40,6 +41,14 @@ impl Clip {
             }));
             bin.extend(values.iter().flat_map(|v| v.to_le_bytes()));
         }
+        // One triangle for the material to be on.
+        let triangle = [0f32, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0];
+        views.push(json!({"buffer": 0, "byteOffset": bin.len(), "byteLength": 36}));
+        accessors.push(json!({
+            "bufferView": views.len() - 1, "componentType": 5126, "count": 3, "type": "VEC3",
+            "min": [0, 0, 0], "max": [1, 1, 0]
+        }));
+        bin.extend(triangle.iter().flat_map(|v| v.to_le_bytes()));
         let uri = format!(
             "data:application/octet-stream;base64,{}",
             base64::engine::general_purpose::STANDARD.encode(&bin)
@@ -48,10 +57,16 @@ impl Clip {
             "asset": {"version": "2.0"},
             "extensionsUsed": ["KHR_animation_pointer", "KHR_texture_transform", "KHR_lights_punctual"],
             "scene": 0,
-            "scenes": [{"nodes": [0, 1]}],
-            "nodes": [{"name": "a"}, {"name": "camera", "camera": 0}],
+            "scenes": [{"nodes": [0, 1, 2]}],
+            "nodes": [
+                {"name": "a", "mesh": 0},
+                {"name": "camera", "camera": 0},
+                {"name": "lamp", "extensions": {"KHR_lights_punctual": {"light": 0}}}
+            ],
+            "meshes": [{"primitives": [{"attributes": {"POSITION": accessors.len() - 1}, "material": 0}]}],
             "cameras": [{"type": "perspective", "perspective": {"yfov": 0.8, "znear": 0.1}}],
             "materials": [{
+                "name": "mat",
                 "pbrMetallicRoughness": {
                     "baseColorFactor": [1, 1, 1, 1],
                     "baseColorTexture": {"index": 0, "extensions": {"KHR_texture_transform": {"offset": [0, 0]}}}
@@ -329,4 +344,102 @@ fn a_pointer_to_a_node_rotation_is_in_report_and_check() {
         .map(|f| f["code"].as_str().unwrap())
         .collect();
     assert_eq!(codes, ["sign-flip"]);
+}
+
+#[test]
+fn three_js_plays_the_resampled_pointer_properties() {
+    let clip = Clip {
+        times: vec![0.0, 0.5, 1.25],
+        outputs: vec![
+            ("VEC4", vec![1.0, 0.0, 0.0, 1.0, 0.0, 1.0, 0.0, 0.5, 0.2, 0.2, 1.0, 0.0]),
+            ("SCALAR", vec![1.0, 0.5, 0.2]),
+            ("SCALAR", vec![0.8, 0.4, 1.2]),
+            ("VEC3", vec![1.0, 1.0, 1.0, 0.0, 0.5, 1.0, 0.3, 0.3, 0.3]),
+        ],
+    };
+    let channels = json!([
+        pointer_channel(0, "/materials/0/pbrMetallicRoughness/baseColorFactor"),
+        pointer_channel(1, "/materials/0/pbrMetallicRoughness/metallicFactor"),
+        pointer_channel(2, "/cameras/0/perspective/yfov"),
+        pointer_channel(3, "/extensions/KHR_lights_punctual/lights/0/color"),
+    ]);
+    let samplers = json!([
+        sampler(1, "LINEAR"),
+        sampler(2, "LINEAR"),
+        sampler(3, "LINEAR"),
+        sampler(4, "LINEAR")
+    ]);
+    let work = tempfile::tempdir().unwrap();
+    let input = write(work.path(), "in.gltf", &clip.asset(channels, samplers));
+    let output = work.path().join("out.glb");
+    let run = keyslerp()
+        .args([
+            "resample",
+            input.to_str().unwrap(),
+            "-o",
+            output.to_str().unwrap(),
+            "--fps",
+            "8",
+            "-q",
+        ])
+        .output()
+        .unwrap();
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let played = common::node_json_lines("play.mjs", &[&output]);
+    assert_eq!(played.len(), 1);
+    let times: Vec<f64> = played[0]["times"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|t| t.as_f64().unwrap())
+        .collect();
+    assert_eq!(times.len(), 11, "the output's frames");
+    // The specification's interpolation of the input keys, written out:
+    // component-wise lerp.
+    let lerp = |output: usize, width: usize, t: f64| -> Vec<f64> {
+        let keys = &clip.times;
+        let k = keys.iter().rposition(|&kt| kt as f64 <= t).unwrap().min(keys.len() - 2);
+        let u = ((t - keys[k] as f64) / (keys[k + 1] - keys[k]) as f64).clamp(0.0, 1.0);
+        let v = &clip.outputs[output].1;
+        (0..width)
+            .map(|c| v[k * width + c] as f64 * (1.0 - u) + v[(k + 1) * width + c] as f64 * u)
+            .collect()
+    };
+    // three.js's names for the properties, and what each shows.
+    let want = |name: &str, t: f64| -> Vec<f64> {
+        match name {
+            ".materials.mat.color" => lerp(0, 4, t)[..3].to_vec(),
+            ".materials.mat.opacity" => vec![lerp(0, 4, t)[3]],
+            ".materials.mat.metalness" => lerp(1, 1, t),
+            ".cameras.camera.fov" => vec![lerp(2, 1, t)[0].to_degrees()],
+            _ => lerp(3, 3, t),
+        }
+    };
+    let names = [
+        ".materials.mat.color",
+        ".materials.mat.opacity",
+        ".materials.mat.metalness",
+        ".cameras.camera.fov",
+        ".lights.lamp.color",
+    ];
+    for name in names {
+        let shown = played[0]["properties"][name]
+            .as_array()
+            .unwrap_or_else(|| panic!("{name} not played"));
+        for (k, &t) in times.iter().enumerate() {
+            let want = want(name, t);
+            let got: Vec<f64> = shown[k]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_f64().unwrap())
+                .collect();
+            for (c, w) in want.iter().enumerate() {
+                assert!(
+                    (got[c] - w).abs() <= 1e-5 * (1.0 + w.abs()),
+                    "{name} at t = {t}: {got:?} against {want:?}"
+                );
+            }
+        }
+    }
 }

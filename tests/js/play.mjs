@@ -1,15 +1,17 @@
 // Plays glTF files in three.js, as a web page would: GLTFLoader (with the
 // KHR_animation_pointer plugin and the meshopt decoder) and an
-// AnimationMixer. For each file given
-// and each animation, it sets the mixer to every key time of the clip and
-// prints one JSON line (`A=B` plays A at the key times of B's clips):
+// AnimationMixer. For each file given and each animation, it sets the
+// mixer to every key time of the clip and prints one JSON line (`A=B` plays A at the key times of B's clips):
 //   {"file", "animation", "times": [t...],
 //    "nodes": {"<node index>": {"translation": [[x,y,z]...], "rotation": [[x,y,z,w]...],
-//                               "scale": [...], "weights": [[w...]...]}}}
-// with the properties of every node the clip animates, as three.js shows
-// them at those times. Images are not decoded (Node.js has no image
-// decoder): textures are taken out of the document before loading, which
-// leaves every animation as it was.
+//                               "scale": [...], "weights": [[w...]...]}},
+//    "properties": {"<track name>": [[value...]...]}}
+// with the properties of every node the clip animates, and of every other
+// object it animates through KHR_animation_pointer (materials, cameras,
+// lights: three.js's own names, such as ".materials.NAME.color"),
+// as three.js shows them at those times. Images are not decoded (Node.js
+// has no image decoder): textures are taken out of the document before
+// loading, which leaves every animation but texture transforms as it was.
 import fs from 'node:fs';
 import path from 'node:path';
 import * as THREE from 'three';
@@ -140,6 +142,17 @@ for (const arg of args[0] === '--geometry' ? [] : args) {
     });
   }
   for (const [a, clip] of gltf.animations.entries()) {
+    // Tracks of texture transforms have no texture to bind to here (the
+    // textures were taken out): they are left out.
+    clip.tracks = clip.tracks.filter((track) => {
+      try {
+        const binding = THREE.PropertyBinding.create(gltf.scene, track.name);
+        binding.bind();
+        return true;
+      } catch {
+        return false;
+      }
+    });
     const mixer = new THREE.AnimationMixer(gltf.scene);
     const action = mixer.clipAction(clip);
     action.setLoop(THREE.LoopOnce);
@@ -164,8 +177,24 @@ for (const arg of args[0] === '--geometry' ? [] : args) {
     for (const [index, properties] of animated) {
       nodes[index] = Object.fromEntries([...properties].map((p) => [p, []]));
     }
+    // Tracks of other objects (materials, cameras, lights, through the
+    // pointer plugin), read back through a binding of their own.
+    const others = [];
+    for (const track of clip.tracks) {
+      if (/^\.nodes\./.test(track.name)) continue;
+      const binding = THREE.PropertyBinding.create(gltf.scene, track.name);
+      const parsed = THREE.PropertyBinding.parseTrackName(track.name);
+      if (byUuid.has(parsed.nodeName) || byName.has(parsed.nodeName)) continue;
+      binding.bind();
+      others.push({ name: track.name, binding, size: track.getValueSize(), values: [] });
+    }
     for (const t of times) {
       mixer.setTime(t);
+      for (const other of others) {
+        const value = new Array(other.size).fill(0);
+        other.binding.getValue(value, 0);
+        other.values.push(value);
+      }
       for (const [index, properties] of animated) {
         const object = objects.get(index);
         for (const p of properties) {
@@ -179,6 +208,7 @@ for (const arg of args[0] === '--geometry' ? [] : args) {
         }
       }
     }
-    console.log(JSON.stringify({ file, animation: a, times, nodes }));
+    const properties = Object.fromEntries(others.map((o) => [o.name, o.values]));
+    console.log(JSON.stringify({ file, animation: a, times, nodes, properties }));
   }
 }
