@@ -207,3 +207,81 @@ fn compressed_assets_resample_keep_their_compression_and_play_as_the_input() {
         );
     }
 }
+
+#[test]
+fn compressed_data_that_does_not_decode_is_refused_only_when_decoded() {
+    let Some(assets) = shared_assets() else { return };
+    let work = tempfile::tempdir().unwrap();
+    let dir = work.path();
+    let compressed = dir.join("c.glb");
+    let original = assets.join("BoxAnimated/BoxAnimated.glb");
+    gltfpack(&[
+        "-i",
+        original.to_str().unwrap(),
+        "-o",
+        compressed.to_str().unwrap(),
+        "-cc",
+        "-noq",
+        "-af",
+        "0",
+    ]);
+    // Damage the first compressed view (mesh data: animations do not read
+    // it) by zeroing its encoded bytes' header.
+    let doc = read_json(&compressed);
+    let (view, ext) = doc["bufferViews"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .enumerate()
+        .find_map(|(i, v)| Some((i, v.pointer("/extensions/EXT_meshopt_compression")?.clone())))
+        .unwrap();
+    let mut bytes = std::fs::read(&compressed).unwrap();
+    let json_len = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
+    let at = 20 + json_len + 8 + ext["byteOffset"].as_u64().unwrap_or(0) as usize;
+    let len = ext["byteLength"].as_u64().unwrap() as usize;
+    bytes[at..at + len].fill(0xff);
+    let damaged = dir.join("damaged.glb");
+    std::fs::write(&damaged, &bytes).unwrap();
+
+    // Copied as it is, it is no problem; to be decoded, every command
+    // refuses it with the same path and words.
+    let out = dir.join("out.glb");
+    resample(&damaged, &out, &[]);
+    let path = format!("bufferViews[{view}].extensions.EXT_meshopt_compression");
+    let message = "the compressed data does not decode";
+    let decoded = dir.join("decoded.glb");
+    for command in ["resample", "report"] {
+        let mut args = vec![command, damaged.to_str().unwrap(), "--decode-meshopt"];
+        if command == "resample" {
+            args.extend(["-o", decoded.to_str().unwrap()]);
+        }
+        let run = keyslerp().args(&args).output().unwrap();
+        assert_eq!(run.status.code(), Some(2), "{command}");
+        let stderr = String::from_utf8(run.stderr).unwrap();
+        assert!(
+            stderr.contains(&path) && stderr.contains(message),
+            "{command}: {stderr}"
+        );
+    }
+    assert!(!decoded.exists());
+    let checked = keyslerp()
+        .args(["check", damaged.to_str().unwrap(), "--decode-meshopt"])
+        .output()
+        .unwrap();
+    assert_eq!(checked.status.code(), Some(1));
+    let text = String::from_utf8(checked.stdout).unwrap();
+    assert!(
+        text.contains(&path) && text.contains("error invalid-buffer-view") && text.contains(message),
+        "{text}"
+    );
+    let plain = keyslerp()
+        .args(["check", damaged.to_str().unwrap(), "--fail-on", "error"])
+        .output()
+        .unwrap();
+    assert_eq!(
+        plain.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&plain.stdout)
+    );
+}

@@ -133,7 +133,7 @@ impl<'a> Model<'a> {
         let mut problems = Problems::default();
         check_extensions(asset, &mut problems);
         check_references(asset, &mut problems);
-        check_buffer_views(asset, &mut problems);
+        check_buffer_views(asset, options.decode_meshopt, &mut problems);
         let mut budget = DecodeBudget::for_asset(asset);
         let animations = read_animations(asset, &mut budget, &mut problems);
         let mut model = Model {
@@ -423,10 +423,18 @@ fn check_references(asset: &Asset, problems: &mut Problems) {
 }
 
 /// Every buffer view the writer copies lies inside its buffer.
-fn check_buffer_views(asset: &Asset, problems: &mut Problems) {
+/// Every buffer view against its buffer. Compressed views are decoded only
+/// when they are to be written decoded (otherwise they are copied as they
+/// are, and only those that animation data uses are read).
+fn check_buffer_views(asset: &Asset, decode_meshopt: bool, problems: &mut Problems) {
     let n = array(&asset.root, "bufferViews").map_or(0, <[Value]>::len);
     for i in 0..n {
-        if let Err(e) = asset.check_view(i) {
+        let checked = if decode_meshopt {
+            asset.view_bytes(i).map(|_| ())
+        } else {
+            asset.check_view(i)
+        };
+        if let Err(e) = checked {
             problems.push(Problem::new(Code::InvalidBufferView, e));
         }
     }

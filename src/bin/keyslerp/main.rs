@@ -59,6 +59,12 @@ struct FrameArgs {
     /// interpolate it by Euclidean slerp and count it (euclidean) [default: error].
     #[arg(long, value_name = "POLICY", value_parser = named::<OnInvalid>(OnInvalid::NAMES))]
     on_invalid: Option<OnInvalid>,
+    /// Write meshopt-compressed buffer views decoded, without
+    /// EXT_meshopt_compression / KHR_meshopt_compression, for tools that
+    /// have no decoder (Blender); by default they stay compressed. For
+    /// check and report: check what resample would then decode.
+    #[arg(long)]
+    decode_meshopt: bool,
 }
 
 /// Folders buffer files may be read from, shared by every command.
@@ -107,11 +113,6 @@ struct ResampleArgs {
     /// files it was made from.
     #[arg(long, value_name = "FILE")]
     depfile: Option<PathBuf>,
-    /// Write meshopt-compressed buffer views decoded, without
-    /// EXT_meshopt_compression / KHR_meshopt_compression, for tools that
-    /// have no decoder (Blender); by default they stay compressed.
-    #[arg(long)]
-    decode_meshopt: bool,
     /// Print no summary line on success (warnings are still printed).
     #[arg(short, long)]
     quiet: bool,
@@ -273,15 +274,12 @@ fn options(args: &FrameArgs) -> Result<ResampleOptions, String> {
     Ok(ResampleOptions {
         rate: args.fps,
         space: space(args)?,
-        decode_meshopt: false,
+        decode_meshopt: args.decode_meshopt,
     })
 }
 
 fn resample(args: ResampleArgs) -> Result<u8, String> {
-    let options = ResampleOptions {
-        decode_meshopt: args.decode_meshopt,
-        ..options(&args.frames)?
-    };
+    let options = options(&args.frames)?;
     let roots = args.read.roots()?;
     batch::resample(&args, &options, &roots)
 }
