@@ -222,6 +222,21 @@ fn outputs_that_would_collide_or_overwrite_inputs_are_refused_before_writing() {
     assert!(err.contains("would both write out/sign-flips.gltf"), "{err}");
     assert!(!work.path().join("out").exists());
 
+    // A batch writes into a folder, never a file, nor the input folder.
+    for (output, words) in [
+        (
+            "out.glb",
+            "with several inputs or a folder, the output must be a folder",
+        ),
+        ("a", "the output folder is the input folder a"),
+    ] {
+        let run = run(&["resample", "a", "-o", output], work.path());
+        assert_eq!(run.status.code(), Some(2));
+        let err = String::from_utf8(run.stderr).unwrap();
+        assert!(err.lines().count() == 1 && err.contains(words), "{err}");
+    }
+    assert!(!work.path().join("out.glb").exists());
+
     // An output folder inside the input folder is not read back as input.
     let first = run(&["resample", "a", "-o", "a/dense", "-q"], work.path());
     assert!(first.status.success(), "{}", String::from_utf8_lossy(&first.stderr));

@@ -72,10 +72,18 @@ pub fn resample(args: &ResampleArgs, options: &ResampleOptions, roots: &ReadRoot
             output: args.output.clone(),
         }]
     } else {
-        if args.output.exists() && !args.output.is_dir() {
+        if (args.output.exists() && !args.output.is_dir()) || OutputFormat::from_path(&args.output).is_some() {
             return Err(format!(
                 "{}: with several inputs or a folder, the output must be a folder",
                 args.output.display()
+            ));
+        }
+        let same = |a: &Path, b: &Path| a.canonicalize().ok().is_some_and(|a| b.canonicalize().ok() == Some(a));
+        if let Some(input) = args.inputs.iter().find(|i| i.is_dir() && same(i, &args.output)) {
+            return Err(format!(
+                "{}: the output folder is the input folder {}; give another",
+                args.output.display(),
+                input.display()
             ));
         }
         let to = args.to.map(|t| match t {
