@@ -55,6 +55,8 @@ struct JsonSummary {
     frames: usize,
 }
 
+/// `keyslerp resample`: one file to one file, or files and folders into a
+/// folder; the exit status.
 pub fn resample(args: &ResampleArgs, options: &ResampleOptions, roots: &ReadRoots) -> Result<u8, String> {
     let single = args.inputs.len() == 1 && !args.inputs[0].is_dir();
     let jobs = if single {
