@@ -285,3 +285,40 @@ fn compressed_data_that_does_not_decode_is_refused_only_when_decoded() {
         String::from_utf8_lossy(&plain.stdout)
     );
 }
+
+#[test]
+fn a_compressed_gltf_with_its_bin_resamples_too() {
+    let Some(assets) = shared_assets() else { return };
+    let work = tempfile::tempdir().unwrap();
+    let dir = work.path();
+    // The .gltf form, names and materials kept.
+    let original = assets.join("CesiumMan/CesiumMan.glb");
+    let compressed = dir.join("cesium.gltf");
+    gltfpack(&[
+        "-i",
+        original.to_str().unwrap(),
+        "-o",
+        compressed.to_str().unwrap(),
+        "-cc",
+        "-kn",
+        "-km",
+        "-af",
+        "0",
+    ]);
+    assert!(dir.join("cesium.bin").is_file());
+    let (kept, decoded) = (dir.join("out/kept.gltf"), dir.join("out/decoded.glb"));
+    std::fs::create_dir(dir.join("out")).unwrap();
+    resample(&compressed, &kept, &[]);
+    resample(&compressed, &decoded, &["--decode-meshopt"]);
+    let k = read_json(&kept);
+    assert_eq!(k["buffers"][0]["uri"], "kept.bin");
+    assert_eq!(
+        k["buffers"][1]["extensions"]["EXT_meshopt_compression"]["fallback"],
+        true
+    );
+    assert_eq!(validator_errors(&[&compressed, &kept, &decoded]), [0, 0, 0]);
+    let played = play(&[&kept, &decoded]);
+    assert_eq!(played.len(), 2);
+    assert_eq!(played[0]["nodes"], played[1]["nodes"]);
+    assert!(!played[0]["nodes"].as_object().unwrap().is_empty());
+}

@@ -443,3 +443,118 @@ fn three_js_plays_the_resampled_pointer_properties() {
         }
     }
 }
+
+/// `file` (a .gltf or .glb) with its JSON document replaced by `doc`,
+/// written to `to` (a GLB keeps its binary chunk).
+fn rewrite(file: &Path, doc: &Value, to: &Path) {
+    let bytes = std::fs::read(file).unwrap();
+    let mut json = serde_json::to_vec(doc).unwrap();
+    if !bytes.starts_with(b"glTF") {
+        std::fs::write(to, json).unwrap();
+        return;
+    }
+    let json_len = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
+    let bin = &bytes[20 + json_len..];
+    while !json.len().is_multiple_of(4) {
+        json.push(b' ');
+    }
+    let mut out = Vec::new();
+    out.extend(b"glTF");
+    out.extend(2u32.to_le_bytes());
+    out.extend(((12 + 8 + json.len() + bin.len()) as u32).to_le_bytes());
+    out.extend((json.len() as u32).to_le_bytes());
+    out.extend(b"JSON");
+    out.extend(&json);
+    out.extend(bin);
+    std::fs::write(to, out).unwrap();
+}
+
+/// Every sampler's key times and values of a GLB output, as float32 bytes.
+fn sampler_bytes(file: &Path) -> Vec<(Vec<u8>, Vec<u8>)> {
+    let doc = read_json(file);
+    let bytes = std::fs::read(file).unwrap();
+    let json_len = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
+    let bin = &bytes[20 + json_len + 8..];
+    let data = |a: &Value| -> Vec<u8> {
+        let acc = &doc["accessors"][a.as_u64().unwrap() as usize];
+        let view = &doc["bufferViews"][acc["bufferView"].as_u64().unwrap() as usize];
+        let start =
+            view["byteOffset"].as_u64().unwrap_or(0) as usize + acc["byteOffset"].as_u64().unwrap_or(0) as usize;
+        let len = view["byteLength"].as_u64().unwrap() as usize;
+        bin[start..start + len].to_vec()
+    };
+    doc["animations"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .flat_map(|a| {
+            a["samplers"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|s| (data(&s["input"]), data(&s["output"])))
+        })
+        .collect()
+}
+
+#[test]
+fn every_shared_asset_in_pointer_form_resamples_to_the_same_frames() {
+    let Some(assets) = common::shared_assets() else { return };
+    let mut compared = 0;
+    for file in common::gltf_files(&assets) {
+        let mut doc = read_json(&file);
+        let Some(animations) = doc.get_mut("animations").and_then(Value::as_array_mut) else {
+            continue;
+        };
+        // Every node channel becomes a KHR_animation_pointer channel.
+        for channel in animations
+            .iter_mut()
+            .flat_map(|a| a["channels"].as_array_mut().unwrap().iter_mut())
+        {
+            let target = &channel["target"];
+            let (Some(node), Some(path)) = (target["node"].as_u64(), target["path"].as_str()) else {
+                continue;
+            };
+            channel["target"] = json!({
+                "path": "pointer",
+                "extensions": {"KHR_animation_pointer": {"pointer": format!("/nodes/{node}/{path}")}}
+            });
+        }
+        let used = doc
+            .as_object_mut()
+            .unwrap()
+            .entry("extensionsUsed")
+            .or_insert(json!([]));
+        used.as_array_mut().unwrap().push(json!("KHR_animation_pointer"));
+        // In a copy of the asset's folder, beside its buffer files.
+        let work = tempfile::tempdir().unwrap();
+        common::copy_tree(file.parent().unwrap(), work.path());
+        let original = work.path().join(file.file_name().unwrap());
+        let pointer_form = work
+            .path()
+            .join(format!("pointer-form.{}", file.extension().unwrap().to_str().unwrap()));
+        rewrite(&original, &doc, &pointer_form);
+        let (node_out, pointer_out) = (work.path().join("node-out.glb"), work.path().join("pointer-out.glb"));
+        for (input, output) in [(&original, &node_out), (&pointer_form, &pointer_out)] {
+            let run = keyslerp()
+                .arg("resample")
+                .arg(input)
+                .arg("-o")
+                .arg(output)
+                .arg("-q")
+                .output()
+                .unwrap();
+            assert!(
+                run.status.success(),
+                "{}: {}",
+                input.display(),
+                String::from_utf8_lossy(&run.stderr)
+            );
+        }
+        let (a, b) = (sampler_bytes(&node_out), sampler_bytes(&pointer_out));
+        assert_eq!(a.len(), b.len(), "{}", file.display());
+        assert!(a == b, "{}: the pointer form resamples to other frames", file.display());
+        compared += a.len();
+    }
+    assert!(compared > 100, "{compared} samplers compared");
+}

@@ -52,6 +52,20 @@ pub fn asset_name(file: &Path) -> String {
     format!("{folder}-{stem}")
 }
 
+/// Copies the folder `from` and everything below it to `to`.
+pub fn copy_tree(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for entry in std::fs::read_dir(from).unwrap() {
+        let entry = entry.unwrap();
+        let target = to.join(entry.file_name());
+        if entry.file_type().unwrap().is_dir() {
+            copy_tree(&entry.path(), &target);
+        } else {
+            std::fs::copy(entry.path(), target).unwrap();
+        }
+    }
+}
+
 /// Runs the npm gltfpack that scripts/test.sh installs into tests/js.
 pub fn gltfpack(args: &[&str]) {
     let cli = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/js/node_modules/gltfpack/cli.js");
