@@ -81,11 +81,18 @@ pub fn velocity_profile(times: &[f64], frames: &[DQuat]) -> VelocityProfile {
         scan.push(t, q, &mut put);
     }
     scan.finish(&mut put);
-    VelocityProfile {
-        velocity_stats: Stats::of(&velocity),
-        speed_stats: Stats::of(&speed_deg_per_s),
-        velocity,
-        speed_deg_per_s,
+    VelocityProfile::of(velocity, speed_deg_per_s)
+}
+
+impl VelocityProfile {
+    /// The profile of these series, with their statistics.
+    pub fn of(velocity: Vec<f64>, speed_deg_per_s: Vec<f64>) -> VelocityProfile {
+        VelocityProfile {
+            velocity_stats: Stats::of(&velocity),
+            speed_stats: Stats::of(&speed_deg_per_s),
+            velocity,
+            speed_deg_per_s,
+        }
     }
 }
 

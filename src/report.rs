@@ -495,13 +495,11 @@ impl ChannelContext<'_> {
             }
         };
         scan.finish(&mut put);
-        let profile = VelocityProfile {
-            velocity_stats: Stats::of(&velocity),
-            speed_stats: Stats::of(&speed_deg_per_s),
-            velocity,
-            speed_deg_per_s,
-        };
-        Ok((self.seconds.to_vec(), profile, rotation))
+        Ok((
+            self.seconds.to_vec(),
+            VelocityProfile::of(velocity, speed_deg_per_s),
+            rotation,
+        ))
     }
 
     /// The report of the channel, whose frames are `frames`.

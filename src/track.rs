@@ -854,17 +854,17 @@ impl SignContinuity {
     /// Makes the next run of quaternions (x, y, z, w per 4 scalars)
     /// continue the signs of those before it, in place.
     pub fn apply(&mut self, quats: &mut [f64]) {
-        // Signs in files are often random, so this is written without
-        // branches on them: multiplying by −1 negates exactly.
         for q in quats.chunks_exact_mut(4) {
             let raw = [q[0], q[1], q[2], q[3]];
-            let flip = self
-                .prev
-                .is_some_and(|prev| raw.iter().zip(&prev).map(|(a, b)| a * b).sum::<f64>() < 0.0);
-            self.negate ^= flip;
-            self.discontinuities += usize::from(flip);
-            let sign = if self.negate { -1.0 } else { 1.0 };
-            q.iter_mut().for_each(|c| *c *= sign);
+            if let Some(prev) = self.prev
+                && raw.iter().zip(&prev).map(|(a, b)| a * b).sum::<f64>() < 0.0
+            {
+                self.negate = !self.negate;
+                self.discontinuities += 1;
+            }
+            if self.negate {
+                q.iter_mut().for_each(|c| *c = -*c);
+            }
             self.prev = Some(raw);
         }
     }

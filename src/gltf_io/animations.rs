@@ -8,10 +8,10 @@
 
 use serde_json::{Map, Value};
 
-use super::model::{Problem, Problems};
-use super::pointer::PointerTarget;
 use std::collections::HashMap;
 
+use super::model::{Problem, Problems};
+use super::pointer::PointerTarget;
 use super::read::{AccessorData, Asset, ComponentType, DecodeBudget, array, opt_index};
 use crate::code::Code;
 use crate::error::{Error, ErrorKind};
@@ -43,6 +43,9 @@ pub struct ChannelInfo {
     /// The pointer of a `KHR_animation_pointer` channel to something the
     /// extension does not list: kept as it is.
     pub unknown_pointer: Option<String>,
+    /// For a weights channel, the mesh whose morph targets it animates: the
+    /// target node's mesh, or the mesh a `/meshes/N/weights` pointer names.
+    pub mesh: Option<usize>,
 }
 
 impl ChannelInfo {
@@ -73,11 +76,12 @@ impl ChannelInfo {
 #[derive(Debug, Clone, PartialEq)]
 pub enum SamplerState {
     /// Replaced by dense frames: a LINEAR or CUBICSPLINE sampler of a node's
-    /// translation, rotation, scale or weights.
+    /// translation, rotation, scale or weights, or of a property a
+    /// `KHR_animation_pointer` channel animates.
     Resampled(TrackSource),
     /// Kept as it is: STEP samplers (with their track, so reports can show
-    /// them), and samplers of pointer channels, of channels that drive
-    /// different properties, or of no channel (no track).
+    /// them), and samplers of unknown pointer channels, of channels that
+    /// drive different properties, or of no channel (no track).
     Kept(Option<TrackSource>),
     /// Its keys cannot be evaluated, for this reason.
     BadKeys(TrackError),
@@ -259,7 +263,6 @@ pub(crate) fn read_animations(asset: &Asset, budget: &mut DecodeBudget, problems
         for (s, sampler) in samplers.iter().enumerate() {
             let reader = SamplerReader {
                 asset,
-                anim,
                 channels: &channels,
                 index: s,
                 path: apath.field("samplers").index(s),
@@ -326,6 +329,7 @@ fn read_channels(
         let path = target.get("path").and_then(Value::as_str).unwrap_or("").to_string();
         let mut node = node;
         let mut unknown_pointer = None;
+        let mut mesh = None;
         let property = match (node, path.as_str()) {
             (Some(_), "translation") => Some(Property::Translation),
             (Some(_), "rotation") => Some(Property::Rotation),
@@ -351,7 +355,10 @@ fn read_channels(
                         node = Some(n);
                         Some(property)
                     }
-                    Ok(PointerTarget::MeshWeights { .. }) => Some(Property::Weights),
+                    Ok(PointerTarget::MeshWeights { mesh: m }) => {
+                        mesh = Some(m);
+                        Some(Property::Weights)
+                    }
                     Ok(PointerTarget::Vector { width }) => Some(Property::Vector(width)),
                     Ok(PointerTarget::Discrete) => None,
                     Ok(PointerTarget::Unknown) => {
@@ -366,6 +373,11 @@ fn read_channels(
             }
             _ => None,
         };
+        if property == Some(Property::Weights) && mesh.is_none() {
+            mesh = node
+                .and_then(|n| nodes[n].get("mesh")?.as_u64())
+                .and_then(|m| usize::try_from(m).ok());
+        }
         let node_name = node
             .and_then(|n| nodes[n].get("name"))
             .and_then(Value::as_str)
@@ -380,6 +392,7 @@ fn read_channels(
             path,
             property,
             unknown_pointer,
+            mesh,
         });
     }
     out
@@ -391,7 +404,6 @@ type KeyProblem = (TrackError, Option<f64>);
 /// Reads one sampler.
 struct SamplerReader<'a> {
     asset: &'a Asset,
-    anim: &'a Value,
     channels: &'a [ChannelInfo],
     index: usize,
     path: JsonPath,
@@ -615,35 +627,11 @@ impl SamplerReader<'_> {
     /// For weights: the number of values per key must match the morph
     /// target count of the animated node's mesh, when it has one.
     fn check_morph_targets(&self, targets: usize, opath: &JsonPath) -> Result<(), Error> {
-        let root: &Map<String, Value> = &self.asset.root;
-        let nodes = root.get("nodes").and_then(Value::as_array);
-        let meshes = root.get("meshes").and_then(Value::as_array);
-        let channels = self
-            .anim
-            .get("channels")
-            .and_then(Value::as_array)
-            .map(Vec::as_slice)
-            .unwrap_or(&[]);
-        for channel in channels
-            .iter()
-            .filter(|c| c.get("sampler").and_then(Value::as_u64) == Some(self.index as u64))
-        {
-            // The mesh of the target node, or the mesh a pointer names.
-            let pointed = channel
-                .pointer("/target/extensions/KHR_animation_pointer/pointer")
-                .and_then(Value::as_str)
-                .and_then(|p| super::pointer::resolve(p, root).ok());
-            let mesh = match pointed {
-                Some(PointerTarget::MeshWeights { mesh }) => Some(mesh as u64),
-                Some(PointerTarget::Node { node, .. }) => nodes.and_then(|n| n.get(node)?.get("mesh")?.as_u64()),
-                _ => channel
-                    .pointer("/target/node")
-                    .and_then(Value::as_u64)
-                    .and_then(|n| nodes?.get(n as usize)?.get("mesh")?.as_u64()),
-            };
-            let mesh_targets = mesh.and_then(|m| {
+        let meshes = self.asset.root.get("meshes").and_then(Value::as_array);
+        for channel in self.channels.iter().filter(|c| c.sampler == self.index) {
+            let mesh_targets = channel.mesh.and_then(|m| {
                 meshes?
-                    .get(m as usize)?
+                    .get(m)?
                     .pointer("/primitives/0/targets")?
                     .as_array()
                     .map(Vec::len)

@@ -125,10 +125,11 @@ impl Compressed {
             filter,
         };
         let stride_ok = match (c.mode, c.filter) {
-            (Mode::Attributes, Filter::None) => c.stride.is_multiple_of(4) && (4..=256).contains(&c.stride),
+            (Mode::Attributes, Filter::None | Filter::Exponential) => {
+                c.stride.is_multiple_of(4) && (4..=256).contains(&c.stride)
+            }
             (Mode::Attributes, Filter::Octahedral | Filter::Color) => c.stride == 4 || c.stride == 8,
             (Mode::Attributes, Filter::Quaternion) => c.stride == 8,
-            (Mode::Attributes, Filter::Exponential) => c.stride.is_multiple_of(4) && (4..=256).contains(&c.stride),
             (Mode::Triangles | Mode::Indices, Filter::None) => c.stride == 2 || c.stride == 4,
             _ => false,
         };

@@ -30,9 +30,7 @@ pub struct Kernel {
 enum Form {
     /// |1 − c| < 1e−2: the series in z = (1 − c)/2.
     Series { z: f64 },
-    /// 0 ≤ c < 1: sin(tθ)/sin θ with θ ≤ π/2, where sin is [`sin_acute`].
-    Acute { theta: f64, sin_theta: f64 },
-    /// −1 < c < 0: sin(tθ)/sin θ with θ > π/2.
+    /// −1 < c < 1: sin(tθ)/sin θ.
     Elliptic { theta: f64, sin_theta: f64 },
     /// c > 1: sinh(tφ)/sinh φ in overflow-free form; `denom` = expm1(−2φ).
     Hyperbolic { phi: f64, denom: f64 },
@@ -57,11 +55,9 @@ impl Kernel {
                 // depend on c alone, and |1 − c| ≥ 1e−2 keeps acos away from
                 // its singular end (acos is the cheaper of the two).
                 let sin_theta = (s * (1.0 + c)).sqrt();
-                let theta = c.acos();
-                if c >= 0.0 {
-                    Form::Acute { theta, sin_theta }
-                } else {
-                    Form::Elliptic { theta, sin_theta }
+                Form::Elliptic {
+                    theta: c.acos(),
+                    sin_theta,
                 }
             }
         } else {
@@ -101,7 +97,6 @@ impl Kernel {
                 }
                 t * sum
             }
-            Form::Acute { theta, sin_theta } => sin_acute(t * theta) / sin_theta,
             Form::Elliptic { theta, sin_theta } => (t * theta).sin() / sin_theta,
             // sinh(tφ)/sinh φ = e^{(t−1)φ} (1 − e^{−2tφ}) / (1 − e^{−2φ}).
             Form::Hyperbolic { phi, denom } => ((t - 1.0) * phi).exp() * (-2.0 * t * phi).exp_m1() / denom,
@@ -113,40 +108,6 @@ impl Kernel {
     pub fn weights(&self, t: f64) -> (f64, f64) {
         (self.coefficient(1.0 - t), self.coefficient(t))
     }
-}
-
-/// The Taylor coefficients `(−1)ᵏ/(2k + 1)!` of sin, k = 0…11.
-const SIN_TAYLOR: [f64; 12] = {
-    let mut c = [0.0; 12];
-    let mut factorial = 1.0;
-    let mut k = 0;
-    while k < 12 {
-        let n = (2 * k + 1) as f64;
-        if k > 0 {
-            factorial *= (n - 1.0) * n;
-        }
-        c[k] = if k % 2 == 0 { 1.0 / factorial } else { -1.0 / factorial };
-        k += 1;
-    }
-    c
-};
-
-/// sin x for 0 ≤ x ≤ π/2: the Taylor polynomial of degree 23, in Horner
-/// form in x², inline and without the range reduction a general sin needs
-/// (slerp weights of Euclidean segments only take such arguments).
-///
-/// The truncation error is below x²⁵/25! < 6·10⁻²¹ there; every partial
-/// sum lies in [0.5, 1], so rounding adds a few ulps: the result is within
-/// 4 ulps of sin x (a test checks it against `f64::sin` over the range).
-/// Outside [0, π/2] the error grows; callers never go there.
-#[inline]
-pub fn sin_acute(x: f64) -> f64 {
-    let x2 = x * x;
-    let mut p = SIN_TAYLOR[11];
-    for &c in SIN_TAYLOR[..11].iter().rev() {
-        p = p * x2 + c;
-    }
-    p * x
 }
 
 /// The slerp coefficient `b(t; c)`.
@@ -175,25 +136,6 @@ mod tests {
 
     fn close(a: f64, b: f64, tol: f64) -> bool {
         (a - b).abs() <= tol * (1.0 + b.abs())
-    }
-
-    /// The distance between `a` and `b` in units in the last place of `b`.
-    fn ulps(a: f64, b: f64) -> f64 {
-        let ulp = f64::from_bits(b.abs().to_bits() + 1) - b.abs();
-        (a - b).abs() / ulp
-    }
-
-    #[test]
-    fn acute_sin_is_within_four_ulps() {
-        let half_pi = std::f64::consts::FRAC_PI_2;
-        // A low-discrepancy sweep of [0, π/2], plus both ends and tiny arguments.
-        let sweep = (0..200_000).map(|i| half_pi * (i as f64 * 0.618_033_988_749_895).fract());
-        let ends = [0.0, 1e-300, 1e-160, 1e-8, 1e-3, half_pi - 1e-12, half_pi];
-        for x in sweep.chain(ends) {
-            let (got, want) = (sin_acute(x), x.sin());
-            assert!(ulps(got, want) <= 4.0, "x = {x:e}: {got:e} against {want:e}");
-        }
-        assert_eq!(sin_acute(0.0), 0.0);
     }
 
     #[test]

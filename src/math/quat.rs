@@ -26,9 +26,7 @@ pub fn normalize(q: DQuat) -> Result<DQuat, MathError> {
 /// The representative of `q` (of `q` and `−q`) whose dot product with
 /// `reference` is non-negative.
 pub fn align_sign(reference: DQuat, q: DQuat) -> DQuat {
-    // Without a branch (signs in files are often random): multiplying by
-    // −1 negates exactly.
-    q * if reference.dot(q) < 0.0 { -1.0 } else { 1.0 }
+    if reference.dot(q) < 0.0 { -q } else { q }
 }
 
 /// The rotation angle in radians, in [0, π], between the rotations `a` and
@@ -114,7 +112,7 @@ impl Segment {
         let x = self.p * (self.s0 * a) + self.q * (self.s1 * b);
         // a, b ≥ 0 and p, q lie within 90° of each other, so |x| ≥ a minimum
         // bounded away from 0: the division is safe.
-        x * (1.0 / x.length())
+        x / x.length()
     }
 }
 
@@ -213,9 +211,9 @@ mod tests {
     #[test]
     fn evaluation_is_within_a_few_ulps_of_the_textbook_formula() {
         // Rotations from 0.01° to just under 180° apart (Ω up to 90° on the
-        // sphere, where the inline sine is used at its widest), plus the
-        // series side near 0: every component within 1e−15, far below the
-        // float32 resolution (6e−8) the file stores.
+        // sphere, the widest Euclidean arc), plus the series side near 0:
+        // every component within 1e−15, far below the float32 resolution
+        // (6e−8) the file stores.
         let mut worst: f64 = 0.0;
         let golden = 0.618_033_988_749_895;
         for i in 0..20_000 {
