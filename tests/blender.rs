@@ -149,47 +149,20 @@ fn blender_plays_a_meshopt_compressed_asset_written_decoded() {
     let dir = tempfile::tempdir().unwrap();
     let original = assets.join("AnimatedCube/AnimatedCube.gltf");
     let compressed = dir.path().join("compressed.glb");
-    gltfpack(&[
-        "-i",
-        original.to_str().unwrap(),
-        "-o",
-        compressed.to_str().unwrap(),
-        "-cc",
-        "-noq",
-        "-af",
-        "0",
-        "-kn",
-    ]);
+    gltfpack(&original, &compressed, &["-cc", "-noq", "-kn"]);
     assert!(
         read_json(&compressed)["extensionsRequired"]
             .to_string()
             .contains("EXT_meshopt_compression")
     );
     let out = dir.path().join("decoded.glb");
-    let st = keyslerp()
-        .arg("resample")
-        .arg(&compressed)
-        .arg("-o")
-        .arg(&out)
-        .args(["--fps", "60", "--decode-meshopt", "-q"])
-        .status()
-        .unwrap();
-    assert!(st.success());
+    resample_ok(&compressed, &out, &["--fps", "60", "--decode-meshopt"]);
     // The reference: the same keys decompressed by gltfpack (its 16-bit
     // quaternions are stored with canonical signs, which turns this cube's
     // 180° steps the other way than the original's: the compressed file
     // means that). Within 0.01° plus requantization (about 0.003°).
     let plain = dir.path().join("plain.glb");
-    gltfpack(&[
-        "-i",
-        compressed.to_str().unwrap(),
-        "-o",
-        plain.to_str().unwrap(),
-        "-noq",
-        "-af",
-        "0",
-        "-kn",
-    ]);
+    gltfpack(&compressed, &plain, &["-noq", "-kn"]);
     let (at_frames, n) = worst_error(&python, &plain, &out, 60, 1.0);
     assert!(n > 0, "no object compared");
     assert!(at_frames < 0.02, "{at_frames}° at frames");

@@ -9,41 +9,14 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use common::{asset_name, gltfpack, keyslerp, read_json, shared_assets};
+use common::{asset_name, glb_bin, gltfpack, keyslerp, read_json, resample_ok, shared_assets};
 use serde_json::Value;
-
-fn resample(input: &Path, output: &Path, extra: &[&str]) {
-    let out = keyslerp()
-        .arg("resample")
-        .arg(input)
-        .arg("-o")
-        .arg(output)
-        .arg("-q")
-        .args(extra)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}: {}",
-        input.display(),
-        String::from_utf8_lossy(&out.stderr)
-    );
-}
-
-/// The GLB's binary chunk.
-fn bin_chunk(file: &Path) -> Vec<u8> {
-    let bytes = std::fs::read(file).unwrap();
-    let json_len = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
-    let at = 20 + json_len;
-    let len = u32::from_le_bytes(bytes[at..at + 4].try_into().unwrap()) as usize;
-    bytes[at + 8..at + 8 + len].to_vec()
-}
 
 /// The encoded bytes of every compressed view, with its extension object
 /// (without its placement).
 fn compressed_views(file: &Path) -> Vec<(Value, Vec<u8>)> {
     let doc = read_json(file);
-    let bin = bin_chunk(file);
+    let bin = glb_bin(file);
     doc["bufferViews"]
         .as_array()
         .unwrap()
@@ -121,26 +94,15 @@ fn compressed_assets_resample_keep_their_compression_and_play_as_the_input() {
         // gltfpack compresses, keeping its keys (-af 0): rotations become
         // 16-bit quaternions with the QUATERNION filter.
         let compressed = path("compressed");
-        gltfpack(&[
-            "-i",
-            original.to_str().unwrap(),
-            "-o",
-            compressed.to_str().unwrap(),
-            "-cc",
-            "-noq",
-            "-af",
-            "0",
-            "-kn",
-            "-ac",
-        ]);
+        gltfpack(&original, &compressed, &["-cc", "-noq", "-kn", "-ac"]);
         assert_eq!(
             read_json(&compressed)["extensionsRequired"][0],
             "EXT_meshopt_compression"
         );
 
         let (kept, decoded) = (path("kept"), path("decoded"));
-        resample(&compressed, &kept, &[]);
-        resample(&compressed, &decoded, &["--decode-meshopt"]);
+        resample_ok(&compressed, &kept, &[]);
+        resample_ok(&compressed, &decoded, &["--decode-meshopt"]);
 
         // Kept: the extension, a fallback buffer with no data, and every
         // compressed view that is not animation data, byte for byte.
@@ -164,12 +126,7 @@ fn compressed_assets_resample_keep_their_compression_and_play_as_the_input() {
         // No validator error, as the input; gltfpack reads both outputs.
         assert_eq!(validator_errors(&[&compressed, &kept, &decoded]), [0, 0, 0], "{name}");
         for out in [&kept, &decoded] {
-            gltfpack(&[
-                "-i",
-                out.to_str().unwrap(),
-                "-o",
-                dir.join("reread.glb").to_str().unwrap(),
-            ]);
+            gltfpack(out, &dir.join("reread.glb"), &[]);
         }
         // three.js shows the same animation for both outputs, and the
         // compressed input itself, decoded by three.js's meshopt decoder and
@@ -215,18 +172,9 @@ fn compressed_data_that_does_not_decode_is_refused_only_when_decoded() {
     let dir = work.path();
     let compressed = dir.join("c.glb");
     let original = assets.join("BoxAnimated/BoxAnimated.glb");
-    gltfpack(&[
-        "-i",
-        original.to_str().unwrap(),
-        "-o",
-        compressed.to_str().unwrap(),
-        "-cc",
-        "-noq",
-        "-af",
-        "0",
-    ]);
+    gltfpack(&original, &compressed, &["-cc", "-noq"]);
     // Damage the first compressed view (mesh data: animations do not read
-    // it) by zeroing its encoded bytes' header.
+    // it) by overwriting its encoded bytes.
     let doc = read_json(&compressed);
     let (view, ext) = doc["bufferViews"]
         .as_array()
@@ -246,7 +194,7 @@ fn compressed_data_that_does_not_decode_is_refused_only_when_decoded() {
     // Copied as it is, it is no problem; to be decoded, every command
     // refuses it with the same path and words.
     let out = dir.join("out.glb");
-    resample(&damaged, &out, &[]);
+    resample_ok(&damaged, &out, &[]);
     let path = format!("bufferViews[{view}].extensions.EXT_meshopt_compression");
     let message = "the compressed data does not decode";
     let decoded = dir.join("decoded.glb");
@@ -294,22 +242,12 @@ fn a_compressed_gltf_with_its_bin_resamples_too() {
     // The .gltf form, names and materials kept.
     let original = assets.join("CesiumMan/CesiumMan.glb");
     let compressed = dir.join("cesium.gltf");
-    gltfpack(&[
-        "-i",
-        original.to_str().unwrap(),
-        "-o",
-        compressed.to_str().unwrap(),
-        "-cc",
-        "-kn",
-        "-km",
-        "-af",
-        "0",
-    ]);
+    gltfpack(&original, &compressed, &["-cc", "-kn", "-km"]);
     assert!(dir.join("cesium.bin").is_file());
     let (kept, decoded) = (dir.join("out/kept.gltf"), dir.join("out/decoded.glb"));
     std::fs::create_dir(dir.join("out")).unwrap();
-    resample(&compressed, &kept, &[]);
-    resample(&compressed, &decoded, &["--decode-meshopt"]);
+    resample_ok(&compressed, &kept, &[]);
+    resample_ok(&compressed, &decoded, &["--decode-meshopt"]);
     let k = read_json(&kept);
     assert_eq!(k["buffers"][0]["uri"], "kept.bin");
     assert_eq!(

@@ -146,30 +146,17 @@ fn minkowski_frames_stay_on_the_arc_and_follow_the_timing_law() {
     for input in gltf_files(&assets) {
         for (axis, name) in [(0, "x"), (2, "z")] {
             let output = dir.path().join(format!("{}-{name}.glb", asset_name(&input)));
-            let out = keyslerp()
-                .arg("resample")
-                .arg(&input)
-                .arg("-o")
-                .arg(&output)
-                .args([
-                    "--fps",
-                    "600",
-                    "--space",
-                    "minkowski",
-                    "--timelike-axis",
-                    name,
-                    "--on-invalid",
-                    "euclidean",
-                    "-q",
-                ])
-                .output()
-                .unwrap();
-            assert!(
-                out.status.success(),
-                "{}: {}",
-                input.display(),
-                String::from_utf8_lossy(&out.stderr)
-            );
+            let options = [
+                "--fps",
+                "600",
+                "--space",
+                "minkowski",
+                "--timelike-axis",
+                name,
+                "--on-invalid",
+                "euclidean",
+            ];
+            resample_ok(&input, &output, &options);
             check_asset(&input, &output, axis, 600.0, &mut tally);
         }
     }

@@ -9,7 +9,7 @@ mod common;
 use std::path::Path;
 
 use base64::Engine as _;
-use common::{keyslerp, read_json};
+use common::{glb_bin, keyslerp, read_json, resample_ok};
 
 use serde_json::{Value, json};
 
@@ -92,11 +92,9 @@ fn sampler(output: usize, interpolation: &str) -> Value {
 }
 
 /// The float32 values of accessor `i` of the GLB at `file`.
-fn accessor(file: &Path, i: usize) -> Vec<f32> {
-    let doc = read_json(file);
-    let bytes = std::fs::read(file).unwrap();
-    let json_len = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
-    let bin = &bytes[20 + json_len + 8..];
+/// The float32 bytes of accessor `i` of the document `doc`, whose binary
+/// chunk is `bin`.
+fn accessor_bytes(doc: &Value, bin: &[u8], i: usize) -> Vec<u8> {
     let acc = &doc["accessors"][i];
     let view = &doc["bufferViews"][acc["bufferView"].as_u64().unwrap() as usize];
     let start = view["byteOffset"].as_u64().unwrap_or(0) as usize + acc["byteOffset"].as_u64().unwrap_or(0) as usize;
@@ -106,9 +104,15 @@ fn accessor(file: &Path, i: usize) -> Vec<f32> {
         "VEC3" => 3,
         _ => 4,
     };
-    let n = acc["count"].as_u64().unwrap() as usize * width;
-    (0..n)
-        .map(|k| f32::from_le_bytes(bin[start + 4 * k..start + 4 * k + 4].try_into().unwrap()))
+    let len = 4 * width * acc["count"].as_u64().unwrap() as usize;
+    bin[start..start + len].to_vec()
+}
+
+/// The float32 values of accessor `i` of the GLB at `file`.
+fn accessor(file: &Path, i: usize) -> Vec<f32> {
+    accessor_bytes(&read_json(file), &glb_bin(file), i)
+        .chunks_exact(4)
+        .map(|b| f32::from_le_bytes(b.try_into().unwrap()))
         .collect()
 }
 
@@ -372,19 +376,7 @@ fn three_js_plays_the_resampled_pointer_properties() {
     let work = tempfile::tempdir().unwrap();
     let input = write(work.path(), "in.gltf", &clip.asset(channels, samplers));
     let output = work.path().join("out.glb");
-    let run = keyslerp()
-        .args([
-            "resample",
-            input.to_str().unwrap(),
-            "-o",
-            output.to_str().unwrap(),
-            "--fps",
-            "8",
-            "-q",
-        ])
-        .output()
-        .unwrap();
-    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    resample_ok(&input, &output, &["--fps", "8"]);
     let played = common::node_json_lines("play.mjs", &[&output]);
     assert_eq!(played.len(), 1);
     let times: Vec<f64> = played[0]["times"]
@@ -472,17 +464,8 @@ fn rewrite(file: &Path, doc: &Value, to: &Path) {
 /// Every sampler's key times and values of a GLB output, as float32 bytes.
 fn sampler_bytes(file: &Path) -> Vec<(Vec<u8>, Vec<u8>)> {
     let doc = read_json(file);
-    let bytes = std::fs::read(file).unwrap();
-    let json_len = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
-    let bin = &bytes[20 + json_len + 8..];
-    let data = |a: &Value| -> Vec<u8> {
-        let acc = &doc["accessors"][a.as_u64().unwrap() as usize];
-        let view = &doc["bufferViews"][acc["bufferView"].as_u64().unwrap() as usize];
-        let start =
-            view["byteOffset"].as_u64().unwrap_or(0) as usize + acc["byteOffset"].as_u64().unwrap_or(0) as usize;
-        let len = view["byteLength"].as_u64().unwrap() as usize;
-        bin[start..start + len].to_vec()
-    };
+    let bin = glb_bin(file);
+    let data = |a: &Value| accessor_bytes(&doc, &bin, a.as_u64().unwrap() as usize);
     doc["animations"]
         .as_array()
         .into_iter()
@@ -535,26 +518,49 @@ fn every_shared_asset_in_pointer_form_resamples_to_the_same_frames() {
             .join(format!("pointer-form.{}", file.extension().unwrap().to_str().unwrap()));
         rewrite(&original, &doc, &pointer_form);
         let (node_out, pointer_out) = (work.path().join("node-out.glb"), work.path().join("pointer-out.glb"));
-        for (input, output) in [(&original, &node_out), (&pointer_form, &pointer_out)] {
-            let run = keyslerp()
-                .arg("resample")
-                .arg(input)
-                .arg("-o")
-                .arg(output)
-                .arg("-q")
-                .output()
-                .unwrap();
-            assert!(
-                run.status.success(),
-                "{}: {}",
-                input.display(),
-                String::from_utf8_lossy(&run.stderr)
-            );
-        }
+        resample_ok(&original, &node_out, &[]);
+        resample_ok(&pointer_form, &pointer_out, &[]);
         let (a, b) = (sampler_bytes(&node_out), sampler_bytes(&pointer_out));
         assert_eq!(a.len(), b.len(), "{}", file.display());
         assert!(a == b, "{}: the pointer form resamples to other frames", file.display());
         compared += a.len();
     }
     assert!(compared > 100, "{compared} samplers compared");
+}
+
+#[test]
+fn weights_must_match_the_morph_targets_of_their_mesh() {
+    // Two morph targets on mesh 0; weights for three, through the node and
+    // through a /meshes/0/weights pointer, are refused; weights for two pass.
+    for (per_key, ok) in [(3usize, false), (2, true)] {
+        let clip = Clip {
+            times: vec![0.0, 1.0],
+            outputs: vec![("SCALAR", vec![0.5; 2 * per_key])],
+        };
+        for target in [
+            json!({"node": 0, "path": "weights"}),
+            pointer_channel(0, "/meshes/0/weights")["target"].clone(),
+        ] {
+            let mut doc = clip.asset(json!([{"sampler": 0, "target": target}]), json!([sampler(1, "LINEAR")]));
+            let position = doc["meshes"][0]["primitives"][0]["attributes"]["POSITION"].clone();
+            doc["meshes"][0]["primitives"][0]["targets"] = json!([{"POSITION": position}, {"POSITION": position}]);
+            let work = tempfile::tempdir().unwrap();
+            let input = write(work.path(), "morph.gltf", &doc);
+            let out = work.path().join("out.glb");
+            let run = keyslerp()
+                .args(["resample", input.to_str().unwrap(), "-o", out.to_str().unwrap(), "-q"])
+                .output()
+                .unwrap();
+            let stderr = String::from_utf8(run.stderr).unwrap();
+            assert_eq!(run.status.success(), ok, "{target}: {stderr}");
+            if !ok {
+                assert!(
+                    stderr.contains(
+                        "animations[0].samplers[0].output: 3 weights per key but the node's mesh has 2 morph targets"
+                    ),
+                    "{stderr}"
+                );
+            }
+        }
+    }
 }

@@ -10,7 +10,7 @@ mod common;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use common::{asset_name, gltf_files, keyslerp, load, shared_assets};
+use common::{asset_name, gltf_files, load, resample_ok, shared_assets};
 use gltf::animation::Property;
 use serde_json::Value;
 
@@ -59,22 +59,7 @@ fn three_js_shows_the_output_keys_and_the_input_curves() {
     let mut pairs = BTreeMap::new();
     for input in &inputs {
         let output = work.path().join(format!("{}.glb", asset_name(input)));
-        let run = keyslerp()
-            .args([
-                "resample",
-                input.to_str().unwrap(),
-                "-o",
-                output.to_str().unwrap(),
-                "-q",
-            ])
-            .output()
-            .unwrap();
-        assert!(
-            run.status.success(),
-            "{}: {}",
-            input.display(),
-            String::from_utf8_lossy(&run.stderr)
-        );
+        resample_ok(input, &output, &[]);
         pairs.insert(output.display().to_string(), (input.clone(), output.clone()));
         outputs.push(output);
     }
@@ -142,17 +127,7 @@ fn three_js_plays_a_pointer_channel_as_the_node_rotation() {
     let sample = Path::new(env!("CARGO_MANIFEST_DIR")).join("samples/pointer-and-extras.gltf");
     let work = tempfile::tempdir().unwrap();
     let output = work.path().join("pointer.glb");
-    let run = keyslerp()
-        .args([
-            "resample",
-            sample.to_str().unwrap(),
-            "-o",
-            output.to_str().unwrap(),
-            "-q",
-        ])
-        .output()
-        .unwrap();
-    assert!(run.status.success());
+    resample_ok(&sample, &output, &[]);
     let played = play(&[output]);
     assert_eq!(played.len(), 1);
     let times: Vec<f64> = played[0]["times"]

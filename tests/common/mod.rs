@@ -66,15 +66,19 @@ pub fn copy_tree(from: &Path, to: &Path) {
     }
 }
 
-/// Runs the npm gltfpack that scripts/test.sh installs into tests/js.
-pub fn gltfpack(args: &[&str]) {
+/// Runs the npm gltfpack that scripts/test.sh installs into tests/js on
+/// `input`, writing `output`, with `flags` and its keys kept (`-af 0`: no
+/// resampling of its own).
+pub fn gltfpack(input: &Path, output: &Path, flags: &[&str]) {
     let cli = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/js/node_modules/gltfpack/cli.js");
     assert!(
         cli.is_file(),
         "{} is missing; scripts/test.sh installs it",
         cli.display()
     );
-    let out = Command::new("node").arg(cli).args(args).output().unwrap();
+    let mut args = vec!["-i".as_ref(), input.as_os_str(), "-o".as_ref(), output.as_os_str()];
+    args.extend(["-af", "0"].iter().chain(flags).map(std::ffi::OsStr::new));
+    let out = Command::new("node").arg(cli).args(&args).output().unwrap();
     assert!(
         out.status.success(),
         "gltfpack {args:?}: {}",
@@ -105,6 +109,34 @@ pub fn node_json_lines<A: AsRef<std::ffi::OsStr>>(name: &str, args: &[A]) -> Vec
 
 pub fn keyslerp() -> Command {
     Command::new(env!("CARGO_BIN_EXE_keyslerp"))
+}
+
+/// Runs `keyslerp resample INPUT -o OUTPUT -q EXTRA...` and asserts it succeeds.
+pub fn resample_ok(input: &Path, output: &Path, extra: &[&str]) {
+    let out = keyslerp()
+        .arg("resample")
+        .arg(input)
+        .arg("-o")
+        .arg(output)
+        .arg("-q")
+        .args(extra)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}: {}",
+        input.display(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// The binary chunk of the GLB `file`.
+pub fn glb_bin(file: &Path) -> Vec<u8> {
+    let bytes = std::fs::read(file).unwrap();
+    let json_len = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
+    let at = 20 + json_len;
+    let len = u32::from_le_bytes(bytes[at..at + 4].try_into().unwrap()) as usize;
+    bytes[at + 8..at + 8 + len].to_vec()
 }
 
 /// The JSON document of a .gltf or .glb file.

@@ -105,8 +105,8 @@ function influences(object) {
 }
 
 // `A=B` plays A at the key times of B's clips (the same animation index).
-const clipTimes = async (file) =>
-  (await load(file)).animations.map((clip) => [...new Set(clip.tracks.flatMap((t) => [...t.times]))].sort((x, y) => x - y));
+const keyTimes = (clip) => [...new Set(clip.tracks.flatMap((t) => [...t.times]))].sort((x, y) => x - y);
+const clipTimes = async (file) => (await load(file)).animations.map(keyTimes);
 
 // `--geometry A` prints A's mesh attributes as three.js decoded them:
 // {"file", "geometry": [{attribute name: [numbers]}...]}, meshes in scene order.
@@ -158,7 +158,7 @@ for (const arg of args[0] === '--geometry' ? [] : args) {
     action.setLoop(THREE.LoopOnce);
     action.clampWhenFinished = true;
     action.play();
-    const times = given ? given[a] : [...new Set(clip.tracks.flatMap((t) => [...t.times]))].sort((x, y) => x - y);
+    const times = given ? given[a] : keyTimes(clip);
     const animated = new Map();
     for (const track of clip.tracks) {
       // The pointer plugin names node tracks ".nodes.NAME.property".
