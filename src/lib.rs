@@ -39,6 +39,7 @@ pub mod json_path;
 pub mod math;
 pub mod names;
 pub mod plot;
+pub mod reduce;
 pub mod report;
 pub mod resample;
 pub mod track;
