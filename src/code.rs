@@ -79,6 +79,7 @@ codes! {
     OutputTooLarge "output-too-large" Error "the dense frames would pass the frame or value limit at this frame rate",
     Float32Overflow "float32-overflow" Error "an interpolated value between keys exceeds the float32 range",
     DegenerateSpline "degenerate-spline" Error "a cubic spline rotation passes through zero length at a frame",
+    BoundNotMet "bound-not-met" Error "keys reduced to an error bound: even keys at every allowed time are further from the curve than the bound",
     NoMinkowskiPath "no-minkowski-path" Error "a LINEAR rotation segment has no Minkowski path (Minkowski space, when such segments are refused)",
     EuclideanFallback "euclidean-fallback" Warning "a LINEAR rotation segment has no Minkowski path and is interpolated by Euclidean slerp instead",
     NonUnitKey "non-unit-key" Warning "rotation keys are not unit length (beyond 1e-3)",

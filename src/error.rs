@@ -59,6 +59,9 @@ pub enum ErrorKind {
     /// The requested operation or output is not possible.
     #[error("{0}")]
     Usage(String),
+    /// No keys on the allowed times hold a reduction's error bound.
+    #[error("{0}")]
+    Reduction(String),
     /// The asset names a file outside the folders that may be read.
     #[error("{0}")]
     Forbidden(String),
@@ -144,6 +147,7 @@ impl Clone for Error {
             ErrorKind::Unsupported(s) => ErrorKind::Unsupported(s.clone()),
             ErrorKind::OutputTooLarge(s) => ErrorKind::OutputTooLarge(s.clone()),
             ErrorKind::Forbidden(s) => ErrorKind::Forbidden(s.clone()),
+            ErrorKind::Reduction(s) => ErrorKind::Reduction(s.clone()),
             ErrorKind::Usage(s) => ErrorKind::Usage(s.clone()),
         };
         Error {

@@ -224,6 +224,22 @@ pub struct Unmet {
     pub bound: f64,
 }
 
+/// The dense frames `keys` at `times` as a slerp player plays them, at
+/// [`substep_time`] `1..=SUBSTEPS` of every interval: the reference between
+/// frames when keys may only lie on the frame grid.
+pub fn played_between(property: Property, width: usize, times: &[f64], keys: &[f64]) -> Vec<f64> {
+    let mut out = vec![0.0; times.len().saturating_sub(1) * SUBSTEPS * width];
+    let mut chunks = out.chunks_exact_mut(width);
+    for (i, w) in times.windows(2).enumerate() {
+        let played = Played::new(property, Player::Slerp, &keys[i * width..(i + 1) * width], &keys[(i + 1) * width..(i + 2) * width]);
+        for k in 1..=SUBSTEPS {
+            let u = (substep_time(w[0], w[1], k) - w[0]) / (w[1] - w[0]);
+            played.at(u, chunks.next().expect("sized above"));
+        }
+    }
+    out
+}
+
 /// How one player plays the segment between two keys.
 enum Played<'k> {
     Slerp(Segment),

@@ -207,6 +207,34 @@ pub fn time_grid(start: f64, end: f64, rate: FrameRate) -> Result<Vec<f32>, TooM
     Ok(grid)
 }
 
+/// Which times the output keys may have.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum KeyTimes {
+    /// The frame grid only ([`time_grid`]): integer frames in a DCC tool.
+    #[default]
+    Frames,
+    /// The frame grid and every key time of the input's resampled
+    /// samplers, so the input's corners are kept and the output is exact
+    /// between frames where the input is piecewise linear.
+    FramesAndKeys,
+}
+
+impl KeyTimes {
+    /// Names for options: `frames`, `frames+keys`.
+    pub const NAMES: &[(&str, KeyTimes)] = &[("frames", KeyTimes::Frames), ("frames+keys", KeyTimes::FramesAndKeys)];
+}
+
+/// `grid` (strictly increasing float32 times) merged with `keys` (float32
+/// key times inside the grid's span, in any order): strictly increasing,
+/// every time once.
+pub fn merge_times(grid: Vec<f32>, keys: impl IntoIterator<Item = f32>) -> Vec<f32> {
+    let mut all = grid;
+    all.extend(keys);
+    all.sort_by(f32::total_cmp);
+    all.dedup();
+    all
+}
+
 /// An upper bound on the number of frames [`time_grid`] returns, computed
 /// without allocating; infinite or NaN for absurd clips (which then fail
 /// every limit). Also bounds |start|·fps, so frame indices fit an `i64`.

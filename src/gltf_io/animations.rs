@@ -136,6 +136,11 @@ impl TrackSource {
         ))
     }
 
+    /// The key times, seconds.
+    pub fn times(&self, asset: &Asset) -> Result<Vec<f64>, Error> {
+        Ok(asset.read_accessor(self.input, &self.path.field("input"))?.values)
+    }
+
     /// The key times and values as stored.
     fn read(&self, asset: &Asset) -> Result<(Vec<f64>, Vec<f64>), Error> {
         let times = asset.read_accessor(self.input, &self.path.field("input"))?.values;

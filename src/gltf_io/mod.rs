@@ -20,18 +20,20 @@ mod model;
 mod pointer;
 mod read;
 mod refs;
+mod world;
 mod write;
 
 pub(crate) use animations::channel_error;
 pub use animations::{AnimationData, ChannelInfo, SamplerData, SamplerState, TrackSource};
-pub use model::{AnimationFrames, MAX_OUTPUT_SCALARS, MAX_SEGMENTS_LISTED, Model, Problem, more_segments};
+pub use model::{AnimationFrames, MAX_OUTPUT_SCALARS, MAX_SEGMENTS_LISTED, Model, Problem, ReducedKeys, more_segments};
 pub use read::{AccessorData, Asset, ComponentType, DecodeBudget, MAX_UNBACKED_ELEMENTS, ReadRoots};
 pub use write::{OutputFormat, Resampled, remove_temporary_files, write_atomically};
 
 use rayon::prelude::*;
 
 use crate::error::Result;
-use crate::resample::{DenseFloat32, FrameRate};
+use crate::reduce::Reduction;
+use crate::resample::{DenseFloat32, FrameRate, KeyTimes};
 use crate::track::{RotationReport, Space};
 
 /// Options for [`resample`].
@@ -46,6 +48,12 @@ pub struct ResampleOptions {
     /// fallback buffer, for tools that have no decoder. By default they are
     /// kept compressed, byte for byte.
     pub decode_meshopt: bool,
+    /// The times output keys may have: the frame grid, or the grid and
+    /// the input's key times.
+    pub key_times: KeyTimes,
+    /// Keep only the keys needed to stay within these error bounds, chosen
+    /// among the key times [`ResampleOptions::key_times`] allows.
+    pub reduce: Option<Reduction>,
 }
 
 /// What [`resample`] did, per animation.
@@ -61,6 +69,12 @@ pub struct AnimationSummary {
     /// `KHR_animation_pointer` channels kept because the extension does not
     /// list what they animate.
     pub unknown_pointers: usize,
+    /// Keys the resampled channels would have as dense frames, summed over
+    /// the channels.
+    pub keys_dense: usize,
+    /// Keys written, summed over the channels: `keys_dense` unless the
+    /// keys were reduced.
+    pub keys_written: usize,
     /// Rotation frames negated to keep consecutive frames in one hemisphere.
     pub sign_flips_repaired: usize,
     /// What happened to LINEAR rotation segments, summed over the channels
@@ -96,27 +110,39 @@ pub fn resample_model<'a>(model: &Model<'a>) -> Result<Resampled<'a>> {
             summary.unknown_pointers += usize::from(c.unknown_pointer.is_some());
         }
         if let Some(frames) = model.frames(a) {
-            let time_accessor = builder.push_times(&frames.times);
             summary.frames = frames.times.len();
             // The samplers are evaluated in parallel, and their data kept in
             // document order: the output does not depend on the threads.
             // Each worker keeps only the float32 bytes it writes.
-            let evaluated: Vec<Result<(usize, write::Encoded, DenseFloat32)>> = anim
+            let evaluated: Vec<Result<(usize, Vec<f32>, write::Encoded, DenseFloat32)>> = anim
                 .samplers
                 .par_iter()
                 .filter_map(|sampler| {
                     let track = sampler.resampled()?;
-                    let dense = model.dense_float32(a, sampler.index)?;
-                    Some(dense.map(|mut d| {
+                    let keys = model.output_keys(a, sampler.index)?;
+                    Some(keys.map(|(times, mut d)| {
                         let encoded = write::Encoded::float32(track.property(), std::mem::take(&mut d.bytes));
-                        (sampler.index, encoded, d)
+                        (sampler.index, times, encoded, d)
                     }))
                 })
                 .collect();
+            // Channels with the same key times share one time accessor; the
+            // dense frames of every channel are one.
+            let mut time_accessors: Vec<(Vec<f32>, usize)> = Vec::new();
             for result in evaluated {
-                let (s, encoded, dense) = result?;
+                let (s, times, encoded, dense) = result?;
                 summary.rotation.add(&dense.report);
                 summary.sign_flips_repaired += dense.sign_flips;
+                summary.keys_dense += frames.times.len();
+                summary.keys_written += times.len();
+                let time_accessor = match time_accessors.iter().find(|(t, _)| *t == times) {
+                    Some(&(_, handle)) => handle,
+                    None => {
+                        let handle = builder.push_times(&times);
+                        time_accessors.push((times, handle));
+                        handle
+                    }
+                };
                 let output = builder.push(encoded);
                 builder.replace_sampler(anim.index, s, time_accessor, output);
             }

@@ -19,13 +19,16 @@ use crate::code::Code;
 use crate::error::{Error, ErrorKind, Result};
 use crate::json_path::JsonPath;
 use crate::math::Axis;
+use crate::reduce::{self, Curve, Measured, Player, Reduction};
 use crate::resample::{
-    DenseFloat32, DenseTrack, MAX_FRAMES, dense_float32, dense_with, float32_frames, frame_count_bound, seconds,
-    time_grid,
+    DenseFloat32, DenseTrack, KeyTimes, MAX_FRAMES, dense_float32, dense_with, float32_frames, frame_count_bound,
+    merge_times, seconds, time_grid,
 };
 use crate::track::{
-    AxisChoice, Interpolation, MinkowskiOptions, OnInvalid, Plan, RotationReport, Space, Track, TrackError,
+    AxisChoice, Interpolation, MinkowskiOptions, OnInvalid, Plan, Property, RotationReport, Space, Track, TrackError,
+    make_sign_continuous,
 };
+use rayon::prelude::*;
 
 /// Largest number of output scalars (frames × components, over all channels
 /// of the asset) one run may produce: 2²⁸, 1 GiB of float32.
@@ -123,7 +126,27 @@ pub struct Model<'a> {
     /// Minkowski space, once chosen. The segments are prepared one track
     /// at a time, by [`Model::dense`] and [`Model::rotation_report`].
     axes: Vec<Vec<Option<Axis>>>,
+    /// Per animation and sampler: the keys a reduction keeps.
+    reduced: Vec<Vec<Option<ReducedKeys>>>,
     problems: Vec<Problem>,
+}
+
+/// The keys a reduction keeps for one sampler, and the errors they have.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReducedKeys {
+    /// Indices into the animation's frames ([`AnimationFrames`]) of the
+    /// kept keys, increasing, from the first frame to the last.
+    pub kept: Vec<usize>,
+    /// The bound held: the property's, or the share of the world-space
+    /// bound when that is smaller.
+    pub bound: f64,
+    /// The share of the world-space bound, when one was given and it
+    /// constrains this sampler.
+    pub world_bound: Option<f64>,
+    /// The largest error of a slerp player of the kept keys, measured.
+    pub slerp: Measured,
+    /// The largest error of a component-lerp player, measured.
+    pub lerp: Measured,
 }
 
 impl<'a> Model<'a> {
@@ -141,12 +164,16 @@ impl<'a> Model<'a> {
             options: *options,
             frames: vec![None; animations.len()],
             axes: animations.iter().map(|a| vec![None; a.samplers.len()]).collect(),
+            reduced: animations.iter().map(|a| vec![None; a.samplers.len()]).collect(),
             animations,
             problems: Vec::new(),
         };
         if model.check_output_size(&mut problems) {
             for a in 0..model.animations.len() {
                 model.plan_animation(a, &mut problems);
+                if let Some(reduction) = model.options.reduce {
+                    model.reduce_animation(a, reduction, &mut problems);
+                }
             }
         }
         model.problems = problems.0;
@@ -173,6 +200,12 @@ impl<'a> Model<'a> {
     /// grid is within the limits.
     pub fn frames(&self, a: usize) -> Option<&AnimationFrames> {
         self.frames.get(a)?.as_ref()
+    }
+
+    /// The keys the reduction keeps for sampler `s` of animation `a`, when
+    /// the options reduce and it is resampled.
+    pub fn reduced(&self, a: usize, s: usize) -> Option<&ReducedKeys> {
+        self.reduced.get(a)?.get(s)?.as_ref()
     }
 
     /// Everything `resample` refuses, in the order found.
@@ -252,6 +285,25 @@ impl<'a> Model<'a> {
         })
     }
 
+    /// The keys `resample` writes for sampler `s` of animation `a`: every
+    /// frame, or the frames a reduction keeps; their times as stored and
+    /// the values as float32 bytes.
+    pub fn output_keys(&self, a: usize, s: usize) -> Option<Result<(Vec<f32>, DenseFloat32)>> {
+        let Some(reduced) = self.reduced(a, s) else {
+            let times = self.frames(a)?.times.clone();
+            return Some(self.dense_float32(a, s)?.map(|d| (times, d)));
+        };
+        let frames = self.frames(a)?;
+        let times: Vec<f32> = reduced.kept.iter().map(|&i| frames.times[i]).collect();
+        let seconds: Vec<f64> = times.iter().map(|&t| t as f64).collect();
+        let track = match self.track(a, s)? {
+            Ok(track) => track,
+            Err(e) => return Some(Err(e)),
+        };
+        let dense = self.evaluate_at(a, s, &track, &seconds, dense_float32)?;
+        Some(dense.map(|d| (times, d)))
+    }
+
     /// Evaluates `track`, of sampler `s` of animation `a`, on its grid with `f`.
     fn evaluate<T>(
         &self,
@@ -260,11 +312,23 @@ impl<'a> Model<'a> {
         track: &Track,
         f: impl FnOnce(&Track, &Plan, RotationReport, &[f64]) -> std::result::Result<T, TrackError>,
     ) -> Option<Result<T>> {
+        self.evaluate_at(a, s, track, &self.frames(a)?.seconds, f)
+    }
+
+    /// [`Model::evaluate`] at `times`.
+    fn evaluate_at<T>(
+        &self,
+        a: usize,
+        s: usize,
+        track: &Track,
+        times: &[f64],
+        f: impl FnOnce(&Track, &Plan, RotationReport, &[f64]) -> std::result::Result<T, TrackError>,
+    ) -> Option<Result<T>> {
         let anim = self.animations.get(a)?;
         anim.samplers.get(s)?.resampled()?;
-        let frames = self.frames(a)?;
+        self.frames(a)?;
         let (plan, report) = track.rotation_plan(self.space_of(a, s));
-        Some(f(track, &plan, report, &frames.seconds).map_err(|e| sampler_error(anim, s, e)))
+        Some(f(track, &plan, report, times).map_err(|e| sampler_error(anim, s, e)))
     }
 
     /// Refuses, before any grid is made, outputs over
@@ -313,6 +377,26 @@ impl<'a> Model<'a> {
                 let error = Error::new(ErrorKind::OutputTooLarge(e.to_string())).at(anim.pointer());
                 problems.push(Problem::new(Code::OutputTooLarge, error));
                 return;
+            }
+        };
+        let times = match self.options.key_times {
+            KeyTimes::Frames => times,
+            KeyTimes::FramesAndKeys => {
+                let mut keys = Vec::new();
+                for source in anim.samplers.iter().filter_map(|s| s.resampled()) {
+                    match source.times(self.asset) {
+                        Ok(t) => keys.extend(t.into_iter().map(|t| t as f32)),
+                        Err(e) => problems.push(Problem::new(Code::InvalidAccessor, e)),
+                    }
+                }
+                let merged = merge_times(times, keys);
+                if merged.len() as f64 > MAX_FRAMES {
+                    let message = format!("the frames and key times would be {} frames, over the limit of {MAX_FRAMES}", merged.len());
+                    let error = Error::new(ErrorKind::OutputTooLarge(message)).at(anim.pointer());
+                    problems.push(Problem::new(Code::OutputTooLarge, error));
+                    return;
+                }
+                merged
             }
         };
         let frames = AnimationFrames {
@@ -368,6 +452,140 @@ impl<'a> Model<'a> {
             }
         }
         self.frames[a] = Some(frames);
+    }
+}
+
+impl Model<'_> {
+    /// The keys a reduction keeps for every resampled sampler of animation
+    /// `a`, and the samplers whose bound cannot be met.
+    fn reduce_animation(&mut self, a: usize, reduction: Reduction, problems: &mut Problems) {
+        let Some(frames) = self.frames[a].as_ref() else { return };
+        let anim = &self.animations[a];
+        let this = &*self;
+        // The reference at every frame, in f64, for every resampled sampler.
+        let exact: Vec<Option<Result<Vec<f64>>>> = anim
+            .samplers
+            .par_iter()
+            .map(|sampler| {
+                sampler.resampled()?;
+                let track = match this.track(a, sampler.index)? {
+                    Ok(track) => track,
+                    Err(e) => return Some(Err(e)),
+                };
+                let (plan, _) = track.rotation_plan(this.space_of(a, sampler.index));
+                let mut values = Vec::with_capacity(frames.seconds.len() * track.width());
+                Some(
+                    track
+                        .sample_segments(&plan, &frames.seconds, &mut values)
+                        .map(|()| values)
+                        .map_err(|e| sampler_error(anim, sampler.index, e)),
+                )
+            })
+            .collect();
+        let world = reduction.bounds.world.map(|limit| {
+            let values: Vec<Option<Vec<f64>>> = exact
+                .iter()
+                .map(|v| v.as_ref().and_then(|r| r.as_ref().ok()).cloned())
+                .collect();
+            super::world::channel_limits(self.asset, anim, frames.seconds.len(), &values, limit)
+        });
+        let results: Vec<Option<Result<ReducedKeys>>> = exact
+            .into_par_iter()
+            .enumerate()
+            .map(|(s, values)| {
+                let values = match values? {
+                    Ok(v) => v,
+                    Err(e) => return Some(Err(e)),
+                };
+                let world_bound = world.as_ref().and_then(|w| w[s]);
+                Some(this.reduce_sampler(a, s, frames, values, reduction, world_bound))
+            })
+            .collect();
+        for (s, result) in results.into_iter().enumerate() {
+            match result {
+                Some(Ok(keys)) => self.reduced[a][s] = Some(keys),
+                Some(Err(e)) => {
+                    let anim = &self.animations[a];
+                    let code = match e.kind {
+                        ErrorKind::Reduction(_) => Code::BoundNotMet,
+                        _ => Code::DegenerateSpline,
+                    };
+                    problems.push(Problem::new(code, e).on(anim.channel_of(s)));
+                }
+                None => {}
+            }
+        }
+    }
+
+    /// Reduces sampler `s` of animation `a`, whose reference at the frames
+    /// is `exact`.
+    fn reduce_sampler(
+        &self,
+        a: usize,
+        s: usize,
+        frames: &AnimationFrames,
+        exact: Vec<f64>,
+        reduction: Reduction,
+        world_bound: Option<f64>,
+    ) -> Result<ReducedKeys> {
+        let anim = &self.animations[a];
+        let track = self.track(a, s).expect("resampled")?;
+        let property = track.property();
+        let width = track.width();
+        let mut keys = exact.clone();
+        if property == Property::Rotation {
+            make_sign_continuous(&mut keys);
+        }
+        for v in &mut keys {
+            *v = *v as f32 as f64;
+        }
+        let between = match self.options.key_times {
+            // The input's curve between the frames and its key times.
+            KeyTimes::FramesAndKeys => {
+                let (plan, _) = track.rotation_plan(self.space_of(a, s));
+                let mut between = Vec::new();
+                track
+                    .sample_segments(&plan, &reduce::substep_times(&frames.seconds), &mut between)
+                    .map_err(|e| sampler_error(anim, s, e))?;
+                between
+            }
+            // The dense frames as a slerp player plays them.
+            KeyTimes::Frames => reduce::played_between(property, width, &frames.seconds, &keys),
+        };
+        let curve = Curve {
+            property,
+            width,
+            times: &frames.seconds,
+            keys: &keys,
+            exact: &exact,
+            between: &between,
+        };
+        let own = reduction.bounds.of(property);
+        let bound = world_bound.map_or(own, |w| w.min(own));
+        let kept = reduce::reduce(&curve, bound, reduction.players).map_err(|e| {
+            let limit = match world_bound {
+                Some(w) if w < own => "the share of the world-space bound",
+                _ => "the bound",
+            };
+            let at = anim.channel_of(s).map(|c| format!("{}: ", c.describe())).unwrap_or_default();
+            let message = format!("{at}{e} ({limit} {bound:.3e}{})", reduce::unit(property));
+            channel_or_sampler_error(anim, s, ErrorKind::Reduction(message))
+        })?;
+        Ok(ReducedKeys {
+            slerp: curve.error(&kept, Player::Slerp),
+            lerp: curve.error(&kept, Player::Lerp),
+            kept,
+            bound,
+            world_bound,
+        })
+    }
+}
+
+/// An error of `kind` at sampler `s` of `anim`, named as [`sampler_error`] names it.
+fn channel_or_sampler_error(anim: &AnimationData, s: usize, kind: ErrorKind) -> Error {
+    match anim.channel_of(s) {
+        Some(info) => Error::new(kind).at(info.pointer()),
+        None => Error::new(kind).at(anim.pointer().field("samplers").index(s)),
     }
 }
 

@@ -40,6 +40,9 @@ struct JsonLine<'a> {
     animations: usize,
     channels: usize,
     frames: usize,
+    /// Keys written over the resampled channels, and what dense frames would be.
+    keys: usize,
+    keys_dense: usize,
     sign_flips_repaired: usize,
     seconds: f64,
 }
@@ -305,6 +308,8 @@ impl<'a> Results<'a> {
             animations: 0,
             channels: 0,
             frames: 0,
+            keys: 0,
+            keys_dense: 0,
             sign_flips_repaired: 0,
             seconds: outcome.seconds,
         };
@@ -319,6 +324,8 @@ impl<'a> Results<'a> {
                 line.channels = s.iter().map(|a| a.resampled_channels).sum();
                 line.frames = s.iter().map(|a| a.frames).sum();
                 line.sign_flips_repaired = s.iter().map(|a| a.sign_flips_repaired).sum();
+                line.keys = s.iter().map(|a| a.keys_written).sum();
+                line.keys_dense = s.iter().map(|a| a.keys_dense).sum();
                 let kept: usize = s.iter().map(|a| a.kept_channels).sum();
                 self.frames += line.frames;
                 let mut targets = vec![job.output.clone()];
@@ -329,8 +336,12 @@ impl<'a> Results<'a> {
                     self.depfile.push_str(&depfile_rule(&target, &written.sources));
                 }
                 if args.format == ResampleFormat::Text && !args.quiet {
+                    let reduced = match args.frames.reduction() {
+                        Some(_) => format!(", keys reduced from {} to {}", line.keys_dense, line.keys),
+                        None => String::new(),
+                    };
                     eprintln!(
-                        "keyslerp: wrote {}: {} animation(s), {} channel(s) resampled at {} fps ({} frames), {kept} kept, {} sign flip(s) repaired",
+                        "keyslerp: wrote {}: {} animation(s), {} channel(s) resampled at {} fps ({} frames){reduced}, {kept} kept, {} sign flip(s) repaired",
                         job.output.display(),
                         s.len(),
                         line.channels,

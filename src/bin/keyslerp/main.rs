@@ -11,6 +11,8 @@ use clap::{Parser, Subcommand, ValueEnum};
 use keyslerp::check::{self, Allow, CheckOptions, Severity};
 use keyslerp::report::{self, ReportOptions};
 use keyslerp::track::TrackError;
+use keyslerp::reduce::{Bounds, Players, Reduction};
+use keyslerp::resample::KeyTimes;
 use keyslerp::{
     Asset, AxisChoice, ErrorKind, FrameRate, Hemisphere, MinkowskiOptions, OnInvalid, ReadRoots, ResampleOptions, Space,
 };
@@ -65,6 +67,82 @@ struct FrameArgs {
     /// check and report: check what resample would then decode.
     #[arg(long)]
     decode_meshopt: bool,
+    /// The times output keys may have: frames (the frame grid: integer
+    /// frames in a DCC tool) or frames+keys (the grid and the input's own
+    /// key times, so corners between frames are kept) [default: frames;
+    /// frames+keys with --reduce].
+    #[arg(long, value_enum, value_name = "TIMES")]
+    key_times: Option<KeyTimesArg>,
+    /// Keep the fewest keys that stay within the error bounds of the curve,
+    /// for slerp players and for players that lerp components (--players).
+    /// Any --max-*-error implies it.
+    #[arg(long)]
+    reduce: bool,
+    /// With --reduce: largest rotation error, degrees [default: 0.01].
+    #[arg(long, value_name = "DEG", value_parser = parse_bound)]
+    max_rotation_error: Option<f64>,
+    /// With --reduce: largest translation error, scene units [default: 1e-4].
+    #[arg(long, value_name = "UNITS", value_parser = parse_bound)]
+    max_translation_error: Option<f64>,
+    /// With --reduce: largest scale error, relative to the scale's length
+    /// [default: 1e-4].
+    #[arg(long, value_name = "REL", value_parser = parse_bound)]
+    max_scale_error: Option<f64>,
+    /// With --reduce: largest error of a morph weight or another animated
+    /// value [default: 1e-4].
+    #[arg(long, value_name = "ABS", value_parser = parse_bound)]
+    max_value_error: Option<f64>,
+    /// With --reduce: largest distance, in scene units, of every node's
+    /// origin in world space from where the curve puts it [default: none].
+    #[arg(long, value_name = "UNITS", value_parser = parse_bound)]
+    max_world_error: Option<f64>,
+    /// With --reduce: the players the bounds hold for: both (slerp and
+    /// component lerp) or slerp only [default: both].
+    #[arg(long, value_enum)]
+    players: Option<PlayersArg>,
+}
+
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+enum KeyTimesArg {
+    Frames,
+    #[value(name = "frames+keys")]
+    FramesAndKeys,
+}
+
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+enum PlayersArg {
+    Both,
+    Slerp,
+}
+
+impl FrameArgs {
+    /// The reduction asked for, if any.
+    fn reduction(&self) -> Option<Reduction> {
+        let given = [
+            self.max_rotation_error,
+            self.max_translation_error,
+            self.max_scale_error,
+            self.max_value_error,
+            self.max_world_error,
+        ];
+        if !self.reduce && given.iter().all(Option::is_none) {
+            return None;
+        }
+        let d = Bounds::default();
+        Some(Reduction {
+            bounds: Bounds {
+                rotation_deg: self.max_rotation_error.unwrap_or(d.rotation_deg),
+                translation: self.max_translation_error.unwrap_or(d.translation),
+                scale: self.max_scale_error.unwrap_or(d.scale),
+                value: self.max_value_error.unwrap_or(d.value),
+                world: self.max_world_error,
+            },
+            players: match self.players {
+                Some(PlayersArg::Slerp) => Players::Slerp,
+                _ => Players::Both,
+            },
+        })
+    }
 }
 
 /// Folders buffer files may be read from, shared by every command.
@@ -208,6 +286,13 @@ fn parse_rate(s: &str) -> Result<FrameRate, String> {
     s.parse().map_err(|e: keyslerp::resample::FrameRateError| e.to_string())
 }
 
+fn parse_bound(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        _ => Err("expected a number at least 0".into()),
+    }
+}
+
 fn parse_limit(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
         Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
@@ -271,10 +356,20 @@ fn emit(text: &str) -> Result<(), String> {
 }
 
 fn options(args: &FrameArgs) -> Result<ResampleOptions, String> {
+    let reduce = args.reduction();
+    if reduce.is_none() && args.players.is_some() {
+        return Err("--players applies only with --reduce or a --max-*-error bound".into());
+    }
+    let key_times = match (args.key_times, reduce) {
+        (Some(KeyTimesArg::Frames), _) | (None, None) => KeyTimes::Frames,
+        (Some(KeyTimesArg::FramesAndKeys), _) | (None, Some(_)) => KeyTimes::FramesAndKeys,
+    };
     Ok(ResampleOptions {
         rate: args.fps,
         space: space(args)?,
         decode_meshopt: args.decode_meshopt,
+        key_times,
+        reduce,
     })
 }
 
