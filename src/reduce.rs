@@ -202,12 +202,15 @@ impl Measured {
 /// are further from the reference than the bound.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
 #[error(
-    "keys at every candidate time from {t0} s to {t1} s are still {:.3e}{} from the curve for {} players (at t = {} s), over the bound of {bound:e}{}; raise the bound or --fps",
+    "keys at every candidate time from {} s to {} s are still {:.3e}{} from the curve for {} players (at t = {} s), over the bound of {bound:e}{}; raise the bound or --fps, or bound {}",
+    *t0 as f32,
+    *t1 as f32,
     measured.error,
     unit(*property),
     player.name(),
-    measured.time,
-    unit(*property)
+    measured.time as f32,
+    unit(*property),
+    match player { Player::Lerp => "slerp players only (--players slerp)", Player::Slerp => "the error at frames only (--key-times frames)" }
 )]
 pub struct Unmet {
     /// What the channel animates.

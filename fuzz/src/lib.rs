@@ -36,11 +36,14 @@ pub fn option_sets() -> Vec<ResampleOptions> {
             rate: "30000/1001".parse().expect("a valid rate"),
             space: minkowski(OnInvalid::Error, Hemisphere::Euclidean),
             decode_meshopt: false,
+            ..ResampleOptions::default()
         },
         ResampleOptions {
             rate: "24".parse().expect("a valid rate"),
             space: minkowski(OnInvalid::Euclidean, Hemisphere::Lorentz),
             decode_meshopt: true,
+            key_times: keyslerp::resample::KeyTimes::FramesAndKeys,
+            reduce: Some(keyslerp::reduce::Reduction::default()),
         },
     ]
 }

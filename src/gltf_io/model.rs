@@ -563,12 +563,12 @@ impl Model<'_> {
         let own = reduction.bounds.of(property);
         let bound = world_bound.map_or(own, |w| w.min(own));
         let kept = reduce::reduce(&curve, bound, reduction.players).map_err(|e| {
-            let limit = match world_bound {
-                Some(w) if w < own => "the share of the world-space bound",
-                _ => "the bound",
+            let share = match world_bound {
+                Some(w) if w < own => " (the share of --max-world-error this channel gets)",
+                _ => "",
             };
             let at = anim.channel_of(s).map(|c| format!("{}: ", c.describe())).unwrap_or_default();
-            let message = format!("{at}{e} ({limit} {bound:.3e}{})", reduce::unit(property));
+            let message = format!("{at}{e}{share}");
             channel_or_sampler_error(anim, s, ErrorKind::Reduction(message))
         })?;
         Ok(ReducedKeys {
