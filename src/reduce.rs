@@ -234,7 +234,12 @@ pub fn played_between(property: Property, width: usize, times: &[f64], keys: &[f
     let mut out = vec![0.0; times.len().saturating_sub(1) * SUBSTEPS * width];
     let mut chunks = out.chunks_exact_mut(width);
     for (i, w) in times.windows(2).enumerate() {
-        let played = Played::new(property, Player::Slerp, &keys[i * width..(i + 1) * width], &keys[(i + 1) * width..(i + 2) * width]);
+        let played = Played::new(
+            property,
+            Player::Slerp,
+            &keys[i * width..(i + 1) * width],
+            &keys[(i + 1) * width..(i + 2) * width],
+        );
         for k in 1..=SUBSTEPS {
             let u = (substep_time(w[0], w[1], k) - w[0]) / (w[1] - w[0]);
             played.at(u, chunks.next().expect("sized above"));

@@ -141,6 +141,42 @@ fn blender_plays_resampled_rotations_as_slerp() {
 }
 
 #[test]
+fn blender_plays_reduced_keys_within_the_bound() {
+    // Keys reduced on the frame grid (integer frames for Blender) to 0.05°
+    // for both kinds of players: Blender, which lerps components, plays the
+    // input's curve within the bound at every frame, with far fewer keys.
+    // (Reduced for slerp players only, sign-flips.gltf is 8° off in Blender.)
+    let Some(python) = blender_python() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let samples = Path::new(env!("CARGO_MANIFEST_DIR")).join("samples");
+    let mut files = vec![samples.join("sign-flips.gltf"), samples.join("step-and-cubic.glb")];
+    if let Some(assets) = shared_assets() {
+        for f in [
+            "AnimatedCube/AnimatedCube.gltf",
+            "BlenderIO_01_cs_rotate/01_cs_rotate.gltf",
+            "BlenderIO_06_parent-inverse-anim/06_parent-inverse-anim.gltf",
+        ] {
+            files.push(assets.join(f));
+        }
+    }
+    for input in files {
+        let out = dir.path().join(format!("{}.glb", asset_name(&input)));
+        resample_ok(
+            &input,
+            &out,
+            &["--fps", "60", "--key-times", "frames", "--max-rotation-error", "0.05"],
+        );
+        let dense = dir.path().join("dense.glb");
+        resample_ok(&input, &dense, &["--fps", "60"]);
+        let keys = |f: &Path| load(f).channels(0).iter().map(|c| c.times.len()).sum::<usize>();
+        assert!(keys(&out) < keys(&dense), "{}: no key removed", input.display());
+        let (at_frames, n) = worst_error(&python, &input, &out, 60, 1.0);
+        assert!(n > 0, "{}: no object compared", input.display());
+        assert!(at_frames <= 0.05, "{}: {at_frames}° at frames", input.display());
+    }
+}
+
+#[test]
 fn blender_plays_a_meshopt_compressed_asset_written_decoded() {
     // Blender's importer has no meshopt decoder: --decode-meshopt writes
     // every compressed view decoded, and the round trip holds.

@@ -143,6 +143,11 @@ pub struct ReducedKeys {
     /// The share of the world-space bound, when one was given and it
     /// constrains this sampler.
     pub world_bound: Option<f64>,
+    /// The values of the kept keys as written: float32, `width` per key,
+    /// rotations in the signs of the dense frames (sign-continuous).
+    pub values: Vec<f32>,
+    /// Sign discontinuities repaired over the dense frames.
+    pub sign_flips: usize,
     /// The largest error of a slerp player of the kept keys, measured.
     pub slerp: Measured,
     /// The largest error of a component-lerp player, measured.
@@ -295,13 +300,22 @@ impl<'a> Model<'a> {
         };
         let frames = self.frames(a)?;
         let times: Vec<f32> = reduced.kept.iter().map(|&i| frames.times[i]).collect();
-        let seconds: Vec<f64> = times.iter().map(|&t| t as f64).collect();
-        let track = match self.track(a, s)? {
-            Ok(track) => track,
+        // The keys the reduction measured, as they are: evaluating again at
+        // the kept times alone could choose other signs between keys that
+        // are exactly 180° apart.
+        let report = match self.track(a, s)? {
+            Ok(track) => track.rotation_plan(self.space_of(a, s)).1,
             Err(e) => return Some(Err(e)),
         };
-        let dense = self.evaluate_at(a, s, &track, &seconds, dense_float32)?;
-        Some(dense.map(|d| (times, d)))
+        let bytes = reduced.values.iter().flat_map(|v| v.to_le_bytes()).collect();
+        Some(Ok((
+            times,
+            DenseFloat32 {
+                bytes,
+                report,
+                sign_flips: reduced.sign_flips,
+            },
+        )))
     }
 
     /// Evaluates `track`, of sampler `s` of animation `a`, on its grid with `f`.
@@ -391,7 +405,10 @@ impl<'a> Model<'a> {
                 }
                 let merged = merge_times(times, keys);
                 if merged.len() as f64 > MAX_FRAMES {
-                    let message = format!("the frames and key times would be {} frames, over the limit of {MAX_FRAMES}", merged.len());
+                    let message = format!(
+                        "the frames and key times would be {} frames, over the limit of {MAX_FRAMES}",
+                        merged.len()
+                    );
                     let error = Error::new(ErrorKind::OutputTooLarge(message)).at(anim.pointer());
                     problems.push(Problem::new(Code::OutputTooLarge, error));
                     return;
@@ -533,9 +550,11 @@ impl Model<'_> {
         let property = track.property();
         let width = track.width();
         let mut keys = exact.clone();
-        if property == Property::Rotation {
-            make_sign_continuous(&mut keys);
-        }
+        let sign_flips = if property == Property::Rotation {
+            make_sign_continuous(&mut keys)
+        } else {
+            0
+        };
         for v in &mut keys {
             *v = *v as f32 as f64;
         }
@@ -567,13 +586,23 @@ impl Model<'_> {
                 Some(w) if w < own => " (the share of --max-world-error this channel gets)",
                 _ => "",
             };
-            let at = anim.channel_of(s).map(|c| format!("{}: ", c.describe())).unwrap_or_default();
+            let at = anim
+                .channel_of(s)
+                .map(|c| format!("{}: ", c.describe()))
+                .unwrap_or_default();
             let message = format!("{at}{e}{share}");
             channel_or_sampler_error(anim, s, ErrorKind::Reduction(message))
         })?;
+        let values = kept
+            .iter()
+            .flat_map(|&i| &keys[i * width..(i + 1) * width])
+            .map(|&v| v as f32)
+            .collect();
         Ok(ReducedKeys {
             slerp: curve.error(&kept, Player::Slerp),
             lerp: curve.error(&kept, Player::Lerp),
+            values,
+            sign_flips,
             kept,
             bound,
             world_bound,

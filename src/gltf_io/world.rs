@@ -44,7 +44,9 @@ struct Forest {
 }
 
 fn vec3(v: Option<&Value>, default: DVec3) -> DVec3 {
-    let a: Option<Vec<f64>> = v.and_then(Value::as_array).map(|a| a.iter().filter_map(Value::as_f64).collect());
+    let a: Option<Vec<f64>> = v
+        .and_then(Value::as_array)
+        .map(|a| a.iter().filter_map(Value::as_f64).collect());
     match a.as_deref() {
         Some(&[x, y, z]) => DVec3::new(x, y, z),
         _ => default,
@@ -53,7 +55,11 @@ fn vec3(v: Option<&Value>, default: DVec3) -> DVec3 {
 
 impl Forest {
     fn of(asset: &Asset) -> Forest {
-        let nodes: &[Value] = asset.root.get("nodes").and_then(Value::as_array).map_or(&[], Vec::as_slice);
+        let nodes: &[Value] = asset
+            .root
+            .get("nodes")
+            .and_then(Value::as_array)
+            .map_or(&[], Vec::as_slice);
         let n = nodes.len();
         let mut parent = vec![None; n];
         let mut children: Vec<Vec<usize>> = vec![Vec::new(); n];
@@ -84,7 +90,11 @@ impl Forest {
                             Some(&[x, y, z, w]) => DQuat::from_xyzw(x, y, z, w).normalize(),
                             _ => DQuat::IDENTITY,
                         };
-                        Local::Trs(vec3(node.get("translation"), DVec3::ZERO), r, vec3(node.get("scale"), DVec3::ONE))
+                        Local::Trs(
+                            vec3(node.get("translation"), DVec3::ZERO),
+                            r,
+                            vec3(node.get("scale"), DVec3::ONE),
+                        )
                     }
                 }
             })
@@ -149,7 +159,9 @@ pub(crate) fn channel_limits(
         _ => None,
     };
     for c in &anim.channels {
-        let (Some(node), Some(p)) = (c.node, c.property) else { continue };
+        let (Some(node), Some(p)) = (c.node, c.property) else {
+            continue;
+        };
         if let (Some(k), true) = (slot(p), node < n)
             && values.get(c.sampler).is_some_and(Option::is_some)
         {
@@ -166,7 +178,9 @@ pub(crate) fn channel_limits(
     for t in 0..times {
         for &i in &forest.order {
             let at = |k: usize, w: usize| {
-                animated[i][k].and_then(|s| values[s].as_ref()).map(|v| &v[t * w..(t + 1) * w])
+                animated[i][k]
+                    .and_then(|s| values[s].as_ref())
+                    .map(|v| &v[t * w..(t + 1) * w])
             };
             let local = match forest.local[i] {
                 Local::Matrix(m) => m,
@@ -175,7 +189,11 @@ pub(crate) fn channel_limits(
                     let r = at(1, 4).map_or(r, |q| DQuat::from_slice(q).normalize());
                     let s = at(2, 3).map_or(s, DVec3::from_slice);
                     let abs = s.abs();
-                    let ratio = if abs.min_element() > 0.0 { s.length() / abs.min_element() } else { f64::INFINITY };
+                    let ratio = if abs.min_element() > 0.0 {
+                        s.length() / abs.min_element()
+                    } else {
+                        f64::INFINITY
+                    };
                     scale_ratio[i] = scale_ratio[i].max(ratio);
                     DMat4::from_scale_rotation_translation(s, r, tr)
                 }

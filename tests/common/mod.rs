@@ -4,6 +4,8 @@
 //! the specification's Hermite formula written out again).
 #![allow(dead_code)]
 
+pub mod players;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 

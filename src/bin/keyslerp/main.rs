@@ -9,10 +9,10 @@ use std::process::ExitCode;
 use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::{Parser, Subcommand, ValueEnum};
 use keyslerp::check::{self, Allow, CheckOptions, Severity};
-use keyslerp::report::{self, ReportOptions};
-use keyslerp::track::TrackError;
 use keyslerp::reduce::{Bounds, Players, Reduction};
+use keyslerp::report::{self, ReportOptions};
 use keyslerp::resample::KeyTimes;
+use keyslerp::track::TrackError;
 use keyslerp::{
     Asset, AxisChoice, ErrorKind, FrameRate, Hemisphere, MinkowskiOptions, OnInvalid, ReadRoots, ResampleOptions, Space,
 };
