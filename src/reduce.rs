@@ -402,12 +402,66 @@ impl Curve<'_> {
         })
     }
 
+    /// The test points of the curve in time order: for each interval its
+    /// start candidate and its [`SUBSTEPS`] inner times, then the last
+    /// candidate; `(n − 1)·(SUBSTEPS + 1) + 1` points for `n` candidates.
+    fn points(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
+        let n = self.count();
+        (0..n.saturating_sub(1))
+            .flat_map(|i| (0..=SUBSTEPS).map(move |k| (i, k)))
+            .chain((n > 0).then(|| (n.saturating_sub(2), if n > 1 { SUBSTEPS + 1 } else { 0 })))
+    }
+
     fn fits(&self, a: usize, b: usize, bound: f64, players: Players) -> bool {
         players
             .list()
             .iter()
             .all(|&player| self.segment_error(a, b, player, bound).error <= bound)
     }
+}
+
+/// The reference at every test point of `curve`, `width` scalars each, in
+/// time order (each interval's start candidate and inner times, then the
+/// last candidate).
+pub fn reference_points(curve: &Curve) -> Vec<f64> {
+    curve
+        .points()
+        .flat_map(|(i, k)| curve.reference(i, k).1.iter().copied())
+        .collect()
+}
+
+/// What `player` shows of the keys `kept` of `curve` at every test point,
+/// in the order of [`reference_points`].
+pub fn played_points(curve: &Curve, kept: &[usize], player: Player) -> Vec<f64> {
+    let w = curve.width;
+    let mut out = Vec::new();
+    let mut p = vec![0.0; w];
+    let mut segment = 0;
+    let mut played = None;
+    for (i, k) in curve.points() {
+        while segment + 2 < kept.len() && kept[segment + 1] <= i {
+            segment += 1;
+            played = None;
+        }
+        if kept.len() < 2 {
+            out.extend_from_slice(curve.key(kept[0]));
+            continue;
+        }
+        let (a, b) = (kept[segment], kept[segment + 1]);
+        let played = played.get_or_insert_with(|| Played::new(curve.property, player, curve.key(a), curve.key(b)));
+        let (t, _) = curve.reference(i, k);
+        let (ta, tb) = (curve.times[a], curve.times[b]);
+        let u = if (i, k) == (a, 0) {
+            0.0
+        } else if i + 1 == b && k == SUBSTEPS + 1 {
+            1.0
+        } else {
+            (t - ta) / (tb - ta)
+        };
+        played.at(u, &mut p);
+        out.extend_from_slice(&p);
+    }
+    out
 }
 
 /// The candidates to keep as keys: the first and the last, and between

@@ -98,12 +98,41 @@ fn run(input: &Path, output: &Path, flags: &[String]) -> Result<(), String> {
     }
 }
 
+/// Validator error codes of each file, through tests/js/validate.mjs.
+fn validator_codes(files: &[PathBuf]) -> Vec<std::collections::BTreeSet<String>> {
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/js/validate.mjs");
+    let out = std::process::Command::new("node")
+        .arg(script)
+        .args(files)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "validator: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| {
+            let v: serde_json::Value = serde_json::from_str(l).unwrap();
+            v["errors"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|e| e.as_str().unwrap().split(' ').next().unwrap().to_string())
+                .collect()
+        })
+        .collect()
+}
+
 /// Reduces every input at `bounds` and checks the result; returns
 /// (inputs reduced, inputs refused, keys before, keys after).
 fn check_all(bounds: Bounds, extra: &[&str]) -> (usize, usize, usize, usize) {
     let dir = tempfile::tempdir().unwrap();
     let lerp_too = !extra.contains(&"--players=slerp");
     let (mut reduced, mut refused, mut before, mut after) = (0, 0, 0, 0);
+    let mut pairs = Vec::new();
     for input in inputs() {
         let name = common::asset_name(&input);
         let output = dir.path().join(format!("{name}.glb"));
@@ -120,6 +149,7 @@ fn check_all(bounds: Bounds, extra: &[&str]) -> (usize, usize, usize, usize) {
                 assert!(m.keys <= all.keys, "{name}: {} keys reduced to {}", all.keys, m.keys);
                 (before, after) = (before + all.keys, after + m.keys);
                 reduced += 1;
+                pairs.extend([input.clone(), output.clone()]);
             }
             Err(message) => {
                 assert!(
@@ -136,6 +166,16 @@ fn check_all(bounds: Bounds, extra: &[&str]) -> (usize, usize, usize, usize) {
                 refused += 1;
             }
         }
+    }
+    // No validator error the input did not have.
+    let codes = validator_codes(&pairs);
+    for (k, pair) in codes.chunks(2).enumerate() {
+        let new: Vec<_> = pair[1].difference(&pair[0]).collect();
+        assert!(
+            new.is_empty(),
+            "{}: new validator errors {new:?}",
+            pairs[2 * k + 1].display()
+        );
     }
     (reduced, refused, before, after)
 }

@@ -97,7 +97,8 @@ pub fn resample<'a>(asset: &'a Asset, options: &ResampleOptions) -> Result<Resam
 /// Fails with the model's first problem, if it has any.
 pub fn resample_model<'a>(model: &Model<'a>) -> Result<Resampled<'a>> {
     model.ensure_ok()?;
-    let mut builder = write::Builder::new(model.asset(), model.options().decode_meshopt);
+    let options = model.options();
+    let mut builder = write::Builder::new(model.asset(), options.decode_meshopt, options.reduce.is_some());
     let mut summaries = Vec::with_capacity(model.animations().len());
     for (a, anim) in model.animations().iter().enumerate() {
         let mut summary = AnimationSummary::default();

@@ -19,16 +19,16 @@ use crate::code::Code;
 use crate::error::{Error, ErrorKind, Result};
 use crate::json_path::JsonPath;
 use crate::math::Axis;
-use crate::reduce::{self, Curve, Measured, Player, Reduction};
+use crate::reduce::Measured;
 use crate::resample::{
     DenseFloat32, DenseTrack, KeyTimes, MAX_FRAMES, dense_float32, dense_with, float32_frames, frame_count_bound,
     merge_times, seconds, time_grid,
 };
 use crate::track::{
-    AxisChoice, Interpolation, MinkowskiOptions, OnInvalid, Plan, Property, RotationReport, Space, Track, TrackError,
-    make_sign_continuous,
+    AxisChoice, Interpolation, MinkowskiOptions, OnInvalid, Plan, RotationReport, Space, Track, TrackError,
 };
-use rayon::prelude::*;
+
+mod reduction;
 
 /// Largest number of output scalars (frames × components, over all channels
 /// of the asset) one run may produce: 2²⁸, 1 GiB of float32.
@@ -469,152 +469,6 @@ impl<'a> Model<'a> {
             }
         }
         self.frames[a] = Some(frames);
-    }
-}
-
-impl Model<'_> {
-    /// The keys a reduction keeps for every resampled sampler of animation
-    /// `a`, and the samplers whose bound cannot be met.
-    fn reduce_animation(&mut self, a: usize, reduction: Reduction, problems: &mut Problems) {
-        let Some(frames) = self.frames[a].as_ref() else { return };
-        let anim = &self.animations[a];
-        let this = &*self;
-        // The reference at every frame, in f64, for every resampled sampler.
-        let exact: Vec<Option<Result<Vec<f64>>>> = anim
-            .samplers
-            .par_iter()
-            .map(|sampler| {
-                sampler.resampled()?;
-                let track = match this.track(a, sampler.index)? {
-                    Ok(track) => track,
-                    Err(e) => return Some(Err(e)),
-                };
-                let (plan, _) = track.rotation_plan(this.space_of(a, sampler.index));
-                let mut values = Vec::with_capacity(frames.seconds.len() * track.width());
-                Some(
-                    track
-                        .sample_segments(&plan, &frames.seconds, &mut values)
-                        .map(|()| values)
-                        .map_err(|e| sampler_error(anim, sampler.index, e)),
-                )
-            })
-            .collect();
-        let world = reduction.bounds.world.map(|limit| {
-            let values: Vec<Option<Vec<f64>>> = exact
-                .iter()
-                .map(|v| v.as_ref().and_then(|r| r.as_ref().ok()).cloned())
-                .collect();
-            super::world::channel_limits(self.asset, anim, frames.seconds.len(), &values, limit)
-        });
-        let results: Vec<Option<Result<ReducedKeys>>> = exact
-            .into_par_iter()
-            .enumerate()
-            .map(|(s, values)| {
-                let values = match values? {
-                    Ok(v) => v,
-                    Err(e) => return Some(Err(e)),
-                };
-                let world_bound = world.as_ref().and_then(|w| w[s]);
-                Some(this.reduce_sampler(a, s, frames, values, reduction, world_bound))
-            })
-            .collect();
-        for (s, result) in results.into_iter().enumerate() {
-            match result {
-                Some(Ok(keys)) => self.reduced[a][s] = Some(keys),
-                Some(Err(e)) => {
-                    let anim = &self.animations[a];
-                    let code = match e.kind {
-                        ErrorKind::Reduction(_) => Code::BoundNotMet,
-                        _ => Code::DegenerateSpline,
-                    };
-                    problems.push(Problem::new(code, e).on(anim.channel_of(s)));
-                }
-                None => {}
-            }
-        }
-    }
-
-    /// Reduces sampler `s` of animation `a`, whose reference at the frames
-    /// is `exact`.
-    fn reduce_sampler(
-        &self,
-        a: usize,
-        s: usize,
-        frames: &AnimationFrames,
-        exact: Vec<f64>,
-        reduction: Reduction,
-        world_bound: Option<f64>,
-    ) -> Result<ReducedKeys> {
-        let anim = &self.animations[a];
-        let track = self.track(a, s).expect("resampled")?;
-        let property = track.property();
-        let width = track.width();
-        let mut keys = exact.clone();
-        let sign_flips = if property == Property::Rotation {
-            make_sign_continuous(&mut keys)
-        } else {
-            0
-        };
-        for v in &mut keys {
-            *v = *v as f32 as f64;
-        }
-        let between = match self.options.key_times {
-            // The input's curve between the frames and its key times.
-            KeyTimes::FramesAndKeys => {
-                let (plan, _) = track.rotation_plan(self.space_of(a, s));
-                let mut between = Vec::new();
-                track
-                    .sample_segments(&plan, &reduce::substep_times(&frames.seconds), &mut between)
-                    .map_err(|e| sampler_error(anim, s, e))?;
-                between
-            }
-            // The dense frames as a slerp player plays them.
-            KeyTimes::Frames => reduce::played_between(property, width, &frames.seconds, &keys),
-        };
-        let curve = Curve {
-            property,
-            width,
-            times: &frames.seconds,
-            keys: &keys,
-            exact: &exact,
-            between: &between,
-        };
-        let own = reduction.bounds.of(property);
-        let bound = world_bound.map_or(own, |w| w.min(own));
-        let kept = reduce::reduce(&curve, bound, reduction.players).map_err(|e| {
-            let share = match world_bound {
-                Some(w) if w < own => " (the share of --max-world-error this channel gets)",
-                _ => "",
-            };
-            let at = anim
-                .channel_of(s)
-                .map(|c| format!("{}: ", c.describe()))
-                .unwrap_or_default();
-            let message = format!("{at}{e}{share}");
-            channel_or_sampler_error(anim, s, ErrorKind::Reduction(message))
-        })?;
-        let values = kept
-            .iter()
-            .flat_map(|&i| &keys[i * width..(i + 1) * width])
-            .map(|&v| v as f32)
-            .collect();
-        Ok(ReducedKeys {
-            slerp: curve.error(&kept, Player::Slerp),
-            lerp: curve.error(&kept, Player::Lerp),
-            values,
-            sign_flips,
-            kept,
-            bound,
-            world_bound,
-        })
-    }
-}
-
-/// An error of `kind` at sampler `s` of `anim`, named as [`sampler_error`] names it.
-fn channel_or_sampler_error(anim: &AnimationData, s: usize, kind: ErrorKind) -> Error {
-    match anim.channel_of(s) {
-        Some(info) => Error::new(kind).at(info.pointer()),
-        None => Error::new(kind).at(anim.pointer().field("samplers").index(s)),
     }
 }
 

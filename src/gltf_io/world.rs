@@ -110,6 +110,136 @@ impl Forest {
     }
 }
 
+/// For each node, the samplers of `anim` that animate its translation,
+/// rotation and scale (among those with `values`).
+fn animated_slots<T>(anim: &AnimationData, nodes: usize, values: &[Option<T>]) -> Vec<[Option<usize>; 3]> {
+    let mut animated: Vec<[Option<usize>; 3]> = vec![[None; 3]; nodes];
+    for c in &anim.channels {
+        let (Some(node), Some(p)) = (c.node, c.property) else {
+            continue;
+        };
+        let slot = match p {
+            Property::Translation => 0,
+            Property::Rotation => 1,
+            Property::Scale => 2,
+            _ => continue,
+        };
+        if node < nodes && values.get(c.sampler).is_some_and(Option::is_some) {
+            animated[node][slot] = Some(c.sampler);
+        }
+    }
+    animated
+}
+
+impl Forest {
+    /// World origins of every node with local values from `value(node,
+    /// slot, width)` where it gives one, the rest transform elsewhere.
+    fn origins<'v>(&self, value: impl Fn(usize, usize, usize) -> Option<&'v [f64]>, out: &mut Vec<DVec3>) {
+        let mut world = vec![DMat4::IDENTITY; self.local.len()];
+        out.clear();
+        out.resize(self.local.len(), DVec3::ZERO);
+        for &i in &self.order {
+            let local = match self.local[i] {
+                Local::Matrix(m) => m,
+                Local::Trs(tr, r, s) => {
+                    let tr = value(i, 0, 3).map_or(tr, DVec3::from_slice);
+                    let r = value(i, 1, 4).map_or(r, |q| DQuat::from_slice(q).normalize());
+                    let s = value(i, 2, 3).map_or(s, DVec3::from_slice);
+                    DMat4::from_scale_rotation_translation(s, r, tr)
+                }
+            };
+            world[i] = self.parent[i].map_or(DMat4::IDENTITY, |p| world[p]) * local;
+            out[i] = world[i].w_axis.truncate();
+        }
+    }
+}
+
+/// Measures how far node origins in world space are from where the
+/// reference puts them, at the test points of [`crate::reduce`]: for each
+/// interval between candidates, the largest distance at its
+/// `SUBSTEPS + 2` points plus a quarter of the largest second difference
+/// of the displacement, as for channels.
+pub(crate) struct WorldCheck {
+    forest: Forest,
+    animated: Vec<[Option<usize>; 3]>,
+    /// Test points.
+    points: usize,
+    /// Reference origins, nodes per point.
+    reference: Vec<DVec3>,
+}
+
+impl WorldCheck {
+    /// `reference[s]`: sampler `s`'s reference values at every test point
+    /// ([`crate::reduce::reference_points`]) of a grid of `candidates`.
+    pub(crate) fn new(
+        asset: &Asset,
+        anim: &AnimationData,
+        candidates: usize,
+        reference: &[Option<Vec<f64>>],
+    ) -> WorldCheck {
+        let forest = Forest::of(asset);
+        let animated = animated_slots(anim, forest.local.len(), reference);
+        let points = candidates.saturating_sub(1) * (crate::reduce::SUBSTEPS + 1) + 1;
+        let mut check = WorldCheck {
+            forest,
+            animated,
+            points,
+            reference: Vec::new(),
+        };
+        check.reference = check.origins_all(reference);
+        check
+    }
+
+    fn origins_all(&self, values: &[Option<Vec<f64>>]) -> Vec<DVec3> {
+        let n = self.forest.local.len();
+        let mut all = Vec::with_capacity(n * self.points);
+        let mut origins = Vec::new();
+        for j in 0..self.points {
+            self.forest.origins(
+                |i, slot, w| {
+                    let s = self.animated[i][slot]?;
+                    values.get(s)?.as_ref().map(|v| &v[j * w..(j + 1) * w])
+                },
+                &mut origins,
+            );
+            all.extend_from_slice(&origins);
+        }
+        all
+    }
+
+    /// The largest distance of a node origin, with its remainder, when the
+    /// samplers play `played` (values at every test point; `None` for a
+    /// sampler that keeps its reference).
+    pub(crate) fn error(&self, played: &[Option<Vec<f64>>]) -> f64 {
+        let n = self.forest.local.len();
+        if n == 0 {
+            return 0.0;
+        }
+        let got = self.origins_all(played);
+        let d = |j: usize, i: usize| got[j * n + i] - self.reference[j * n + i];
+        let step = crate::reduce::SUBSTEPS + 1;
+        let mut worst = 0.0f64;
+        for i in 0..n {
+            if self.points == 1 {
+                worst = worst.max(d(0, i).length());
+                continue;
+            }
+            for start in (0..self.points - 1).step_by(step) {
+                let mut far = 0.0f64;
+                let mut second = 0.0f64;
+                for j in start..=start + step {
+                    far = far.max(d(j, i).length());
+                    if j > start && j < start + step {
+                        second = second.max((d(j - 1, i) - 2.0 * d(j, i) + d(j + 1, i)).length());
+                    }
+                }
+                worst = worst.max(far + second / 4.0);
+            }
+        }
+        worst
+    }
+}
+
 /// Largest and smallest stretch of a linear map (its singular values),
 /// from the eigenvalues of `mᵀm` in closed form, widened by 10⁻⁹ for
 /// rounding: the first is an upper bound, the second a lower one.
@@ -145,29 +275,12 @@ pub(crate) fn channel_limits(
     asset: &Asset,
     anim: &AnimationData,
     times: usize,
-    values: &[Option<Vec<f64>>],
+    values: &[Option<&[f64]>],
     limit: f64,
 ) -> Vec<Option<f64>> {
     let forest = Forest::of(asset);
     let n = forest.local.len();
-    // The animated property of each node: (node, property) → sampler.
-    let mut animated: Vec<[Option<usize>; 3]> = vec![[None; 3]; n];
-    let slot = |p: Property| match p {
-        Property::Translation => Some(0),
-        Property::Rotation => Some(1),
-        Property::Scale => Some(2),
-        _ => None,
-    };
-    for c in &anim.channels {
-        let (Some(node), Some(p)) = (c.node, c.property) else {
-            continue;
-        };
-        if let (Some(k), true) = (slot(p), node < n)
-            && values.get(c.sampler).is_some_and(Option::is_some)
-        {
-            animated[node][k] = Some(c.sampler);
-        }
-    }
+    let animated = animated_slots(anim, n, values);
     // Reach of every node, stretch of its parent's world transform, and
     // the ratio |s| / min |sᵢ| of its scale, each the largest over time.
     let mut reach = vec![0.0f64; n];
@@ -177,11 +290,7 @@ pub(crate) fn channel_limits(
     let mut world = vec![DMat4::IDENTITY; n];
     for t in 0..times {
         for &i in &forest.order {
-            let at = |k: usize, w: usize| {
-                animated[i][k]
-                    .and_then(|s| values[s].as_ref())
-                    .map(|v| &v[t * w..(t + 1) * w])
-            };
+            let at = |k: usize, w: usize| animated[i][k].and_then(|s| values[s]).map(|v| &v[t * w..(t + 1) * w]);
             let local = match forest.local[i] {
                 Local::Matrix(m) => m,
                 Local::Trs(tr, r, s) => {

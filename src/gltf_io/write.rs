@@ -85,20 +85,42 @@ pub(crate) struct Builder<'a> {
     replaced: Vec<Replacement>,
     /// Write meshopt-compressed views decoded.
     decode_meshopt: bool,
+    /// Put every new accessor into one buffer view, and give accessors
+    /// with the same type and bytes one accessor: for many small
+    /// accessors (reduced keys), whose JSON would outweigh their data.
+    packed: bool,
+    /// With `packed`: each new accessor's JSON and bytes, and its handle.
+    seen: std::collections::HashMap<(String, Vec<u8>), usize>,
 }
 
 impl<'a> Builder<'a> {
-    pub(crate) fn new(asset: &'a Asset, decode_meshopt: bool) -> Builder<'a> {
+    pub(crate) fn new(asset: &'a Asset, decode_meshopt: bool, packed: bool) -> Builder<'a> {
         Builder {
             asset,
             accessors: Vec::new(),
             replaced: Vec::new(),
             decode_meshopt,
+            packed,
+            seen: std::collections::HashMap::new(),
         }
     }
 
-    /// Adds a new accessor; returns its handle.
+    /// Adds a new accessor; returns its handle (when packed, the handle of
+    /// an equal one added before, if any).
     pub(crate) fn push(&mut self, encoded: Encoded) -> usize {
+        if self.packed {
+            let key = (encoded.json.to_string(), encoded.data);
+            if let Some(&handle) = self.seen.get(&key) {
+                return handle;
+            }
+            let handle = self.accessors.len();
+            self.accessors.push(NewAccessor {
+                json: encoded.json,
+                data: key.1.clone(),
+            });
+            self.seen.insert(key, handle);
+            return handle;
+        }
         self.accessors.push(NewAccessor {
             json: encoded.json,
             data: encoded.data,
@@ -171,16 +193,39 @@ impl<'a> Builder<'a> {
         }
         let view_used = refs::used(&root, Target::BufferView, n_views);
         let view_removed: Vec<bool> = (0..n_views).map(|i| view_candidates[i] && !view_used[i]).collect();
-        let view_slots = SlotPlan::new(&view_removed, n_new);
+        // One view per new accessor, or one for all of them when packed.
+        let new_views = if this.packed { n_new.min(1) } else { n_new };
+        let view_slots = SlotPlan::new(&view_removed, new_views);
         refs::renumber(&mut root, Target::BufferView, &view_slots.old);
+        let mut offsets = Vec::with_capacity(n_new);
+        let mut at = 0;
+        for a in &this.accessors {
+            offsets.push(at);
+            at += a.data.len().next_multiple_of(4);
+        }
         if let Some(Value::Array(accessors)) = root.get_mut("accessors") {
             for (k, &slot) in slots.new.iter().enumerate() {
                 if let Some(Value::Object(acc)) = accessors.get_mut(slot) {
-                    acc.shift_insert(0, "bufferView".into(), json!(view_slots.new[k]));
+                    if this.packed {
+                        acc.shift_insert(0, "bufferView".into(), json!(view_slots.new[0]));
+                        if offsets[k] > 0 {
+                            acc.shift_insert(1, "byteOffset".into(), json!(offsets[k]));
+                        }
+                    } else {
+                        acc.shift_insert(0, "bufferView".into(), json!(view_slots.new[k]));
+                    }
                 }
             }
         }
-        let new_data: Vec<Vec<u8>> = this.accessors.into_iter().map(|a| a.data).collect();
+        let mut new_data: Vec<Vec<u8>> = this.accessors.into_iter().map(|a| a.data).collect();
+        if this.packed && !new_data.is_empty() {
+            let mut all = Vec::with_capacity(at);
+            for d in new_data {
+                all.extend_from_slice(&d);
+                all.resize(all.len().next_multiple_of(4), 0);
+            }
+            new_data = vec![all];
+        }
         let (bin, fallback) = pack(&mut root, asset, &view_slots, new_data, this.decode_meshopt)?;
 
         if bin.len > 0 || fallback.is_some() {

@@ -1,0 +1,289 @@
+//! The model's reduction pass: which keys each resampled sampler keeps
+//! under [`Reduction`]'s bounds, and, with a world-space bound, how far the
+//! per-channel shares of it can be widened while every node's origin still
+//! stays within it.
+
+use rayon::prelude::*;
+
+use super::{AnimationFrames, Model, Problem, Problems, ReducedKeys, sampler_error};
+use crate::code::Code;
+use crate::error::{Error, ErrorKind, Result};
+use crate::gltf_io::animations::AnimationData;
+use crate::gltf_io::world::{self, WorldCheck};
+use crate::reduce::{self, Curve, Player, Reduction};
+use crate::resample::KeyTimes;
+use crate::track::{Property, make_sign_continuous};
+
+/// A sampler's reference curve and candidate keys, ready to reduce.
+struct Prepared {
+    property: Property,
+    width: usize,
+    /// Candidate key values (float32, sign-continuous rotations).
+    keys: Vec<f64>,
+    /// The reference at the candidates.
+    exact: Vec<f64>,
+    /// The reference between them ([`reduce::SUBSTEPS`] per interval).
+    between: Vec<f64>,
+    sign_flips: usize,
+}
+
+impl Prepared {
+    fn curve<'a>(&'a self, times: &'a [f64]) -> Curve<'a> {
+        Curve {
+            property: self.property,
+            width: self.width,
+            times,
+            keys: &self.keys,
+            exact: &self.exact,
+            between: &self.between,
+        }
+    }
+}
+
+/// Largest factor by which the world-space shares are widened.
+const MAX_WIDENING: f64 = 1024.0;
+
+/// Bisection steps between the widest share that holds and the first that
+/// does not.
+const WIDENING_STEPS: usize = 4;
+
+impl Model<'_> {
+    /// The keys a reduction keeps for every resampled sampler of animation
+    /// `a`, and the samplers whose bound cannot be met.
+    pub(super) fn reduce_animation(&mut self, a: usize, reduction: Reduction, problems: &mut Problems) {
+        let Some(frames) = self.frames[a].as_ref() else { return };
+        let anim = &self.animations[a];
+        let this = &*self;
+        let prepared: Vec<Option<Result<Prepared>>> = anim
+            .samplers
+            .par_iter()
+            .map(|sampler| {
+                sampler.resampled()?;
+                Some(this.prepare(a, sampler.index, frames))
+            })
+            .collect();
+        let results = match reduction.bounds.world {
+            None => prepared
+                .par_iter()
+                .enumerate()
+                .map(|(s, p)| {
+                    let p = p.as_ref()?.as_ref().map_err(Clone::clone);
+                    Some(p.and_then(|p| finish(anim, s, p, frames, reduction, reduction.bounds.of(p.property), None)))
+                })
+                .collect(),
+            Some(limit) => self.reduce_in_world(anim, frames, &prepared, reduction, limit),
+        };
+        for (s, result) in results.into_iter().enumerate() {
+            match result {
+                Some(Ok(keys)) => self.reduced[a][s] = Some(keys),
+                Some(Err(e)) => {
+                    let code = match e.kind {
+                        ErrorKind::Reduction(_) => Code::BoundNotMet,
+                        ErrorKind::Channel { .. } | ErrorKind::Track(_) => Code::DegenerateSpline,
+                        _ => Code::InvalidAccessor,
+                    };
+                    problems.push(Problem::new(code, e).on(self.animations[a].channel_of(s)));
+                }
+                None => {}
+            }
+        }
+    }
+
+    /// The reference curve of sampler `s` of animation `a` at the frames and
+    /// between them, and the keys candidates would store.
+    fn prepare(&self, a: usize, s: usize, frames: &AnimationFrames) -> Result<Prepared> {
+        let anim = &self.animations[a];
+        let track = self.track(a, s).expect("a resampled sampler has a track")?;
+        let (plan, _) = track.rotation_plan(self.space_of(a, s));
+        let (property, width) = (track.property(), track.width());
+        let mut exact = Vec::with_capacity(frames.seconds.len() * width);
+        track
+            .sample_segments(&plan, &frames.seconds, &mut exact)
+            .map_err(|e| sampler_error(anim, s, e))?;
+        let mut keys = exact.clone();
+        let sign_flips = if property == Property::Rotation {
+            make_sign_continuous(&mut keys)
+        } else {
+            0
+        };
+        for v in &mut keys {
+            *v = *v as f32 as f64;
+        }
+        let between = match self.options.key_times {
+            // The input's curve between the frames and its key times.
+            KeyTimes::FramesAndKeys => {
+                let mut between = Vec::new();
+                track
+                    .sample_segments(&plan, &reduce::substep_times(&frames.seconds), &mut between)
+                    .map_err(|e| sampler_error(anim, s, e))?;
+                between
+            }
+            // The dense frames as a slerp player plays them.
+            KeyTimes::Frames => reduce::played_between(property, width, &frames.seconds, &keys),
+        };
+        Ok(Prepared {
+            property,
+            width,
+            keys,
+            exact,
+            between,
+            sign_flips,
+        })
+    }
+
+    /// Reduces every sampler of `anim` so that, besides its own bound,
+    /// every node origin stays within `limit` in world space.
+    ///
+    /// Each node channel first gets its share of `limit` from
+    /// [`world::channel_limits`], which holds by construction but is
+    /// cautious (it adds up every worst case at once). The shares are then
+    /// widened by the largest factor (doubling, then bisecting) for which
+    /// the origins, measured at every test time with the same remainder as
+    /// the channels ([`WorldCheck`]), still stay within `limit` for every
+    /// player.
+    fn reduce_in_world(
+        &self,
+        anim: &AnimationData,
+        frames: &AnimationFrames,
+        prepared: &[Option<Result<Prepared>>],
+        reduction: Reduction,
+        limit: f64,
+    ) -> Vec<Option<Result<ReducedKeys>>> {
+        let ok = |s: usize| prepared[s].as_ref().and_then(|p| p.as_ref().ok());
+        let exact: Vec<Option<&[f64]>> = (0..prepared.len()).map(|s| ok(s).map(|p| p.exact.as_slice())).collect();
+        let shares = world::channel_limits(self.asset, anim, frames.seconds.len(), &exact, limit);
+        let times = &frames.seconds;
+        let reference: Vec<Option<Vec<f64>>> = (0..prepared.len())
+            .map(|s| ok(s).map(|p| reduce::reference_points(&p.curve(times))))
+            .collect();
+        let check = WorldCheck::new(self.asset, anim, times.len(), &reference);
+        let own = |s: usize| ok(s).map_or(0.0, |p| reduction.bounds.of(p.property));
+        let bound_at = |s: usize, widening: f64| shares[s].map_or(own(s), |w| (w * widening).min(own(s)));
+        // Keys per sampler at a widening; `None` where a sampler fails.
+        let attempt = |widening: f64| -> Vec<Option<std::result::Result<Vec<usize>, reduce::Unmet>>> {
+            (0..prepared.len())
+                .into_par_iter()
+                .map(|s| {
+                    let p = ok(s)?;
+                    Some(reduce::reduce(
+                        &p.curve(times),
+                        bound_at(s, widening),
+                        reduction.players,
+                    ))
+                })
+                .collect()
+        };
+        let world_error = |kept: &[Option<std::result::Result<Vec<usize>, reduce::Unmet>>]| -> f64 {
+            let mut worst = 0.0f64;
+            for &player in reduction.players.list() {
+                let played: Vec<Option<Vec<f64>>> = (0..prepared.len())
+                    .map(|s| {
+                        let keys = kept[s].as_ref()?.as_ref().ok()?;
+                        Some(reduce::played_points(&ok(s)?.curve(times), keys, player))
+                    })
+                    .collect();
+                worst = worst.max(check.error(&played));
+            }
+            worst
+        };
+        let constrained = |widening: f64| (0..prepared.len()).any(|s| shares[s].is_some_and(|w| w * widening < own(s)));
+        let mut best = (1.0, attempt(1.0));
+        let holds = |kept: &[Option<std::result::Result<Vec<usize>, reduce::Unmet>>]| {
+            kept.iter().all(|k| !matches!(k, Some(Err(_)))) && world_error(kept) <= limit
+        };
+        if holds(&best.1) {
+            let mut failed = None;
+            let mut widening = 2.0;
+            while widening <= MAX_WIDENING && constrained(best.0) {
+                let kept = attempt(widening);
+                if holds(&kept) {
+                    best = (widening, kept);
+                    widening *= 2.0;
+                } else {
+                    failed = Some(widening);
+                    break;
+                }
+            }
+            if let Some(mut high) = failed {
+                for _ in 0..WIDENING_STEPS {
+                    let mid = (best.0 * high).sqrt();
+                    let kept = attempt(mid);
+                    if holds(&kept) {
+                        best = (mid, kept);
+                    } else {
+                        high = mid;
+                    }
+                }
+            }
+        }
+        let (widening, kept) = best;
+        kept.into_iter()
+            .enumerate()
+            .map(|(s, k)| {
+                let p = match prepared[s].as_ref()? {
+                    Ok(p) => p,
+                    Err(e) => return Some(Err(e.clone())),
+                };
+                let bound = bound_at(s, widening);
+                let world_bound = shares[s].map(|w| w * widening);
+                Some(match k? {
+                    Ok(kept) => Ok(keep(p, frames, kept, bound, world_bound)),
+                    Err(e) => Err(unmet(anim, s, e, world_bound.is_some_and(|w| w < own(s)))),
+                })
+            })
+            .collect()
+    }
+}
+
+/// Reduces `p`, sampler `s` of `anim`, to `bound`.
+fn finish(
+    anim: &AnimationData,
+    s: usize,
+    p: &Prepared,
+    frames: &AnimationFrames,
+    reduction: Reduction,
+    bound: f64,
+    world_bound: Option<f64>,
+) -> Result<ReducedKeys> {
+    match reduce::reduce(&p.curve(&frames.seconds), bound, reduction.players) {
+        Ok(kept) => Ok(keep(p, frames, kept, bound, world_bound)),
+        Err(e) => Err(unmet(anim, s, e, false)),
+    }
+}
+
+/// What is kept of `p`: the keys, their values and their measured errors.
+fn keep(p: &Prepared, frames: &AnimationFrames, kept: Vec<usize>, bound: f64, world_bound: Option<f64>) -> ReducedKeys {
+    let curve = p.curve(&frames.seconds);
+    let w = p.width;
+    // The keys the reduction measured, as they are: evaluating again at the
+    // kept times alone could choose other signs between keys exactly 180°
+    // apart.
+    let values = kept
+        .iter()
+        .flat_map(|&i| &p.keys[i * w..(i + 1) * w])
+        .map(|&v| v as f32)
+        .collect();
+    ReducedKeys {
+        slerp: curve.error(&kept, Player::Slerp),
+        lerp: curve.error(&kept, Player::Lerp),
+        values,
+        sign_flips: p.sign_flips,
+        kept,
+        bound,
+        world_bound,
+    }
+}
+
+/// The error for a bound no keys meet, at sampler `s`'s channel.
+fn unmet(anim: &AnimationData, s: usize, e: reduce::Unmet, world_share: bool) -> Error {
+    let share = if world_share {
+        " (the share of --max-world-error this channel gets)"
+    } else {
+        ""
+    };
+    let (at, pointer) = match anim.channel_of(s) {
+        Some(c) => (format!("{}: ", c.describe()), c.pointer()),
+        None => (String::new(), anim.pointer().field("samplers").index(s)),
+    };
+    Error::new(ErrorKind::Reduction(format!("{at}{e}{share}"))).at(pointer)
+}
