@@ -14,10 +14,13 @@ use serde::Serialize;
 
 use crate::analysis::{ProfileScan, key_stats};
 pub use crate::code::{Code, Severity};
+use crate::error::Result;
 use crate::gltf_io::{
     Asset, ChannelInfo, MAX_SEGMENTS_LISTED, Model, Problem, ReadRoots, ResampleOptions, SamplerData, more_segments,
 };
 use crate::json_path::JsonPath;
+use crate::reduce::Reduction;
+use crate::resample::KeyTimes;
 use crate::track::{Interpolation, Property, Space};
 
 /// Tolerance on |q| − 1 for `non-unit-key`.
@@ -389,6 +392,68 @@ pub fn check_file_within(
             }
         }
     }
+}
+
+/// [`check_file_within`] for a file made from `source` with reduced keys
+/// (`check --source`): its own findings, and a `bound-exceeded` finding for
+/// every channel (and animation, for the world bound) that plays further
+/// from the source's curve than `reduction`'s bounds for its players. The
+/// file itself is checked as an input, without reduction. Fails when the
+/// source cannot be read or resampled with `options`.
+pub fn check_reduced_file(
+    path: &Path,
+    source: &Asset,
+    roots: &ReadRoots,
+    options: &CheckOptions,
+    reduction: Reduction,
+    allow: &[Allow],
+    fail_on: Severity,
+) -> Result<FileResult> {
+    let source_options = ResampleOptions {
+        reduce: None,
+        ..options.resample
+    };
+    let source_model = Model::new(source, &source_options);
+    source_model.ensure_ok()?;
+    let own = CheckOptions {
+        resample: ResampleOptions {
+            reduce: None,
+            key_times: KeyTimes::Frames,
+            ..options.resample
+        },
+        ..*options
+    };
+    let mut result = check_file_within(path, roots, &own, allow, fail_on);
+    if result.status == FileStatus::Error {
+        return Ok(result);
+    }
+    let asset = Asset::open_within(path, roots)?;
+    let model = Model::new(&asset, &own.resample);
+    let exceeded = source_model.verify_reduced(&model, reduction).map_or_else(
+        |e| {
+            vec![Finding::new(
+                Code::BoundExceeded,
+                e.pointer.clone().unwrap_or_default(),
+                None,
+                None,
+                format!("{} (not made from the source)", e.kind),
+            )]
+        },
+        |exceeded| {
+            exceeded
+                .into_iter()
+                .map(|x| Finding::new(Code::BoundExceeded, x.pointer, x.channel.as_ref(), x.time, x.message))
+                .collect()
+        },
+    );
+    for mut f in exceeded {
+        f.allowed = allow.iter().any(|a| a.applies(path, f.code));
+        result.findings.push(f);
+    }
+    if result.findings.iter().any(|f| !f.allowed && f.severity >= fail_on) {
+        result.status = FileStatus::Fail;
+    }
+    Ok(result)
 }
 
 /// Every `.gltf` and `.glb` file named or below the folders named, sorted

@@ -86,6 +86,7 @@ codes! {
     SignFlip "sign-flip" Warning "consecutive rotation keys lie in opposite hemispheres (negative dot product)",
     HalfTurn "half-turn" Warning "consecutive rotation keys are 180° ± 1° apart: the direction hangs on their signs",
     UnknownPointer "unknown-pointer" Warning "a KHR_animation_pointer channel animates something the extension does not list: it is kept as it is, not resampled",
+    BoundExceeded "bound-exceeded" Error "with --source: the file plays further from its source's curve than the bound (a channel, or a node origin in world space), or is not made from it",
     OverSpeed "over-speed" Error "the resampled rotation turns faster than the check's speed limit (a limit of the check, not of resampling)",
 }
 

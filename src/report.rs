@@ -35,6 +35,41 @@ pub struct Report {
     pub minkowski: Option<MinkowskiSettings>,
     /// One entry per rotation channel, in document order.
     pub channels: Vec<ChannelReport>,
+    /// With a reduction: one entry per resampled channel of any property.
+    pub reduction: Option<Vec<ReducedChannel>>,
+}
+
+/// What a reduction keeps of one channel, and the errors it measured.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ReducedChannel {
+    /// Animation index.
+    pub animation: usize,
+    /// Channel index.
+    pub channel: usize,
+    /// `animations[a].channels[c]`.
+    pub pointer: JsonPath,
+    /// Target node, if any.
+    pub node: Option<usize>,
+    /// Its name.
+    pub node_name: Option<String>,
+    /// `translation`, `rotation`, `scale`, `weights` or `value`.
+    pub property: &'static str,
+    /// Keys of the input's sampler.
+    pub keys_input: usize,
+    /// Keys dense frames would have (the candidate times).
+    pub keys_dense: usize,
+    /// Keys kept.
+    pub keys: usize,
+    /// The bound held, in the property's unit (degrees, scene units,
+    /// relative scale, absolute value).
+    pub bound: f64,
+    /// The channel's share of the world-space bound, when one was given
+    /// and constrains it.
+    pub world_bound: Option<f64>,
+    /// Largest error of a slerp player, and its time.
+    pub error_slerp: [f64; 2],
+    /// Largest error of a component-lerp player, and its time.
+    pub error_lerp: [f64; 2],
 }
 
 /// The Minkowski options in words.
@@ -177,7 +212,10 @@ pub fn report_each(
             }
         }
     }
-    Ok(head(options))
+    Ok(Report {
+        reduction: reduction(&model)?,
+        ..head(options)
+    })
 }
 
 /// The report's fields other than its channels, which depend on the
@@ -188,7 +226,49 @@ fn head(options: &ReportOptions) -> Report {
         space: options.resample.space.name(),
         minkowski: settings(options.resample.space),
         channels: Vec::new(),
+        reduction: None,
     }
+}
+
+/// What the reduction of `model` keeps of every resampled channel, when its
+/// options reduce.
+pub fn reduction(model: &Model) -> Result<Option<Vec<ReducedChannel>>> {
+    if model.options().reduce.is_none() {
+        return Ok(None);
+    }
+    let mut out = Vec::new();
+    for (a, anim) in model.animations().iter().enumerate() {
+        let Some(frames) = model.frames(a) else { continue };
+        for info in &anim.channels {
+            let (Some(source), Some(r)) = (anim.samplers[info.sampler].resampled(), model.reduced(a, info.sampler))
+            else {
+                continue;
+            };
+            let property = match source.property() {
+                Property::Translation => "translation",
+                Property::Rotation => "rotation",
+                Property::Scale => "scale",
+                Property::Weights => "weights",
+                Property::Vector(_) => "value",
+            };
+            out.push(ReducedChannel {
+                animation: a,
+                channel: info.channel,
+                pointer: info.pointer(),
+                node: info.node,
+                node_name: info.node_name.clone(),
+                property,
+                keys_input: source.times(model.asset())?.len(),
+                keys_dense: frames.times.len(),
+                keys: r.kept.len(),
+                bound: r.bound,
+                world_bound: r.world_bound,
+                error_slerp: [r.slerp.error, r.slerp.time],
+                error_lerp: [r.lerp.error, r.lerp.time],
+            });
+        }
+    }
+    Ok(Some(out))
 }
 
 /// The rotation channels of an animation, in document order.
@@ -295,11 +375,18 @@ impl<'w> JsonDoc<'w> {
         Ok(self.out.write_all(bytes)?)
     }
 
-    fn finish(self) -> Result<()> {
+    fn finish(self, reduction: &Option<Vec<ReducedChannel>>) -> Result<()> {
         if self.channels == 0 {
             write!(self.out, "{},\n  \"channels\": []", self.head)?;
         } else {
             self.out.write_all(b"\n  ]")?;
+        }
+        if let Some(reduction) = reduction {
+            self.out.write_all(b",\n  \"reduction\": ")?;
+            let mut serializer = serde_json::Serializer::with_formatter(&mut *self.out, Nested::at_depth(1));
+            reduction
+                .serialize(&mut serializer)
+                .map_err(|e| ErrorKind::Json(e.to_string()))?;
         }
         self.out.write_all(b"\n}\n")?;
         self.out.flush()?;
@@ -346,7 +433,7 @@ pub fn write_json(file: &str, asset: &Asset, options: &ReportOptions, out: &mut 
             }
         }
     }
-    doc.finish()
+    doc.finish(&reduction(&model)?)
 }
 
 /// The report as the JSON document of `report --format json`.
@@ -356,7 +443,8 @@ pub fn to_json(file: &str, report: &Report) -> String {
     for c in &report.channels {
         doc.channel(c).expect("plain data serializes into memory");
     }
-    doc.finish().expect("plain data serializes into memory");
+    doc.finish(&report.reduction)
+        .expect("plain data serializes into memory");
     String::from_utf8(out).expect("JSON is UTF-8")
 }
 
@@ -630,6 +718,36 @@ pub fn to_text(file: &str, report: &Report) -> String {
                 out,
                 "  {}: speed {:.3} / {:.3} / {:.3} °/s",
                 cmp.space, cmp.speed_stats.min, cmp.speed_stats.mean, cmp.speed_stats.max
+            );
+        }
+    }
+    if let Some(reduction) = &report.reduction {
+        let (dense, kept): (usize, usize) = reduction
+            .iter()
+            .fold((0, 0), |(d, k), r| (d + r.keys_dense, k + r.keys));
+        let _ = writeln!(out, "reduction: {dense} dense keys to {kept}");
+        for r in reduction {
+            let node = match (r.node, &r.node_name) {
+                (Some(n), Some(name)) => format!(" node {n} {name:?}"),
+                (Some(n), None) => format!(" node {n}"),
+                _ => String::new(),
+            };
+            let world = r
+                .world_bound
+                .map_or(String::new(), |w| format!(", world share {w:.3e}"));
+            let _ = writeln!(
+                out,
+                "  {}{node} {}: keys {} input, {} dense, {} kept; largest error {:.3e} slerp (t = {} s), {:.3e} lerp (t = {} s), bound {:.3e}{world}",
+                r.pointer,
+                r.property,
+                r.keys_input,
+                r.keys_dense,
+                r.keys,
+                r.error_slerp[0],
+                r.error_slerp[1] as f32,
+                r.error_lerp[0],
+                r.error_lerp[1] as f32,
+                r.bound
             );
         }
     }

@@ -343,6 +343,8 @@ const OPTION_SETS: &[&[&str]] = &[
         "--fps",
         "30000/1001",
     ],
+    // Reduced keys: refused where no keys hold the bound (bound-not-met).
+    &["--max-rotation-error", "0.05", "--max-world-error", "0.01"],
 ];
 
 fn run(args: &[&std::ffi::OsStr]) -> (i32, String, String) {

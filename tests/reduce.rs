@@ -222,3 +222,134 @@ fn slerp_players_only_and_a_world_bound() {
     }
     assert!(after < before);
 }
+
+fn gltf_transform_resample(dense: &Path, out: &Path) {
+    let tool = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/js/node_modules/.bin/gltf-transform");
+    let o = std::process::Command::new(tool)
+        .arg("resample")
+        .arg(dense)
+        .arg(out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+/// `check FILE --source SOURCE` with `flags`: (exit status, stdout).
+fn check_source(file: &Path, source: &Path, flags: &[String]) -> (i32, String) {
+    let o = common::keyslerp()
+        .arg("check")
+        .arg(file)
+        .arg("--source")
+        .arg(source)
+        .args(flags)
+        .output()
+        .unwrap();
+    (
+        o.status.code().unwrap(),
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+    )
+}
+
+#[test]
+fn check_source_agrees_with_the_independent_checker() {
+    let Some(assets) = common::shared_assets() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let bounds = Bounds {
+        rotation: 0.5,
+        translation: 1e-2,
+        scale: 1e-2,
+        weights: 1e-2,
+        world: Some(2e-3),
+    };
+    let mut flagged = 0;
+    for name in [
+        "CesiumMan/CesiumMan.glb",
+        "BoxAnimated/BoxAnimated.glb",
+        "RiggedFigure/RiggedFigure.gltf",
+        "BlenderIO_03_skinned_cylinder/03_skinned_cylinder.gltf",
+    ] {
+        let input = assets.join(name);
+        // keyslerp's own reduction passes.
+        let ours = dir.path().join("ours.glb");
+        run(&input, &ours, &bounds.flags()).unwrap();
+        let (status, out) = check_source(&ours, &input, &bounds.flags());
+        assert_eq!(status, 0, "{name}: {out}");
+        // glTF-Transform's reduction of the dense frames: flagged exactly
+        // when the checker measures it over a bound.
+        let dense = dir.path().join("dense.glb");
+        run(&input, &dense, &[]).unwrap();
+        let theirs = dir.path().join("theirs.glb");
+        gltf_transform_resample(&dense, &theirs);
+        let m = measure(&input, &theirs, (30.0, 1.0), None);
+        let broken = bounds.broken(&m, true);
+        let (status, out) = check_source(&theirs, &input, &bounds.flags());
+        if broken.is_empty() {
+            assert_eq!(
+                status, 0,
+                "{name}: the checker finds nothing over the bounds, check says {out}"
+            );
+        } else {
+            assert_eq!(status, 1, "{name}: {broken:?}, check says {out}");
+            assert!(out.contains("error bound-exceeded"), "{out}");
+            flagged += 1;
+        }
+    }
+    assert!(flagged >= 2, "{flagged} flagged");
+    // A file made from another source.
+    let other = dir.path().join("other.glb");
+    run(&assets.join("Fox/Fox.glb"), &other, &[]).unwrap();
+    let (status, out) = check_source(&other, &assets.join("CesiumMan/CesiumMan.glb"), &[]);
+    assert_eq!(status, 1);
+    assert!(out.contains("not made from the source"), "{out}");
+}
+
+#[test]
+fn report_lists_what_resample_keeps() {
+    let Some(assets) = common::shared_assets() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let input = assets.join("CesiumMan/CesiumMan.glb");
+    let flags = [
+        "--max-rotation-error=0.2",
+        "--max-translation-error=1e-3",
+        "--max-world-error=5e-3",
+    ];
+    let out = dir.path().join("out.glb");
+    common::resample_ok(&input, &out, &flags);
+    let o = common::keyslerp()
+        .arg("report")
+        .arg(&input)
+        .args(flags)
+        .args(["--format", "json"])
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let channels = common::load(&out).channels(0);
+    let reduction = report["reduction"].as_array().unwrap();
+    assert_eq!(reduction.len(), channels.len());
+    let measured = measure(&input, &out, (30.0, 1.0), None);
+    for (r, c) in reduction.iter().zip(&channels) {
+        assert_eq!(r["keys"].as_u64().unwrap() as usize, c.times.len(), "{r}");
+        let bound = r["bound"].as_f64().unwrap();
+        let (slerp, lerp) = (
+            r["error_slerp"][0].as_f64().unwrap(),
+            r["error_lerp"][0].as_f64().unwrap(),
+        );
+        assert!(slerp <= bound && lerp <= bound, "{r}");
+    }
+    // The checker finds the file within the bounds the report states.
+    assert!(measured.by_property["rotation"].max() <= 0.2);
+    assert!(measured.by_property["translation"].max() <= 1e-3);
+    assert!(measured.world.max() <= 5e-3);
+    assert!(reduction.iter().any(|r| r["world_bound"].is_f64()));
+    assert!(report["reduction"].to_string().len() > 100);
+    // Without reduction options there is none.
+    let o = common::keyslerp()
+        .arg("report")
+        .arg(&input)
+        .args(["--format", "json"])
+        .output()
+        .unwrap();
+    let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(report.get("reduction").is_none());
+}

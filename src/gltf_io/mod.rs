@@ -25,7 +25,9 @@ mod write;
 
 pub(crate) use animations::channel_error;
 pub use animations::{AnimationData, ChannelInfo, SamplerData, SamplerState, TrackSource};
-pub use model::{AnimationFrames, MAX_OUTPUT_SCALARS, MAX_SEGMENTS_LISTED, Model, Problem, ReducedKeys, more_segments};
+pub use model::{
+    AnimationFrames, Exceeded, MAX_OUTPUT_SCALARS, MAX_SEGMENTS_LISTED, Model, Problem, ReducedKeys, more_segments,
+};
 pub use read::{AccessorData, Asset, ComponentType, DecodeBudget, MAX_UNBACKED_ELEMENTS, ReadRoots};
 pub use write::{OutputFormat, Resampled, remove_temporary_files, write_atomically};
 

@@ -29,6 +29,8 @@ use crate::track::{
 };
 
 mod reduction;
+mod verify;
+pub use verify::Exceeded;
 
 /// Largest number of output scalars (frames × components, over all channels
 /// of the asset) one run may produce: 2²⁸, 1 GiB of float32.

@@ -252,6 +252,12 @@ struct CheckArgs {
     /// Files checked at the same time [default: the number of cores].
     #[arg(short, long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
     jobs: Option<u16>,
+    /// Check INPUT, a file with reduced keys, against the file it was made
+    /// from: every channel (and, with --max-world-error, every node origin)
+    /// must play within the --max-*-error bounds of SOURCE's curve, for the
+    /// --players [default bounds as for --reduce].
+    #[arg(long, value_name = "SOURCE")]
+    source: Option<PathBuf>,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -428,6 +434,33 @@ fn check(args: CheckArgs) -> Result<u8, String> {
         FailOn::Error => Severity::Error,
     };
     let roots = args.read.roots()?;
+    if let Some(source) = &args.source {
+        let [input] = args.inputs.as_slice() else {
+            return Err("--source checks one input file against its source".into());
+        };
+        let reduction = args.frames.reduction().unwrap_or_default();
+        let source_asset = Asset::open_within(source, &roots).map_err(with_hint)?;
+        let options = CheckOptions {
+            resample: ResampleOptions {
+                key_times: match args.frames.key_times {
+                    Some(KeyTimesArg::Frames) => KeyTimes::Frames,
+                    _ => KeyTimes::FramesAndKeys,
+                },
+                ..options.resample
+            },
+            ..options
+        };
+        let result = check::check_reduced_file(input, &source_asset, &roots, &options, reduction, &args.allow, fail_on)
+            .map_err(|e| with_hint(e.in_file(source)))?;
+        let results = [result];
+        let text = match args.format {
+            CheckFormat::Text => check::to_text(&results),
+            CheckFormat::Json => check::to_json(&results),
+            CheckFormat::Junit => check::to_junit(&results),
+        };
+        emit(&text)?;
+        return Ok(check::exit_status(&check::summarize(&results)));
+    }
     let inputs = check::collect_inputs(&args.inputs);
     // The files on the workers of `resample`, their results in order.
     let mut results = Vec::with_capacity(inputs.len());
