@@ -344,12 +344,25 @@ impl Curve<'_> {
     /// candidates `a < b`, over every test time from `a` to `b`. Stops at
     /// the first interval whose error passes `stop_above`.
     pub fn segment_error(&self, a: usize, b: usize, player: Player, stop_above: f64) -> Measured {
+        self.segment_error_in(a, b, player, stop_above, &mut Vec::new())
+    }
+
+    /// [`Curve::segment_error`] with `scratch` for its working memory.
+    fn segment_error_in(
+        &self,
+        a: usize,
+        b: usize,
+        player: Player,
+        stop_above: f64,
+        scratch: &mut Vec<f64>,
+    ) -> Measured {
         let w = self.width;
         let played = Played::new(self.property, player, self.key(a), self.key(b));
         let (ta, tb) = (self.times[a], self.times[b]);
         let points = SUBSTEPS + 2;
-        let mut d = vec![0.0; points * w];
-        let mut p = vec![0.0; w];
+        scratch.clear();
+        scratch.resize((points + 1) * w, 0.0);
+        let (d, p) = scratch.split_at_mut(points * w);
         let mut worst = Measured { error: 0.0, time: ta };
         for i in a..b {
             for k in 0..points {
@@ -361,12 +374,12 @@ impl Curve<'_> {
                 } else {
                     (t - ta) / (tb - ta)
                 };
-                played.at(u, &mut p);
+                played.at(u, p);
                 let dk = &mut d[k * w..(k + 1) * w];
                 // Rotations: the reference's sign on the played side.
                 let flip =
-                    self.property == Property::Rotation && r.iter().zip(&p).map(|(x, y)| x * y).sum::<f64>() < 0.0;
-                for ((o, &r), &p) in dk.iter_mut().zip(r).zip(&p) {
+                    self.property == Property::Rotation && r.iter().zip(&*p).map(|(x, y)| x * y).sum::<f64>() < 0.0;
+                for ((o, &r), &p) in dk.iter_mut().zip(r).zip(&*p) {
                     *o = if flip { -r - p } else { r - p };
                 }
             }
@@ -397,8 +410,9 @@ impl Curve<'_> {
     /// at the candidates `kept` (increasing, from the first candidate to the
     /// last).
     pub fn error(&self, kept: &[usize], player: Player) -> Measured {
+        let scratch = &mut Vec::new();
         kept.windows(2).fold(Measured::default(), |m, w| {
-            m.max(self.segment_error(w[0], w[1], player, f64::INFINITY))
+            m.max(self.segment_error_in(w[0], w[1], player, f64::INFINITY, scratch))
         })
     }
 
@@ -412,11 +426,11 @@ impl Curve<'_> {
             .chain((n > 0).then(|| (n.saturating_sub(2), if n > 1 { SUBSTEPS + 1 } else { 0 })))
     }
 
-    fn fits(&self, a: usize, b: usize, bound: f64, players: Players) -> bool {
+    fn fits(&self, a: usize, b: usize, bound: f64, players: Players, scratch: &mut Vec<f64>) -> bool {
         players
             .list()
             .iter()
-            .all(|&player| self.segment_error(a, b, player, bound).error <= bound)
+            .all(|&player| self.segment_error_in(a, b, player, bound, scratch).error <= bound)
     }
 }
 
@@ -475,8 +489,9 @@ pub fn reduce(curve: &Curve, bound: f64, players: Players) -> Result<Vec<usize>,
     let n = curve.count();
     let mut kept = vec![0];
     let mut a = 0;
+    let scratch = &mut Vec::new();
     while a + 1 < n {
-        if !curve.fits(a, a + 1, bound, players) {
+        if !curve.fits(a, a + 1, bound, players, scratch) {
             let (player, measured) = players
                 .list()
                 .iter()
@@ -497,7 +512,7 @@ pub fn reduce(curve: &Curve, bound: f64, players: Players) -> Result<Vec<usize>,
         let mut step = 2;
         while good + 1 < n {
             let b = (a + step).min(n - 1);
-            if curve.fits(a, b, bound, players) {
+            if curve.fits(a, b, bound, players, scratch) {
                 good = b;
                 step *= 2;
             } else {
@@ -507,7 +522,7 @@ pub fn reduce(curve: &Curve, bound: f64, players: Players) -> Result<Vec<usize>,
         }
         while bad - good > 1 && good + 1 < n {
             let mid = good + (bad - good) / 2;
-            if curve.fits(a, mid, bound, players) {
+            if curve.fits(a, mid, bound, players, scratch) {
                 good = mid;
             } else {
                 bad = mid;

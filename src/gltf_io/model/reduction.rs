@@ -54,24 +54,25 @@ impl Model<'_> {
         let Some(frames) = self.frames[a].as_ref() else { return };
         let anim = &self.animations[a];
         let this = &*self;
-        let prepared: Vec<Option<Result<Prepared>>> = anim
-            .samplers
-            .par_iter()
-            .map(|sampler| {
-                sampler.resampled()?;
-                Some(this.prepare(a, sampler.index, frames))
-            })
-            .collect();
-        let results = match reduction.bounds.world {
-            None => prepared
-                .par_iter()
-                .enumerate()
-                .map(|(s, p)| {
-                    let p = p.as_ref()?.as_ref().map_err(Clone::clone);
-                    Some(p.and_then(|p| finish(anim, s, p, frames, reduction, reduction.bounds.of(p.property), None)))
+        let prepare = |s: usize| -> Option<Result<Prepared>> {
+            anim.samplers[s].resampled()?;
+            Some(this.prepare(a, s, frames))
+        };
+        let results: Vec<Option<Result<ReducedKeys>>> = match reduction.bounds.world {
+            // One sampler at a time per thread: only those in flight are held.
+            None => (0..anim.samplers.len())
+                .into_par_iter()
+                .map(|s| {
+                    let p = prepare(s)?;
+                    Some(p.and_then(|p| finish(anim, s, &p, frames, reduction, reduction.bounds.of(p.property), None)))
                 })
                 .collect(),
-            Some(limit) => self.reduce_in_world(anim, frames, &prepared, reduction, limit),
+            // The world check needs every sampler's curve at once.
+            Some(limit) => {
+                let prepared: Vec<Option<Result<Prepared>>> =
+                    (0..anim.samplers.len()).into_par_iter().map(prepare).collect();
+                self.reduce_in_world(anim, frames, &prepared, reduction, limit)
+            }
         };
         for (s, result) in results.into_iter().enumerate() {
             match result {
