@@ -353,3 +353,79 @@ fn report_lists_what_resample_keeps() {
     let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert!(report.get("reduction").is_none());
 }
+
+#[test]
+fn frames_and_key_times_play_the_input_between_frames() {
+    // Fox is keyed at 24 fps: between 30 fps frames a player is far off the
+    // input's curve, with the input's key times among the frames it is not.
+    let Some(assets) = common::shared_assets() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let input = assets.join("Fox/Fox.glb");
+    let (frames, both) = (dir.path().join("frames.glb"), dir.path().join("both.glb"));
+    run(&input, &frames, &[]).unwrap();
+    run(&input, &both, &["--key-times=frames+keys".into()]).unwrap();
+    let (f, b) = (
+        measure(&input, &frames, (30.0, 1.0), None),
+        measure(&input, &both, (30.0, 1.0), None),
+    );
+    assert!(f.by_property["rotation"].slerp > 1.0, "{f:?}");
+    assert!(b.by_property["rotation"].slerp < 1e-4, "{b:?}");
+    assert!(b.by_property["translation"].slerp < 1e-4, "{b:?}");
+    assert!(
+        b.world.slerp < 1e-3 && f.world.slerp > 0.1,
+        "{:?} {:?}",
+        b.world,
+        f.world
+    );
+    // The times are the frames and every input key time, once each.
+    let input_channels = common::load(&input).channels(0);
+    let out = common::load(&both).channels(0);
+    let mut want: Vec<f64> = common::load(&frames).channels(0)[0].times.clone();
+    want.extend(input_channels.iter().flat_map(|c| c.times.iter().copied()));
+    want.sort_by(f64::total_cmp);
+    want.dedup();
+    assert_eq!(out[0].times, want);
+}
+
+#[test]
+fn minkowski_reductions_hold_against_the_dense_minkowski_frames() {
+    // The reference is the Minkowski curve: on the frame grid, the dense
+    // Minkowski frames as a slerp player plays them (their values are
+    // checked against the golden vectors elsewhere).
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = tempfile::tempdir().unwrap();
+    let mink = ["--space", "minkowski", "--on-invalid", "euclidean", "--fps", "60"].map(String::from);
+    let mut files = vec![root.join("samples/sign-flips.gltf")];
+    if let Some(assets) = common::shared_assets() {
+        files.extend(["CesiumMan/CesiumMan.glb", "RiggedFigure/RiggedFigure.gltf"].map(|f| assets.join(f)));
+    }
+    let mut worst_euclidean = 0.0f64;
+    for input in files {
+        let dense = dir.path().join("dense.glb");
+        run(&input, &dense, &mink).unwrap();
+        let reduced = dir.path().join("reduced.glb");
+        let mut flags = mink.to_vec();
+        flags.extend(
+            [
+                "--key-times=frames",
+                "--max-rotation-error=0.2",
+                "--max-translation-error=1e-3",
+            ]
+            .map(String::from),
+        );
+        run(&input, &reduced, &flags).unwrap();
+        let m = measure(&input, &reduced, (60.0, 1.0), Some(&dense));
+        let all = measure(&input, &dense, (60.0, 1.0), Some(&dense));
+        assert!(m.by_property["rotation"].max() <= 0.2, "{}: {m:?}", input.display());
+        assert!(m.keys < all.keys, "{}", input.display());
+        // The Euclidean reduction is held to another curve: against the
+        // Minkowski frames it is off where the spaces' timings differ.
+        let euclidean = dir.path().join("euclidean.glb");
+        run(&input, &euclidean, &flags[4..]).unwrap();
+        let e = measure(&input, &euclidean, (60.0, 1.0), Some(&dense));
+        worst_euclidean = worst_euclidean.max(e.by_property["rotation"].max());
+    }
+    if common::shared_assets().is_some() {
+        assert!(worst_euclidean > 0.2, "{worst_euclidean}");
+    }
+}

@@ -209,9 +209,10 @@ fn test_times(ins: &[RefChannel], outs: &[RefChannel], rate: (f64, f64)) -> Vec<
 
 /// Measures `reduced` (made from `source`) against the source's curve, as
 /// both players play it, per property and in world space, over every
-/// animation. `reference`, when given, replaces the source's curve between
-/// `rate`'s frames: a file whose LINEAR keys are the dense frames (the curve
-/// a reduction to the frame grid is held to), played by slerp.
+/// animation. `reference`, when given, replaces the source's curve: a file
+/// whose LINEAR keys are the dense frames (the curve a reduction to the
+/// frame grid is held to, and the Minkowski curve at the frames), played by
+/// slerp.
 pub fn measure(source: &Path, reduced: &Path, rate: (f64, f64), reference: Option<&Path>) -> Measured {
     let (input, output) = (load(source), load(reduced));
     let dense = reference.map(load);
@@ -240,18 +241,14 @@ pub fn measure(source: &Path, reduced: &Path, rate: (f64, f64), reference: Optio
             .map(|c| c.times.len())
             .sum::<usize>();
         let times = test_times(&ins, &outs, rate);
-        let t0 = times[0];
-        let t1 = *times.last().unwrap();
-        let grid = expected_grid(t0, t1, rate.0, rate.1);
         for &t in &times {
-            let on_grid = grid.iter().any(|&g| (g - t).abs() < 1e-9);
             let mut exact = BTreeMap::new();
             let mut played = [BTreeMap::new(), BTreeMap::new()];
             for (c, (ic, oc)) in ins.iter().zip(&outs).enumerate() {
                 assert_eq!((ic.node, ic.property), (oc.node, oc.property));
                 let want = match &refs {
-                    Some(r) if !on_grid => r[c].evaluate(t),
-                    _ => ic.evaluate(t),
+                    Some(r) => r[c].evaluate(t),
+                    None => ic.evaluate(t),
                 };
                 let name = property_name(ic.property);
                 for (k, player) in [Player::Slerp, Player::Lerp].into_iter().enumerate() {
