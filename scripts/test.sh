@@ -22,7 +22,8 @@ if ! command -v node >/dev/null 2>&1; then
 fi
 if [ ! -f tests/js/node_modules/gltf-validator/package.json ] || [ ! -f tests/js/node_modules/three/package.json ] \
   || [ ! -f tests/js/node_modules/@needle-tools/three-animation-pointer/package.json ] \
-  || [ ! -f tests/js/node_modules/gltfpack/package.json ]; then
+  || [ ! -f tests/js/node_modules/gltfpack/package.json ] \
+  || [ ! -f tests/js/node_modules/@gltf-transform/cli/package.json ]; then
   (cd tests/js && npm ci --no-audit --no-fund --loglevel=error)
 fi
 
