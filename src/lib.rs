@@ -22,7 +22,8 @@
 //!
 //! Layout: [`math`] knows quaternions and nothing else; [`track`] evaluates
 //! format-independent keyframe tracks; [`resample`](mod@resample) holds frame
-//! rates and the time grid; [`gltf_io`] is the only module that knows glTF.
+//! rates and the time grid; [`reduce`] chooses the fewest keys within error
+//! bounds for slerp and component-lerp players; [`gltf_io`] is the only module that knows glTF.
 //! Its [`Model`] reads and checks an asset once: every command
 //! ([`resample()`], [`report::report`], [`check::check_asset`]) uses it, so
 //! what `resample` refuses, `report` refuses and `check` reports, with the

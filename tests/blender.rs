@@ -174,6 +174,29 @@ fn blender_plays_reduced_keys_within_the_bound() {
         assert!(n > 0, "{}: no object compared", input.display());
         assert!(at_frames <= 0.05, "{}: {at_frames}° at frames", input.display());
     }
+    // The control: reduced for slerp players only, the fast sample's keys
+    // lie far apart, and Blender's component lerp is far off between them.
+    let input = samples.join("sign-flips.gltf");
+    let out = dir.path().join("slerp-only.glb");
+    resample_ok(
+        &input,
+        &out,
+        &[
+            "--fps",
+            "60",
+            "--key-times",
+            "frames",
+            "--max-rotation-error",
+            "0.05",
+            "--players",
+            "slerp",
+        ],
+    );
+    let (at_frames, _) = worst_error(&python, &input, &out, 60, 1.0);
+    assert!(
+        at_frames > 1.0,
+        "reduced for slerp players, Blender is within {at_frames}°"
+    );
 }
 
 #[test]

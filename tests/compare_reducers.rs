@@ -25,12 +25,6 @@ fn size(file: &Path) -> u64 {
     std::fs::metadata(file).unwrap().len()
 }
 
-/// The bound for a property: what glTF-Transform's output measured, for
-/// either player, or the float32 floor.
-fn bound(m: &Measured, property: &str, floor: f64) -> f64 {
-    m.by_property.get(property).map_or(floor, |p| p.max()).max(floor)
-}
-
 /// Runs `gltf-transform resample` on `dense` with `tolerance`; the output.
 fn gt_resample(dense: &Path, out: &Path, tolerance: Option<f64>) {
     let mut cmd = std::process::Command::new(gltf_transform());

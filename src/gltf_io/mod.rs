@@ -38,6 +38,10 @@ use crate::reduce::Reduction;
 use crate::resample::{DenseFloat32, FrameRate, KeyTimes};
 use crate::track::{RotationReport, Space};
 
+/// A sampler's output keys: its index, key times, encoded values, and what
+/// evaluation reported.
+type Evaluated = (usize, Vec<f32>, write::Encoded, DenseFloat32);
+
 /// Options for [`resample`].
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct ResampleOptions {
@@ -117,7 +121,7 @@ pub fn resample_model<'a>(model: &Model<'a>) -> Result<Resampled<'a>> {
             // The samplers are evaluated in parallel, and their data kept in
             // document order: the output does not depend on the threads.
             // Each worker keeps only the float32 bytes it writes.
-            let evaluated: Vec<Result<(usize, Vec<f32>, write::Encoded, DenseFloat32)>> = anim
+            let evaluated: Vec<Result<Evaluated>> = anim
                 .samplers
                 .par_iter()
                 .filter_map(|sampler| {

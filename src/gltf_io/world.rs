@@ -68,11 +68,11 @@ impl Forest {
             .enumerate()
             .map(|(i, node)| {
                 for c in node.get("children").and_then(Value::as_array).into_iter().flatten() {
-                    if let Some(c) = c.as_u64().map(|c| c as usize).filter(|&c| c < n && c != i) {
-                        if parent[c].is_none() {
-                            parent[c] = Some(i);
-                            children[i].push(c);
-                        }
+                    if let Some(c) = c.as_u64().map(|c| c as usize).filter(|&c| c < n && c != i)
+                        && parent[c].is_none()
+                    {
+                        parent[c] = Some(i);
+                        children[i].push(c);
                     }
                 }
                 let m: Option<Vec<f64>> = node
@@ -349,8 +349,8 @@ pub(crate) fn channel_limits(
                 _ => None,
             }
         };
-        for k in 0..3 {
-            if let Some(s) = animated[i][k] {
+        for (k, sampler) in animated[i].iter().enumerate() {
+            if let Some(s) = *sampler {
                 limits[s] = bound(k).map(|b| if b.is_finite() { b } else { 0.0 });
             }
         }
