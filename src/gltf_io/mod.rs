@@ -38,9 +38,9 @@ use crate::reduce::Reduction;
 use crate::resample::{DenseFloat32, FrameRate, KeyTimes};
 use crate::track::{RotationReport, Space};
 
-/// A sampler's output keys: its index, key times, encoded values, and what
-/// evaluation reported.
-type Evaluated = (usize, Vec<f32>, write::Encoded, DenseFloat32);
+/// A sampler's output keys: its index, key times (`None`: the frames),
+/// encoded values, and what evaluation reported.
+type Evaluated = (usize, Option<Vec<f32>>, write::Encoded, DenseFloat32);
 
 /// Options for [`resample`].
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -133,19 +133,19 @@ pub fn resample_model<'a>(model: &Model<'a>) -> Result<Resampled<'a>> {
                     }))
                 })
                 .collect();
-            // Channels with the same key times share one time accessor; the
+            // Channels with the same key times share one time accessor: the
             // dense frames of every channel are one.
-            let mut time_accessors: Vec<(Vec<f32>, usize)> = Vec::new();
+            let mut time_accessors: Vec<(Option<Vec<f32>>, usize)> = Vec::new();
             for result in evaluated {
                 let (s, times, encoded, dense) = result?;
                 summary.rotation.add(&dense.report);
                 summary.sign_flips_repaired += dense.sign_flips;
                 summary.keys_dense += frames.times.len();
-                summary.keys_written += times.len();
+                summary.keys_written += times.as_ref().map_or(frames.times.len(), Vec::len);
                 let time_accessor = match time_accessors.iter().find(|(t, _)| *t == times) {
                     Some(&(_, handle)) => handle,
                     None => {
-                        let handle = builder.push_times(&times);
+                        let handle = builder.push_times(times.as_deref().unwrap_or(&frames.times));
                         time_accessors.push((times, handle));
                         handle
                     }

@@ -177,8 +177,10 @@ impl<'a> Model<'a> {
         };
         if model.check_output_size(&mut problems) {
             for a in 0..model.animations.len() {
+                let before = problems.0.len();
                 model.plan_animation(a, &mut problems);
-                if let Some(reduction) = model.options.reduce {
+                // An animation whose frames cannot be made is not reduced.
+                if let (Some(reduction), true) = (model.options.reduce, problems.0.len() == before) {
                     model.reduce_animation(a, reduction, &mut problems);
                 }
             }
@@ -293,12 +295,11 @@ impl<'a> Model<'a> {
     }
 
     /// The keys `resample` writes for sampler `s` of animation `a`: every
-    /// frame, or the frames a reduction keeps; their times as stored and
-    /// the values as float32 bytes.
-    pub fn output_keys(&self, a: usize, s: usize) -> Option<Result<(Vec<f32>, DenseFloat32)>> {
+    /// frame (`None` for the times), or the frames a reduction keeps and
+    /// their times as stored; the values as float32 bytes.
+    pub fn output_keys(&self, a: usize, s: usize) -> Option<Result<(Option<Vec<f32>>, DenseFloat32)>> {
         let Some(reduced) = self.reduced(a, s) else {
-            let times = self.frames(a)?.times.clone();
-            return Some(self.dense_float32(a, s)?.map(|d| (times, d)));
+            return Some(self.dense_float32(a, s)?.map(|d| (None, d)));
         };
         let frames = self.frames(a)?;
         let times: Vec<f32> = reduced.kept.iter().map(|&i| frames.times[i]).collect();
@@ -311,7 +312,7 @@ impl<'a> Model<'a> {
         };
         let bytes = reduced.values.iter().flat_map(|v| v.to_le_bytes()).collect();
         Some(Ok((
-            times,
+            Some(times),
             DenseFloat32 {
                 bytes,
                 report,
@@ -328,23 +329,11 @@ impl<'a> Model<'a> {
         track: &Track,
         f: impl FnOnce(&Track, &Plan, RotationReport, &[f64]) -> std::result::Result<T, TrackError>,
     ) -> Option<Result<T>> {
-        self.evaluate_at(a, s, track, &self.frames(a)?.seconds, f)
-    }
-
-    /// [`Model::evaluate`] at `times`.
-    fn evaluate_at<T>(
-        &self,
-        a: usize,
-        s: usize,
-        track: &Track,
-        times: &[f64],
-        f: impl FnOnce(&Track, &Plan, RotationReport, &[f64]) -> std::result::Result<T, TrackError>,
-    ) -> Option<Result<T>> {
         let anim = self.animations.get(a)?;
         anim.samplers.get(s)?.resampled()?;
-        self.frames(a)?;
+        let frames = self.frames(a)?;
         let (plan, report) = track.rotation_plan(self.space_of(a, s));
-        Some(f(track, &plan, report, times).map_err(|e| sampler_error(anim, s, e)))
+        Some(f(track, &plan, report, &frames.seconds).map_err(|e| sampler_error(anim, s, e)))
     }
 
     /// Refuses, before any grid is made, outputs over

@@ -88,6 +88,7 @@ impl Model<'_> {
                 None => {}
             }
         }
+        shrink_constant(&mut self.reduced[a]);
     }
 
     /// The reference curve of sampler `s` of animation `a` at the frames and
@@ -233,6 +234,30 @@ impl Model<'_> {
                 })
             })
             .collect()
+    }
+}
+
+/// Constant channels (two equal keys, at the first and the last frame) keep
+/// only their first key, which players hold over the whole clip, as long as
+/// another channel still has keys at both ends, so the clip keeps its
+/// length in every player; when all are constant, the first keeps both.
+fn shrink_constant(reduced: &mut [Option<ReducedKeys>]) {
+    let constant = |r: &ReducedKeys| {
+        let w = r.values.len() / r.kept.len().max(1);
+        r.kept.len() == 2 && r.values[..w] == r.values[w..]
+    };
+    let all = reduced.iter().flatten().all(constant);
+    let mut spared = false;
+    for r in reduced.iter_mut().flatten() {
+        if constant(r) {
+            if all && !spared {
+                spared = true;
+                continue;
+            }
+            let w = r.values.len() / 2;
+            r.kept.truncate(1);
+            r.values.truncate(w);
+        }
     }
 }
 
