@@ -133,6 +133,7 @@ fn check_all(bounds: Bounds, extra: &[&str]) -> (usize, usize, usize, usize) {
     let lerp_too = !extra.contains(&"--players=slerp");
     let (mut reduced, mut refused, mut before, mut after) = (0, 0, 0, 0);
     let mut pairs = Vec::new();
+    let mut single_keys = 0;
     for input in inputs() {
         let name = common::asset_name(&input);
         let output = dir.path().join(format!("{name}.glb"));
@@ -143,6 +144,21 @@ fn check_all(bounds: Bounds, extra: &[&str]) -> (usize, usize, usize, usize) {
             Ok(()) => {
                 let m = measure(&input, &output, (30.0, 1.0), None);
                 let broken = bounds.broken(&m, lerp_too);
+                // Every clip keeps its start and end, also where channels
+                // shrank to one key.
+                let (i, o) = (common::load(&input), common::load(&output));
+                for a in 0..i.animation_count() {
+                    let span = |c: &[common::RefChannel]| {
+                        let first = c.iter().map(|c| c.times[0]).fold(f64::INFINITY, f64::min);
+                        let last = c
+                            .iter()
+                            .map(|c| *c.times.last().unwrap())
+                            .fold(f64::NEG_INFINITY, f64::max);
+                        (first, last)
+                    };
+                    assert_eq!(span(&i.channels(a)), span(&o.channels(a)), "{name}: animations[{a}]");
+                    single_keys += o.channels(a).iter().filter(|c| c.times.len() == 1).count();
+                }
                 assert!(broken.is_empty(), "{name} at {bounds:?}: {broken:?}");
                 run(&input, &dense, &["--key-times=frames+keys".into()]).unwrap();
                 let all = measure(&input, &dense, (30.0, 1.0), None);
@@ -166,6 +182,10 @@ fn check_all(bounds: Bounds, extra: &[&str]) -> (usize, usize, usize, usize) {
                 refused += 1;
             }
         }
+    }
+    // Constant channels shrink to one key (the shared assets have some).
+    if common::shared_assets().is_some() {
+        assert!(single_keys > 10, "{single_keys} one-key channels");
     }
     // No validator error the input did not have.
     let codes = validator_codes(&pairs);
