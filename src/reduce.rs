@@ -25,6 +25,12 @@
 //! played linearly between candidates it is zero: the difference is
 //! linear inside each interval.
 //!
+//! The measure is an upper estimate of the largest error. Over a kept
+//! segment of many intervals it is within a fraction of a percent of it;
+//! over a single interval whose difference curves strongly (a lerp player
+//! between keys far apart) it can be up to about 1.5 times it, so a bound
+//! that consecutive candidates only just meet may be refused.
+//!
 //! # Complexity
 //!
 //! [`reduce`] is greedy: from the last kept key it finds the furthest
@@ -689,5 +695,81 @@ mod tests {
         let q = DQuat::from_rotation_y(std::f64::consts::FRAC_PI_2);
         let d = (DQuat::IDENTITY - q).to_array();
         assert!((error_of(Property::Rotation, &[0.0, 0.0, 0.0, 1.0], &d, 0.0) - 90.0).abs() < 1e-12);
+    }
+
+    /// The largest error, found on 200 steps per kept segment, of `player`
+    /// playing the keys `kept` of `c` against `f`: rotation angle in degrees,
+    /// by glam's slerp or by normalised component lerp.
+    fn fine_error(c: &Owned, kept: &[usize], player: Player, f: &dyn Fn(f64) -> Vec<f64>) -> f64 {
+        let mut worst = 0.0f64;
+        for w in kept.windows(2) {
+            let (ta, tb) = (c.times[w[0]], c.times[w[1]]);
+            let (p, q) = (
+                DQuat::from_slice(&c.keys[4 * w[0]..]),
+                DQuat::from_slice(&c.keys[4 * w[1]..]),
+            );
+            for j in 0..=200 {
+                let u = j as f64 / 200.0;
+                let played = match player {
+                    Player::Slerp => p.normalize().slerp(q.normalize(), u),
+                    Player::Lerp => (p * (1.0 - u) + q * u).normalize(),
+                };
+                let exact = DQuat::from_slice(&f(ta + (tb - ta) * u));
+                worst = worst.max(crate::math::quat::angle_between(played, exact).to_degrees());
+            }
+        }
+        worst
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+        #[test]
+        fn reduced_rotations_hold_the_bound_for_both_players(
+            axes in proptest::collection::vec((-1.0f64..1.0, -1.0f64..1.0, 0.2f64..1.0, -170.0f64..170.0), 2..6),
+            steps in proptest::collection::vec(0.05f64..0.6, 5),
+            bound in 0.02f64..2.0,
+        ) {
+            // A LINEAR rotation track with random keys and key times, on a
+            // 30 fps grid plus its key times, as the model reduces it.
+            let keys: Vec<DQuat> = axes
+                .iter()
+                .map(|&(x, y, z, deg)| DQuat::from_axis_angle(DVec3::new(x, y, z).normalize(), deg.to_radians()))
+                .collect();
+            let mut key_times = vec![0.0];
+            for s in steps.iter().take(keys.len() - 1) {
+                key_times.push(key_times.last().unwrap() + s);
+            }
+            let values: Vec<f64> = keys.iter().flat_map(|q| q.to_array()).collect();
+            let track = crate::track::Track::new(Property::Rotation, crate::track::Interpolation::Linear, 4, key_times.clone(), values).unwrap();
+            let end = *key_times.last().unwrap();
+            let mut times: Vec<f64> = (0..).map(|k| k as f64 / 30.0).take_while(|&t| t < end).collect();
+            times.extend(&key_times);
+            times.sort_by(f64::total_cmp);
+            times.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+            let eval = |t: f64| {
+                let mut out = Vec::new();
+                track.sample_into(&[t], crate::track::Space::Euclidean, &mut out).unwrap();
+                out
+            };
+            let mut c = Owned::new(Property::Rotation, 4, times, eval);
+            crate::track::make_sign_continuous(&mut c.keys);
+            match reduce(&c.curve(), bound, Players::Both) {
+                Ok(kept) => {
+                    for player in [Player::Slerp, Player::Lerp] {
+                        let e = fine_error(&c, &kept, player, &eval);
+                        proptest::prop_assert!(e <= bound, "{player:?}: {e} > {bound}");
+                    }
+                }
+                Err(unmet) => {
+                    // Every candidate as a key is off by more than the bound
+                    // allows, as far as the measure can tell: it is an upper
+                    // bound, up to about 1.5 times the true error on one
+                    // interval of a strongly curved difference.
+                    let all: Vec<usize> = (0..c.times.len()).collect();
+                    let e = fine_error(&c, &all, unmet.player, &eval);
+                    proptest::prop_assert!(e > bound / 1.6, "refused, but every candidate is within {e} of {bound}");
+                }
+            }
+        }
     }
 }
