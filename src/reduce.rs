@@ -440,6 +440,18 @@ impl Curve<'_> {
     }
 }
 
+/// The times of the test points of a curve on candidates `times`, in the
+/// order of [`reference_points`].
+pub fn point_times(times: &[f64]) -> Vec<f64> {
+    let mut out = Vec::with_capacity(times.len() * (SUBSTEPS + 1));
+    for w in times.windows(2) {
+        out.push(w[0]);
+        out.extend((1..=SUBSTEPS).map(|k| substep_time(w[0], w[1], k)));
+    }
+    out.extend(times.last());
+    out
+}
+
 /// The reference at every test point of `curve`, `width` scalars each, in
 /// time order (each interval's start candidate and inner times, then the
 /// last candidate).

@@ -449,3 +449,62 @@ fn minkowski_reductions_hold_against_the_dense_minkowski_frames() {
         assert!(worst_euclidean > 0.2, "{worst_euclidean}");
     }
 }
+
+#[test]
+fn a_step_scale_on_a_parent_counts_in_world_space() {
+    // A parent that jumps from scale 1 to 10 (STEP) carries a rotating child
+    // with a grandchild one unit away: after the jump the child's rotation
+    // errors move the grandchild ten times as far.
+    use base64::Engine as _;
+    let f32s = |v: &[f32]| v.iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>();
+    let q = |deg: f32| {
+        let h = deg.to_radians() / 2.0;
+        [0.0, 0.0, h.sin(), h.cos()]
+    };
+    let mut bin = f32s(&[0.0, 0.5]);
+    bin.extend(f32s(&[1.0, 1.0, 1.0, 10.0, 10.0, 10.0]));
+    bin.extend(f32s(&[0.0, 1.0, 2.0]));
+    bin.extend(f32s(&[q(0.0), q(20.0), q(170.0)].concat()));
+    let uri = format!(
+        "data:application/octet-stream;base64,{}",
+        base64::engine::general_purpose::STANDARD.encode(&bin)
+    );
+    let doc = serde_json::json!({
+        "asset": {"version": "2.0"},
+        "scene": 0, "scenes": [{"nodes": [0]}],
+        "nodes": [{"children": [1]}, {"translation": [1.0, 0.0, 0.0], "children": [2]}, {"translation": [1.0, 0.0, 0.0]}],
+        "buffers": [{"byteLength": bin.len(), "uri": uri}],
+        "bufferViews": [
+            {"buffer": 0, "byteOffset": 0, "byteLength": 8},
+            {"buffer": 0, "byteOffset": 8, "byteLength": 24},
+            {"buffer": 0, "byteOffset": 32, "byteLength": 12},
+            {"buffer": 0, "byteOffset": 44, "byteLength": 48},
+        ],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": 2, "type": "SCALAR", "min": [0.0], "max": [0.5]},
+            {"bufferView": 1, "componentType": 5126, "count": 2, "type": "VEC3"},
+            {"bufferView": 2, "componentType": 5126, "count": 3, "type": "SCALAR", "min": [0.0], "max": [2.0]},
+            {"bufferView": 3, "componentType": 5126, "count": 3, "type": "VEC4"},
+        ],
+        "animations": [{
+            "samplers": [
+                {"input": 0, "output": 1, "interpolation": "STEP"},
+                {"input": 2, "output": 3, "interpolation": "LINEAR"},
+            ],
+            "channels": [
+                {"sampler": 0, "target": {"node": 0, "path": "scale"}},
+                {"sampler": 1, "target": {"node": 1, "path": "rotation"}},
+            ],
+        }],
+    });
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("step-scale.gltf");
+    std::fs::write(&input, serde_json::to_vec(&doc).unwrap()).unwrap();
+    let out = dir.path().join("out.glb");
+    let flags = ["--max-rotation-error=5", "--max-world-error=2e-3"].map(String::from);
+    run(&input, &out, &flags).unwrap();
+    let m = measure(&input, &out, (30.0, 1.0), None);
+    assert!(m.world.max() <= 2e-3, "{m:?}");
+    let (status, report) = check_source(&out, &input, &flags);
+    assert_eq!(status, 0, "{report}");
+}

@@ -8,11 +8,11 @@ use rayon::prelude::*;
 use super::{AnimationFrames, Model, Problem, Problems, ReducedKeys, sampler_error};
 use crate::code::Code;
 use crate::error::{Error, ErrorKind, Result};
-use crate::gltf_io::animations::AnimationData;
+use crate::gltf_io::animations::{AnimationData, SamplerState};
 use crate::gltf_io::world::{self, WorldCheck};
 use crate::reduce::{self, Curve, Player, Reduction};
 use crate::resample::KeyTimes;
-use crate::track::{Property, make_sign_continuous};
+use crate::track::{Interpolation, Plan, Property, make_sign_continuous};
 
 /// A sampler's reference curve and candidate keys, ready to reduce.
 struct Prepared {
@@ -152,11 +152,23 @@ impl Model<'_> {
         limit: f64,
     ) -> Vec<Option<Result<ReducedKeys>>> {
         let ok = |s: usize| prepared[s].as_ref().and_then(|p| p.as_ref().ok());
-        let exact: Vec<Option<&[f64]>> = (0..prepared.len()).map(|s| ok(s).map(|p| p.exact.as_slice())).collect();
-        let shares = world::channel_limits(self.asset, anim, frames.seconds.len(), &exact, limit);
         let times = &frames.seconds;
+        // STEP node transforms are kept: the same in the reference and as
+        // played, at the frames and at the test points.
+        let held = self.held_transforms(anim, times);
+        let exact: Vec<Option<&[f64]>> = (0..prepared.len())
+            .map(|s| {
+                ok(s)
+                    .map(|p| p.exact.as_slice())
+                    .or(held[s].as_ref().map(|h| h.0.as_slice()))
+            })
+            .collect();
+        let shares = world::channel_limits(self.asset, anim, frames.seconds.len(), &exact, limit);
         let reference: Vec<Option<Vec<f64>>> = (0..prepared.len())
-            .map(|s| ok(s).map(|p| reduce::reference_points(&p.curve(times))))
+            .map(|s| match ok(s) {
+                Some(p) => Some(reduce::reference_points(&p.curve(times))),
+                None => held[s].as_ref().map(|h| h.1.clone()),
+            })
             .collect();
         let check = WorldCheck::new(self.asset, anim, times.len(), &reference);
         let own = |s: usize| ok(s).map_or(0.0, |p| reduction.bounds.of(p.property));
@@ -179,9 +191,9 @@ impl Model<'_> {
             let mut worst = 0.0f64;
             for &player in reduction.players.list() {
                 let played: Vec<Option<Vec<f64>>> = (0..prepared.len())
-                    .map(|s| {
-                        let keys = kept[s].as_ref()?.as_ref().ok()?;
-                        Some(reduce::played_points(&ok(s)?.curve(times), keys, player))
+                    .map(|s| match (ok(s), &kept[s]) {
+                        (Some(p), Some(Ok(keys))) => Some(reduce::played_points(&p.curve(times), keys, player)),
+                        _ => held[s].as_ref().map(|h| h.1.clone()),
                     })
                     .collect();
                 worst = worst.max(check.error(&played));
@@ -258,6 +270,35 @@ fn shrink_constant(reduced: &mut [Option<ReducedKeys>]) {
             r.kept.truncate(1);
             r.values.truncate(w);
         }
+    }
+}
+
+impl Model<'_> {
+    /// The STEP node transforms of `anim`, which are kept as they are: per
+    /// sampler, the values at `times` and at their test points
+    /// ([`reduce::point_times`]).
+    pub(super) fn held_transforms(&self, anim: &AnimationData, times: &[f64]) -> Vec<Option<(Vec<f64>, Vec<f64>)>> {
+        let points = reduce::point_times(times);
+        anim.samplers
+            .iter()
+            .map(|sampler| {
+                let SamplerState::Kept(Some(source)) = &sampler.state else {
+                    return None;
+                };
+                let transform = matches!(
+                    source.property(),
+                    Property::Translation | Property::Rotation | Property::Scale
+                );
+                if source.interpolation() != Interpolation::Step || !transform {
+                    return None;
+                }
+                let track = source.load(self.asset).ok()?;
+                let (mut at_times, mut at_points) = (Vec::new(), Vec::new());
+                track.sample_segments(&Plan::OnDemand, times, &mut at_times).ok()?;
+                track.sample_segments(&Plan::OnDemand, &points, &mut at_points).ok()?;
+                Some((at_times, at_points))
+            })
+            .collect()
     }
 }
 

@@ -185,6 +185,15 @@ impl Model<'_> {
                 reference[s] = Some(reduce::reference_points(&curve));
             }
             if let Some(limit) = reduction.bounds.world {
+                // STEP node transforms: kept, the same in both.
+                for (s, held) in self.held_transforms(anim, &times).into_iter().enumerate() {
+                    if let (Some((_, points)), None) = (held, &reference[s]) {
+                        for p in &mut played {
+                            p[s] = Some(points.clone());
+                        }
+                        reference[s] = Some(points);
+                    }
+                }
                 let check = WorldCheck::new(self.asset, anim, times.len(), &reference);
                 for (k, &player) in [Player::Slerp, Player::Lerp].iter().enumerate() {
                     if !reduction.players.list().contains(&player) {
