@@ -508,3 +508,33 @@ fn a_step_scale_on_a_parent_counts_in_world_space() {
     let (status, report) = check_source(&out, &input, &flags);
     assert_eq!(status, 0, "{report}");
 }
+
+#[test]
+fn reduced_outputs_do_not_depend_on_threads() {
+    let Some(assets) = common::shared_assets() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    for name in ["CesiumMan/CesiumMan.glb", "Fox/Fox.glb"] {
+        let input = assets.join(name);
+        let outputs: Vec<Vec<u8>> = ["1", "3"]
+            .iter()
+            .map(|threads| {
+                let out = dir.path().join(format!("out{threads}.glb"));
+                let status = common::keyslerp()
+                    .env("RAYON_NUM_THREADS", threads)
+                    .arg("resample")
+                    .arg(&input)
+                    .arg("-o")
+                    .arg(&out)
+                    .args(["-q", "--max-rotation-error=0.1", "--max-world-error=1e-1"])
+                    .status()
+                    .unwrap();
+                assert!(status.success());
+                std::fs::read(&out).unwrap()
+            })
+            .collect();
+        assert!(
+            outputs[0] == outputs[1],
+            "{name}: the output depends on the number of threads"
+        );
+    }
+}

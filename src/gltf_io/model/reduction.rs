@@ -43,9 +43,15 @@ impl Prepared {
 /// Largest factor by which the world-space shares are widened.
 const MAX_WIDENING: f64 = 1024.0;
 
-/// Bisection steps between the widest share that holds and the first that
-/// does not.
-const WIDENING_STEPS: usize = 4;
+/// The search for the widest shares stops when what holds and what does
+/// not are this close.
+const WIDENING_RATIO: f64 = 1.05;
+
+/// Most reductions of an animation tried in that search.
+const MAX_TRIES: usize = 24;
+
+/// Keys per sampler of one try; `None` for samplers not reduced.
+type Kept = Vec<Option<std::result::Result<Vec<usize>, reduce::Unmet>>>;
 
 impl Model<'_> {
     /// The keys a reduction keeps for every resampled sampler of animation
@@ -139,10 +145,11 @@ impl Model<'_> {
     /// Each node channel first gets its share of `limit` from
     /// [`world::channel_limits`], which holds by construction but is
     /// cautious (it adds up every worst case at once). The shares are then
-    /// widened by the largest factor (doubling, then bisecting) for which
-    /// the origins, measured at every test time with the same remainder as
-    /// the channels ([`WorldCheck`]), still stay within `limit` for every
-    /// player.
+    /// scaled by the largest factor for which the origins, measured at every
+    /// test time with the same remainder as the channels ([`WorldCheck`]),
+    /// stay within `limit` for every player, and every channel meets its
+    /// share. With no such factor, the channels that cannot meet theirs are
+    /// refused.
     fn reduce_in_world(
         &self,
         anim: &AnimationData,
@@ -174,7 +181,7 @@ impl Model<'_> {
         let own = |s: usize| ok(s).map_or(0.0, |p| reduction.bounds.of(p.property));
         let bound_at = |s: usize, widening: f64| shares[s].map_or(own(s), |w| (w * widening).min(own(s)));
         // Keys per sampler at a widening; `None` where a sampler fails.
-        let attempt = |widening: f64| -> Vec<Option<std::result::Result<Vec<usize>, reduce::Unmet>>> {
+        let attempt = |widening: f64| -> Kept {
             (0..prepared.len())
                 .into_par_iter()
                 .map(|s| {
@@ -187,7 +194,7 @@ impl Model<'_> {
                 })
                 .collect()
         };
-        let world_error = |kept: &[Option<std::result::Result<Vec<usize>, reduce::Unmet>>]| -> f64 {
+        let world_error = |kept: &Kept| -> f64 {
             let mut worst = 0.0f64;
             for &player in reduction.players.list() {
                 let played: Vec<Option<Vec<f64>>> = (0..prepared.len())
@@ -201,35 +208,60 @@ impl Model<'_> {
             worst
         };
         let constrained = |widening: f64| (0..prepared.len()).any(|s| shares[s].is_some_and(|w| w * widening < own(s)));
-        let mut best = (1.0, attempt(1.0));
-        let holds = |kept: &[Option<std::result::Result<Vec<usize>, reduce::Unmet>>]| {
-            kept.iter().all(|k| !matches!(k, Some(Err(_)))) && world_error(kept) <= limit
-        };
-        if holds(&best.1) {
-            let mut failed = None;
-            let mut widening = 2.0;
-            while widening <= MAX_WIDENING && constrained(best.0) {
-                let kept = attempt(widening);
-                if holds(&kept) {
-                    best = (widening, kept);
-                    widening *= 2.0;
-                } else {
-                    failed = Some(widening);
+        let unmet_channel = |kept: &Kept| kept.iter().any(|k| matches!(k, Some(Err(_))));
+        // The widest shares that hold: doubling from 1 while they hold (or
+        // while a channel cannot meet its share), halving while the origins
+        // are off, then bisecting between what holds (or fails a channel)
+        // and what leaves the origins off.
+        let mut holding: Option<(f64, Kept)> = None;
+        let mut failing: Option<(f64, Kept)> = None;
+        let (mut below, mut above) = (0.0f64, f64::INFINITY);
+        let mut widening = 1.0;
+        for _ in 0..MAX_TRIES {
+            let kept = attempt(widening);
+            if unmet_channel(&kept) {
+                below = below.max(widening);
+                failing = Some((widening, kept));
+            } else if world_error(&kept) > limit {
+                above = above.min(widening);
+            } else {
+                let wider = !constrained(widening);
+                if holding.as_ref().is_none_or(|h| widening > h.0) {
+                    holding = Some((widening, kept));
+                }
+                if wider {
                     break;
                 }
             }
-            if let Some(mut high) = failed {
-                for _ in 0..WIDENING_STEPS {
-                    let mid = (best.0 * high).sqrt();
-                    let kept = attempt(mid);
-                    if holds(&kept) {
-                        best = (mid, kept);
-                    } else {
-                        high = mid;
-                    }
-                }
+            let low = holding.as_ref().map_or(below, |h| h.0.max(below));
+            widening = match (low > 0.0, above.is_finite()) {
+                (true, false) if low * 2.0 <= MAX_WIDENING => low * 2.0,
+                (true, false) => break,
+                (false, true) => above / 2.0,
+                (true, true) if above / low > WIDENING_RATIO => (low * above).sqrt(),
+                _ => break,
+            };
+            if widening < 1.0 / MAX_WIDENING {
+                break;
             }
         }
+        let best = match (holding, failing) {
+            (Some(h), _) => h,
+            // No shares hold: a channel cannot meet even the widest share
+            // the origins allow.
+            (None, Some(f)) => f,
+            (None, None) => {
+                let message = format!(
+                    "keys at every candidate time leave a node origin further than the world bound of {limit:e} from the curve"
+                );
+                let error = Error::new(ErrorKind::Reduction(message)).at(anim.pointer());
+                // Named once, at the first sampler reduced.
+                let first = prepared.iter().position(Option::is_some);
+                return (0..prepared.len())
+                    .map(|s| (Some(s) == first).then(|| Err(error.clone())))
+                    .collect();
+            }
+        };
         let (widening, kept) = best;
         kept.into_iter()
             .enumerate()
