@@ -538,3 +538,46 @@ fn reduced_outputs_do_not_depend_on_threads() {
         );
     }
 }
+
+#[test]
+fn a_world_bound_no_keys_hold_is_refused_by_all_three_commands() {
+    // Fox's forearm, lerped between consecutive candidates, already moves
+    // the hand more than 0.01 units (Fox is about 100 units tall).
+    let Some(assets) = common::shared_assets() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let input = assets.join("Fox/Fox.glb");
+    let flags = ["--max-rotation-error=0.1", "--max-world-error=1e-2"];
+    let err = run(&input, &dir.path().join("out.glb"), &flags.map(String::from)).unwrap_err();
+    assert!(err.contains("the share of --max-world-error"), "{err}");
+    assert!(
+        std::fs::read_dir(dir.path()).unwrap().next().is_none(),
+        "something was written"
+    );
+    let check = common::keyslerp()
+        .arg("check")
+        .arg(&input)
+        .args(flags)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&check.stdout);
+    assert_eq!(check.status.code(), Some(1), "{text}");
+    let message = err
+        .trim()
+        .trim_start_matches("keyslerp: error: ")
+        .split_once(": ")
+        .unwrap()
+        .1
+        .to_string();
+    assert!(
+        text.contains("error bound-not-met") && text.contains(message.split_once(": ").unwrap().1),
+        "{text}\n{message}"
+    );
+    let report = common::keyslerp()
+        .arg("report")
+        .arg(&input)
+        .args(flags)
+        .output()
+        .unwrap();
+    assert_eq!(report.status.code(), Some(2));
+    assert_eq!(String::from_utf8_lossy(&report.stderr).trim(), err.trim());
+}
