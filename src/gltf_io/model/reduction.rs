@@ -222,6 +222,10 @@ impl Model<'_> {
             if unmet_channel(&kept) {
                 below = below.max(widening);
                 failing = Some((widening, kept));
+                if !constrained(widening) {
+                    // Every channel has its own bound already.
+                    break;
+                }
             } else if world_error(&kept) > limit {
                 above = above.min(widening);
             } else {
@@ -252,7 +256,7 @@ impl Model<'_> {
             (None, Some(f)) => f,
             (None, None) => {
                 let message = format!(
-                    "keys at every candidate time leave a node origin further than the world bound of {limit:e} from the curve"
+                    "node origins stay further than the world bound of {limit:e} from the curve whatever share of it each channel gets"
                 );
                 let error = Error::new(ErrorKind::Reduction(message)).at(anim.pointer());
                 // Named once, at the first sampler reduced.
