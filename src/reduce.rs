@@ -301,23 +301,44 @@ impl<'k> Played<'k> {
 /// The error of a played value against the reference `r`, given the
 /// difference `d = r − p` (rotations: `r` on `p`'s side) and the
 /// interval's remainder.
+#[cfg(test)]
 fn error_of(property: Property, r: &[f64], d: &[f64], remainder: f64) -> f64 {
+    from_raw(property, raw_error(property, r, d, remainder))
+}
+
+/// [`error_of`] in a unit that grows with it and is cheaper to compute:
+/// for rotations the chord of the 3-sphere, for the rest the error itself.
+fn raw_error(property: Property, r: &[f64], d: &[f64], remainder: f64) -> f64 {
     let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
     let e = match property {
-        Property::Rotation => {
-            // Quaternions θ/2 apart on the 3-sphere have chord 2 sin(θ/4).
-            let chord = norm(d) + remainder;
-            (4.0 * (chord / 2.0).min(1.0).asin()).to_degrees().min(180.0)
-        }
-        Property::Translation => norm(d) + remainder,
+        Property::Rotation | Property::Translation => norm(d) + remainder,
         Property::Scale => {
-            let len = norm(r);
             let e = norm(d) + remainder;
-            if e == 0.0 { 0.0 } else { e / len }
+            if e == 0.0 { 0.0 } else { e / norm(r) }
         }
         Property::Weights | Property::Vector(_) => d.iter().fold(0.0f64, |m, x| m.max(x.abs())) + remainder,
     };
     if e.is_nan() { f64::INFINITY } else { e }
+}
+
+/// A raw error ([`raw_error`]) in the property's unit.
+fn from_raw(property: Property, raw: f64) -> f64 {
+    match property {
+        // Quaternions θ/2 apart on the 3-sphere have chord 2 sin(θ/4).
+        Property::Rotation if raw.is_finite() => (4.0 * (raw / 2.0).min(1.0).asin()).to_degrees(),
+        Property::Rotation => 180.0,
+        _ => raw,
+    }
+}
+
+/// An error in the property's unit as a raw error: the inverse of
+/// [`from_raw`] (rotations of 180° or more: any chord).
+fn to_raw(property: Property, error: f64) -> f64 {
+    match property {
+        Property::Rotation if error >= 180.0 => f64::INFINITY,
+        Property::Rotation => 2.0 * (error.to_radians() / 4.0).sin(),
+        _ => error,
+    }
 }
 
 impl Curve<'_> {
@@ -369,6 +390,8 @@ impl Curve<'_> {
         scratch.clear();
         scratch.resize((points + 1) * w, 0.0);
         let (d, p) = scratch.split_at_mut(points * w);
+        // Errors are compared raw and converted once.
+        let stop_raw = to_raw(self.property, stop_above);
         let mut worst = Measured { error: 0.0, time: ta };
         for i in a..b {
             for k in 0..points {
@@ -402,14 +425,17 @@ impl Curve<'_> {
             let remainder = second / 4.0;
             for k in 0..points {
                 let (t, r) = self.reference(i, k);
-                let error = error_of(self.property, r, &d[k * w..(k + 1) * w], remainder);
+                let error = raw_error(self.property, r, &d[k * w..(k + 1) * w], remainder);
                 worst = worst.max(Measured { error, time: t });
             }
-            if worst.error > stop_above {
-                return worst;
+            if worst.error > stop_raw {
+                break;
             }
         }
-        worst
+        Measured {
+            error: from_raw(self.property, worst.error),
+            ..worst
+        }
     }
 
     /// The largest error of `player` over the whole curve when keys are kept

@@ -251,6 +251,7 @@ pub fn reduction(model: &Model) -> Result<Option<Vec<ReducedChannel>>> {
                 Property::Weights => "weights",
                 Property::Vector(_) => "value",
             };
+            let (slerp, lerp) = model.reduced_errors(a, info.sampler).expect("reduced")?;
             out.push(ReducedChannel {
                 animation: a,
                 channel: info.channel,
@@ -263,8 +264,8 @@ pub fn reduction(model: &Model) -> Result<Option<Vec<ReducedChannel>>> {
                 keys: r.kept.len(),
                 bound: r.bound,
                 world_bound: r.world_bound,
-                error_slerp: [r.slerp.error, r.slerp.time],
-                error_lerp: [r.lerp.error, r.lerp.time],
+                error_slerp: [slerp.error, slerp.time],
+                error_lerp: [lerp.error, lerp.time],
             });
         }
     }

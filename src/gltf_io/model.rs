@@ -19,7 +19,6 @@ use crate::code::Code;
 use crate::error::{Error, ErrorKind, Result};
 use crate::json_path::JsonPath;
 use crate::math::Axis;
-use crate::reduce::Measured;
 use crate::resample::{
     DenseFloat32, DenseTrack, KeyTimes, MAX_FRAMES, dense_float32, dense_with, float32_frames, frame_count_bound,
     merge_times, seconds, time_grid,
@@ -150,10 +149,6 @@ pub struct ReducedKeys {
     pub values: Vec<f32>,
     /// Sign discontinuities repaired over the dense frames.
     pub sign_flips: usize,
-    /// The largest error of a slerp player of the kept keys, measured.
-    pub slerp: Measured,
-    /// The largest error of a component-lerp player, measured.
-    pub lerp: Measured,
 }
 
 impl<'a> Model<'a> {

@@ -10,7 +10,7 @@ use crate::code::Code;
 use crate::error::{Error, ErrorKind, Result};
 use crate::gltf_io::animations::{AnimationData, SamplerState};
 use crate::gltf_io::world::{self, WorldCheck};
-use crate::reduce::{self, Curve, Player, Reduction};
+use crate::reduce::{self, Curve, Measured, Player, Reduction};
 use crate::resample::KeyTimes;
 use crate::track::{Interpolation, Plan, Property, make_sign_continuous};
 
@@ -95,6 +95,24 @@ impl Model<'_> {
             }
         }
         shrink_constant(&mut self.reduced[a]);
+    }
+
+    /// The largest errors of a slerp player and of a component-lerp player
+    /// of the keys the reduction keeps for sampler `s` of animation `a`, as
+    /// the reduction measures them; `None` when it keeps none.
+    pub fn reduced_errors(&self, a: usize, s: usize) -> Option<Result<(Measured, Measured)>> {
+        let kept = &self.reduced(a, s)?.kept;
+        let frames = self.frames(a)?;
+        Some(self.prepare(a, s, frames).map(|p| {
+            let curve = p.curve(&frames.seconds);
+            // Keys shrunk to one (constant channels) play as two equal ones.
+            let kept = if kept.len() == 1 {
+                vec![0, frames.seconds.len() - 1]
+            } else {
+                kept.clone()
+            };
+            (curve.error(&kept, Player::Slerp), curve.error(&kept, Player::Lerp))
+        }))
     }
 
     /// The reference curve of sampler `s` of animation `a` at the frames and
@@ -277,7 +295,7 @@ impl Model<'_> {
                 let bound = bound_at(s, widening);
                 let world_bound = shares[s].map(|w| w * widening);
                 Some(match k? {
-                    Ok(kept) => Ok(keep(p, frames, kept, bound, world_bound)),
+                    Ok(kept) => Ok(keep(p, kept, bound, world_bound)),
                     Err(e) => Err(unmet(anim, s, e, world_bound.is_some_and(|w| w < own(s)))),
                 })
             })
@@ -349,14 +367,13 @@ fn finish(
     world_bound: Option<f64>,
 ) -> Result<ReducedKeys> {
     match reduce::reduce(&p.curve(&frames.seconds), bound, reduction.players) {
-        Ok(kept) => Ok(keep(p, frames, kept, bound, world_bound)),
+        Ok(kept) => Ok(keep(p, kept, bound, world_bound)),
         Err(e) => Err(unmet(anim, s, e, false)),
     }
 }
 
 /// What is kept of `p`: the keys, their values and their measured errors.
-fn keep(p: &Prepared, frames: &AnimationFrames, kept: Vec<usize>, bound: f64, world_bound: Option<f64>) -> ReducedKeys {
-    let curve = p.curve(&frames.seconds);
+fn keep(p: &Prepared, kept: Vec<usize>, bound: f64, world_bound: Option<f64>) -> ReducedKeys {
     let w = p.width;
     // The keys the reduction measured, as they are: evaluating again at the
     // kept times alone could choose other signs between keys exactly 180°
@@ -367,8 +384,6 @@ fn keep(p: &Prepared, frames: &AnimationFrames, kept: Vec<usize>, bound: f64, wo
         .map(|&v| v as f32)
         .collect();
     ReducedKeys {
-        slerp: curve.error(&kept, Player::Slerp),
-        lerp: curve.error(&kept, Player::Lerp),
         values,
         sign_flips: p.sign_flips,
         kept,
