@@ -660,8 +660,8 @@ impl Track {
         }
         let n = self.times.len();
         let keys: Vec<DQuat> = (0..n).map(|i| self.rotation(i)).collect();
-        let axis = match options.axis {
-            AxisChoice::Fixed(axis) => axis,
+        let (axis, prepared) = match options.axis {
+            AxisChoice::Fixed(axis) => (axis, minkowski::AxisKeys::new(&keys, axis)),
             AxisChoice::Auto => best_axis(&keys, options.hemisphere),
         };
         report.axis = Some(axis);
@@ -671,7 +671,7 @@ impl Track {
             .count();
         let mut segments = Vec::with_capacity(n.saturating_sub(1));
         for (i, w) in keys.windows(2).enumerate() {
-            match minkowski::minkowski_info(w[0], w[1], axis, options.hemisphere) {
+            match prepared.info(i, options.hemisphere) {
                 Ok(info) => {
                     report.obtuse_segments +=
                         usize::from(options.hemisphere == Hemisphere::Euclidean && info.segment.c < 0.0);
@@ -727,26 +727,27 @@ impl Track {
 
 /// The timelike axis for a track: most segments with a Minkowski path, then
 /// the largest minimum |N| over the keys, then x before y before z.
-fn best_axis(keys: &[DQuat], hemisphere: Hemisphere) -> Axis {
+fn best_axis(keys: &[DQuat], hemisphere: Hemisphere) -> (Axis, minkowski::AxisKeys) {
     let score = |axis: Axis| {
-        let valid = keys
-            .windows(2)
-            .filter(|w| minkowski::check_path(w[0], w[1], axis, hemisphere).is_ok())
+        let prepared = minkowski::AxisKeys::new(keys, axis);
+        let valid = (0..keys.len().saturating_sub(1))
+            .filter(|&i| prepared.check(i, hemisphere).is_ok())
             .count();
         let min_n = keys
             .iter()
             .map(|&k| minkowski::split_norm(k, axis).abs())
             .fold(f64::INFINITY, f64::min);
-        (valid, min_n)
+        ((valid, min_n), prepared)
     };
-    let mut best = (Axis::X, score(Axis::X));
+    let (s, prepared) = score(Axis::X);
+    let mut best = (Axis::X, s, prepared);
     for axis in [Axis::Y, Axis::Z] {
-        let s = score(axis);
+        let (s, prepared) = score(axis);
         if s.0 > best.1.0 || (s.0 == best.1.0 && s.1 > best.1.1) {
-            best = (axis, s);
+            best = (axis, s, prepared);
         }
     }
-    best.0
+    (best.0, best.2)
 }
 
 fn no_path_message(

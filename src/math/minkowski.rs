@@ -21,7 +21,7 @@
 use glam::DQuat;
 
 use super::quat::{Segment, align_sign, normalize};
-use super::split::{SplitHemisphere, SplitQuat, rescale_pair};
+use super::split::{SplitHemisphere, SplitQuat, TOL_ANTI, checked_norm, rescale_pair};
 use super::{MathError, kernel};
 
 /// The rotation axis that plays the timelike role.
@@ -138,19 +138,98 @@ pub fn check_path(h0: DQuat, h1: DQuat, axis: Axis, hemisphere: Hemisphere) -> R
 
 /// [`Segment::minkowski`] with the segment's norms and hemisphere outcome.
 pub fn minkowski_info(h0: DQuat, h1: DQuat, axis: Axis, hemisphere: Hemisphere) -> Result<MinkowskiInfo, MathError> {
-    let (h0, start, euclid, rule) = representatives(h0, h1, hemisphere)?;
-    // The checks and c of MinkowskiSegment::new; the kernel is prepared
-    // once, for the Euclidean form of the segment.
-    let pair = rescale_pair(to_split(h0, axis), to_split(start, axis), rule)?;
-    let q = if pair.flipped { -start } else { start };
-    let (n0, n1) = (pair.n0, pair.n1);
-    let segment = Segment::new(h0, q, pair.c, 1.0 / n0.abs().sqrt(), 1.0 / n1.abs().sqrt());
-    Ok(MinkowskiInfo {
-        segment,
-        n0,
-        n1,
-        long_way: q.dot(euclid) < 0.0,
-    })
+    AxisKeys::new(&[h0, h1], axis).info(0, hemisphere)
+}
+
+/// One key of [`AxisKeys`]: Euclidean-normalised, and in split space its N
+/// and the key rescaled to |N| = 1.
+#[derive(Debug, Clone, Copy)]
+struct AxisKey {
+    h: DQuat,
+    n: Result<f64, MathError>,
+    scaled: SplitQuat,
+}
+
+/// The keys of a track prepared for Minkowski segments with one timelike
+/// axis: each key normalised, mapped to split space, its N checked and the
+/// key rescaled to |N| = 1, once. A segment then costs a dot product and a
+/// bilinear product, with exactly the results of [`minkowski_info`] on its
+/// two keys: the same operations on the same values (negating the second
+/// key's representative negates its split form, its rescaled form and the
+/// bilinear product exactly, and leaves N as it is).
+#[derive(Debug, Clone)]
+pub struct AxisKeys {
+    keys: Vec<Result<AxisKey, MathError>>,
+}
+
+impl AxisKeys {
+    /// Prepares `keys` for timelike `axis`.
+    pub fn new(keys: &[DQuat], axis: Axis) -> AxisKeys {
+        let keys = keys
+            .iter()
+            .map(|&h| {
+                let h = normalize(h)?;
+                let split = to_split(h, axis);
+                let n = checked_norm(split);
+                let scaled = split * (1.0 / n.unwrap_or(1.0).abs().sqrt());
+                Ok(AxisKey { h, n, scaled })
+            })
+            .collect();
+        AxisKeys { keys }
+    }
+
+    /// The checks of the segment from key `i` to key `i + 1`: its first key,
+    /// the representative of the second the hemisphere rule starts from, the
+    /// Euclidean representative, and the pair's `c`, whether the second was
+    /// flipped in split space, and both N.
+    #[allow(clippy::type_complexity)]
+    fn pair(&self, i: usize, hemisphere: Hemisphere) -> Result<(DQuat, DQuat, DQuat, f64, bool, f64, f64), MathError> {
+        let k0 = self.keys[i]?;
+        let k1 = self.keys[i + 1]?;
+        let euclid = align_sign(k0.h, k1.h);
+        let negated = k0.h.dot(k1.h) < 0.0;
+        let (start, start_negated, rule) = match hemisphere {
+            Hemisphere::Euclidean => (euclid, negated, SplitHemisphere::None),
+            Hemisphere::Lorentz => (k1.h, false, SplitHemisphere::Lorentz),
+        };
+        // As rescale_pair on the split forms of k0 and `start`.
+        let (n0, n1) = (k0.n?, k1.n?);
+        if n0 * n1 < 0.0 {
+            return Err(MathError::MixedSign { n0, n1 });
+        }
+        let sigma = n0.signum();
+        let q = if start_negated { -k1.scaled } else { k1.scaled };
+        let mut c = sigma * k0.scaled.bilinear(q);
+        let mut flipped = false;
+        if rule == SplitHemisphere::Lorentz && c < 0.0 {
+            c = -c;
+            flipped = true;
+        }
+        if c <= -1.0 + TOL_ANTI {
+            return Err(MathError::NoGeodesic { c });
+        }
+        Ok((k0.h, start, euclid, c, flipped, n0, n1))
+    }
+
+    /// Whether the segment from key `i` to key `i + 1` has a Minkowski path
+    /// ([`check_path`]).
+    pub fn check(&self, i: usize, hemisphere: Hemisphere) -> Result<(), MathError> {
+        self.pair(i, hemisphere).map(|_| ())
+    }
+
+    /// The segment from key `i` to key `i + 1` ([`minkowski_info`]).
+    pub fn info(&self, i: usize, hemisphere: Hemisphere) -> Result<MinkowskiInfo, MathError> {
+        let (h0, start, euclid, c, flipped, n0, n1) = self.pair(i, hemisphere)?;
+        // The kernel is prepared once, for the Euclidean form of the segment.
+        let q = if flipped { -start } else { start };
+        let segment = Segment::new(h0, q, c, 1.0 / n0.abs().sqrt(), 1.0 / n1.abs().sqrt());
+        Ok(MinkowskiInfo {
+            segment,
+            n0,
+            n1,
+            long_way: q.dot(euclid) < 0.0,
+        })
+    }
 }
 
 /// The Euclidean angle ψ(t) from `h0` along a Minkowski segment, by the
@@ -185,6 +264,40 @@ mod tests {
     use crate::math::split::MinkowskiSegment;
     use glam::DVec3;
     use proptest::prelude::*;
+
+    /// A segment as the two keys alone give it: normalise, pick the
+    /// representative, map to split space and rescale the pair there.
+    fn info_of_pair(h0: DQuat, h1: DQuat, axis: Axis, hemisphere: Hemisphere) -> Result<MinkowskiInfo, MathError> {
+        let (h0, start, euclid, rule) = representatives(h0, h1, hemisphere)?;
+        let pair = rescale_pair(to_split(h0, axis), to_split(start, axis), rule)?;
+        let q = if pair.flipped { -start } else { start };
+        let segment = Segment::new(h0, q, pair.c, 1.0 / pair.n0.abs().sqrt(), 1.0 / pair.n1.abs().sqrt());
+        Ok(MinkowskiInfo {
+            segment,
+            n0: pair.n0,
+            n1: pair.n1,
+            long_way: q.dot(euclid) < 0.0,
+        })
+    }
+
+    proptest! {
+        #[test]
+        fn prepared_keys_give_the_pairs_segments_bit_for_bit(
+            keys in proptest::collection::vec((-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0), 2..8),
+        ) {
+            let keys: Vec<DQuat> = keys.into_iter().map(|(x, y, z, w)| DQuat::from_xyzw(x, y, z, w)).collect();
+            for axis in Axis::ALL {
+                let prepared = AxisKeys::new(&keys, axis);
+                for hemisphere in [Hemisphere::Euclidean, Hemisphere::Lorentz] {
+                    for (i, w) in keys.windows(2).enumerate() {
+                        let want = info_of_pair(w[0], w[1], axis, hemisphere);
+                        prop_assert_eq!(prepared.info(i, hemisphere), want);
+                        prop_assert_eq!(prepared.check(i, hemisphere), check_path(w[0], w[1], axis, hemisphere));
+                    }
+                }
+            }
+        }
+    }
 
     fn rot(axis: DVec3, deg: f64) -> DQuat {
         DQuat::from_axis_angle(axis.normalize(), deg.to_radians())

@@ -605,7 +605,7 @@ pub(crate) fn rescale_pair(p: SplitQuat, q: SplitQuat, hemisphere: SplitHemisphe
 }
 
 /// N of a key, rejecting near-null and non-finite keys (|N|/|x|² ≤ TOL_NULL).
-fn checked_norm(x: SplitQuat) -> Result<f64, MathError> {
+pub(crate) fn checked_norm(x: SplitQuat) -> Result<f64, MathError> {
     let n = x.norm();
     let e2 = x.euclidean_length().powi(2);
     if !x.is_finite() || e2 == 0.0 || n.abs() <= TOL_NULL * e2 {
