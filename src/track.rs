@@ -728,8 +728,9 @@ impl Track {
 /// The timelike axis for a track: most segments with a Minkowski path, then
 /// the largest minimum |N| over the keys, then x before y before z.
 fn best_axis(keys: &[DQuat], hemisphere: Hemisphere) -> (Axis, minkowski::AxisKeys) {
+    let normalized = minkowski::normalized(keys);
     let score = |axis: Axis| {
-        let prepared = minkowski::AxisKeys::new(keys, axis);
+        let prepared = minkowski::AxisKeys::of_normalized(&normalized, axis);
         let valid = (0..keys.len().saturating_sub(1))
             .filter(|&i| prepared.check(i, hemisphere).is_ok())
             .count();

@@ -141,6 +141,11 @@ pub fn minkowski_info(h0: DQuat, h1: DQuat, axis: Axis, hemisphere: Hemisphere) 
     AxisKeys::new(&[h0, h1], axis).info(0, hemisphere)
 }
 
+/// Each key normalised in the Euclidean norm, as segments use them.
+pub fn normalized(keys: &[DQuat]) -> Vec<Result<DQuat, MathError>> {
+    keys.iter().map(|&h| normalize(h)).collect()
+}
+
 /// One key of [`AxisKeys`]: Euclidean-normalised, and in split space its N
 /// and the key rescaled to |N| = 1.
 #[derive(Debug, Clone, Copy)]
@@ -165,10 +170,16 @@ pub struct AxisKeys {
 impl AxisKeys {
     /// Prepares `keys` for timelike `axis`.
     pub fn new(keys: &[DQuat], axis: Axis) -> AxisKeys {
+        AxisKeys::of_normalized(&normalized(keys), axis)
+    }
+
+    /// [`AxisKeys::new`] for keys already normalised by [`normalized`], so
+    /// that several axes share that work.
+    pub fn of_normalized(keys: &[Result<DQuat, MathError>], axis: Axis) -> AxisKeys {
         let keys = keys
             .iter()
-            .map(|&h| {
-                let h = normalize(h)?;
+            .map(|h| {
+                let h = (*h)?;
                 let split = to_split(h, axis);
                 let n = checked_norm(split);
                 let scaled = split * (1.0 / n.unwrap_or(1.0).abs().sqrt());
@@ -184,8 +195,8 @@ impl AxisKeys {
     /// flipped in split space, and both N.
     #[allow(clippy::type_complexity)]
     fn pair(&self, i: usize, hemisphere: Hemisphere) -> Result<(DQuat, DQuat, DQuat, f64, bool, f64, f64), MathError> {
-        let k0 = self.keys[i]?;
-        let k1 = self.keys[i + 1]?;
+        let k0 = self.keys[i].as_ref().map_err(|e| *e)?;
+        let k1 = self.keys[i + 1].as_ref().map_err(|e| *e)?;
         let euclid = align_sign(k0.h, k1.h);
         let negated = k0.h.dot(k1.h) < 0.0;
         let (start, start_negated, rule) = match hemisphere {
