@@ -94,7 +94,12 @@ pub struct CheckOptions {
 /// Checks every animation of `asset`: the model's problems as error
 /// findings, then warnings and speed limits per animation.
 pub fn check_asset(asset: &Asset, options: &CheckOptions) -> Vec<Finding> {
-    let model = Model::new(asset, &options.resample);
+    check_model(&Model::new(asset, &options.resample), options)
+}
+
+/// [`check_asset`] on the asset's model, made with `options.resample`.
+fn check_model(model: &Model, options: &CheckOptions) -> Vec<Finding> {
+    let asset = model.asset();
     let mut findings: Vec<Finding> = model.problems().iter().map(Finding::of_problem).collect();
     for (a, anim) in model.animations().iter().enumerate() {
         for info in &anim.channels {
@@ -109,9 +114,9 @@ pub fn check_asset(asset: &Asset, options: &CheckOptions) -> Vec<Finding> {
             }
         }
         for sampler in &anim.samplers {
-            key_findings(&mut findings, &model, a, sampler);
+            key_findings(&mut findings, model, a, sampler);
         }
-        frame_findings(&mut findings, &model, a, options);
+        frame_findings(&mut findings, model, a, options);
     }
     if let Some(allow) = asset
         .json()
@@ -371,8 +376,15 @@ pub fn check_file_within(
     allow: &[Allow],
     fail_on: Severity,
 ) -> FileResult {
+    let findings = Asset::open_within(path, roots).map(|asset| check_asset(&asset, options));
+    file_result(path, findings, allow, fail_on)
+}
+
+/// The outcome for `path` with `findings` (or the error that kept it from
+/// being checked): `allow` applied, the status decided by `fail_on`.
+fn file_result(path: &Path, findings: Result<Vec<Finding>>, allow: &[Allow], fail_on: Severity) -> FileResult {
     let file = path.display().to_string();
-    match Asset::open_within(path, roots).map(|asset| check_asset(&asset, options)) {
+    match findings {
         Err(e) => FileResult {
             file,
             status: FileStatus::Error,
@@ -423,37 +435,26 @@ pub fn check_reduced_file(
         },
         ..*options
     };
-    let mut result = check_file_within(path, roots, &own, allow, fail_on);
-    if result.status == FileStatus::Error {
-        return Ok(result);
-    }
-    let asset = Asset::open_within(path, roots)?;
-    let model = Model::new(&asset, &own.resample);
-    let exceeded = source_model.verify_reduced(&model, reduction).map_or_else(
-        |e| {
-            vec![Finding::new(
+    let findings = Asset::open_within(path, roots).map(|asset| {
+        let model = Model::new(&asset, &own.resample);
+        let mut findings = check_model(&model, &own);
+        match source_model.verify_reduced(&model, reduction) {
+            Ok(exceeded) => findings.extend(
+                exceeded
+                    .into_iter()
+                    .map(|x| Finding::new(Code::BoundExceeded, x.pointer, x.channel.as_ref(), x.time, x.message)),
+            ),
+            Err(e) => findings.push(Finding::new(
                 Code::BoundExceeded,
                 e.pointer.clone().unwrap_or_default(),
                 None,
                 None,
                 format!("{} (not made from the source)", e.kind),
-            )]
-        },
-        |exceeded| {
-            exceeded
-                .into_iter()
-                .map(|x| Finding::new(Code::BoundExceeded, x.pointer, x.channel.as_ref(), x.time, x.message))
-                .collect()
-        },
-    );
-    for mut f in exceeded {
-        f.allowed = allow.iter().any(|a| a.applies(path, f.code));
-        result.findings.push(f);
-    }
-    if result.findings.iter().any(|f| !f.allowed && f.severity >= fail_on) {
-        result.status = FileStatus::Fail;
-    }
-    Ok(result)
+            )),
+        }
+        findings
+    });
+    Ok(file_result(path, findings, allow, fail_on))
 }
 
 /// Every `.gltf` and `.glb` file named or below the folders named, sorted

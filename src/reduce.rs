@@ -367,6 +367,19 @@ impl Curve<'_> {
         }
     }
 
+    /// The parameter in the segment between keys at candidates `a` and `b`
+    /// of test point `k` of interval `i`, at time `t`: exactly 0 and 1 at
+    /// the keys.
+    fn parameter(&self, a: usize, b: usize, i: usize, k: usize, t: f64) -> f64 {
+        if (i, k) == (a, 0) {
+            0.0
+        } else if i + 1 == b && k == SUBSTEPS + 1 {
+            1.0
+        } else {
+            (t - self.times[a]) / (self.times[b] - self.times[a])
+        }
+    }
+
     /// The largest error of `player` on the segment between keys at
     /// candidates `a < b`, over every test time from `a` to `b`. Stops at
     /// the first interval whose error passes `stop_above`.
@@ -385,7 +398,7 @@ impl Curve<'_> {
     ) -> Measured {
         let w = self.width;
         let played = Played::new(self.property, player, self.key(a), self.key(b));
-        let (ta, tb) = (self.times[a], self.times[b]);
+        let ta = self.times[a];
         let points = SUBSTEPS + 2;
         scratch.clear();
         scratch.resize((points + 1) * w, 0.0);
@@ -396,14 +409,7 @@ impl Curve<'_> {
         for i in a..b {
             for k in 0..points {
                 let (t, r) = self.reference(i, k);
-                let u = if k == 0 && i == a {
-                    0.0
-                } else if k == points - 1 && i + 1 == b {
-                    1.0
-                } else {
-                    (t - ta) / (tb - ta)
-                };
-                played.at(u, p);
+                played.at(self.parameter(a, b, i, k, t), p);
                 let dk = &mut d[k * w..(k + 1) * w];
                 // Rotations: the reference's sign on the played side.
                 let flip =
@@ -508,15 +514,7 @@ pub fn played_points(curve: &Curve, kept: &[usize], player: Player) -> Vec<f64> 
         let (a, b) = (kept[segment], kept[segment + 1]);
         let played = played.get_or_insert_with(|| Played::new(curve.property, player, curve.key(a), curve.key(b)));
         let (t, _) = curve.reference(i, k);
-        let (ta, tb) = (curve.times[a], curve.times[b]);
-        let u = if (i, k) == (a, 0) {
-            0.0
-        } else if i + 1 == b && k == SUBSTEPS + 1 {
-            1.0
-        } else {
-            (t - ta) / (tb - ta)
-        };
-        played.at(u, &mut p);
+        played.at(curve.parameter(a, b, i, k, t), &mut p);
         out.extend_from_slice(&p);
     }
     out

@@ -244,13 +244,6 @@ pub fn reduction(model: &Model) -> Result<Option<Vec<ReducedChannel>>> {
             else {
                 continue;
             };
-            let property = match source.property() {
-                Property::Translation => "translation",
-                Property::Rotation => "rotation",
-                Property::Scale => "scale",
-                Property::Weights => "weights",
-                Property::Vector(_) => "value",
-            };
             let (slerp, lerp) = model.reduced_errors(a, info.sampler).expect("reduced")?;
             out.push(ReducedChannel {
                 animation: a,
@@ -258,7 +251,7 @@ pub fn reduction(model: &Model) -> Result<Option<Vec<ReducedChannel>>> {
                 pointer: info.pointer(),
                 node: info.node,
                 node_name: info.node_name.clone(),
-                property,
+                property: source.property().name(),
                 keys_input: source.times(model.asset())?.len(),
                 keys_dense: frames.times.len(),
                 keys: r.kept.len(),

@@ -45,6 +45,20 @@ pub enum Property {
     Vector(usize),
 }
 
+impl Property {
+    /// `translation`, `rotation`, `scale`, `weights`, or `value` for a
+    /// property animated through a pointer.
+    pub fn name(self) -> &'static str {
+        match self {
+            Property::Translation => "translation",
+            Property::Rotation => "rotation",
+            Property::Scale => "scale",
+            Property::Weights => "weights",
+            Property::Vector(_) => "value",
+        }
+    }
+}
+
 /// The interpolation space for linear rotation segments.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[non_exhaustive]

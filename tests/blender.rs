@@ -98,14 +98,12 @@ fn worst_error(python: &Path, reference: &Path, played: &Path, fps: u32, step: f
     (worst, count)
 }
 
-#[test]
-fn blender_plays_resampled_rotations_as_slerp() {
-    let Some(python) = blender_python() else { return };
-    let dir = tempfile::tempdir().unwrap();
+/// The samples, and the shared assets whose animation 0 rotates named nodes
+/// that are not skin joints (Blender names other objects after their
+/// meshes).
+fn rotating_files() -> Vec<PathBuf> {
     let samples = Path::new(env!("CARGO_MANIFEST_DIR")).join("samples");
     let mut files = vec![samples.join("sign-flips.gltf"), samples.join("step-and-cubic.glb")];
-    // The shared assets whose animation 0 rotates named nodes that are not
-    // skin joints (Blender names other objects after their meshes).
     if let Some(assets) = shared_assets() {
         for f in [
             "AnimatedCube/AnimatedCube.gltf",
@@ -115,6 +113,14 @@ fn blender_plays_resampled_rotations_as_slerp() {
             files.push(assets.join(f));
         }
     }
+    files
+}
+
+#[test]
+fn blender_plays_resampled_rotations_as_slerp() {
+    let Some(python) = blender_python() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let files = rotating_files();
     let fps = 60;
     for input in files {
         assert!(input.is_file(), "{}", input.display());
@@ -148,18 +154,7 @@ fn blender_plays_reduced_keys_within_the_bound() {
     // (Reduced for slerp players only, sign-flips.gltf is 8° off in Blender.)
     let Some(python) = blender_python() else { return };
     let dir = tempfile::tempdir().unwrap();
-    let samples = Path::new(env!("CARGO_MANIFEST_DIR")).join("samples");
-    let mut files = vec![samples.join("sign-flips.gltf"), samples.join("step-and-cubic.glb")];
-    if let Some(assets) = shared_assets() {
-        for f in [
-            "AnimatedCube/AnimatedCube.gltf",
-            "BlenderIO_01_cs_rotate/01_cs_rotate.gltf",
-            "BlenderIO_06_parent-inverse-anim/06_parent-inverse-anim.gltf",
-        ] {
-            files.push(assets.join(f));
-        }
-    }
-    for input in files {
+    for input in rotating_files() {
         let out = dir.path().join(format!("{}.glb", asset_name(&input)));
         resample_ok(
             &input,
@@ -168,7 +163,7 @@ fn blender_plays_reduced_keys_within_the_bound() {
         );
         let dense = dir.path().join("dense.glb");
         resample_ok(&input, &dense, &["--fps", "60"]);
-        let keys = |f: &Path| load(f).channels(0).iter().map(|c| c.times.len()).sum::<usize>();
+        let keys = players::key_count;
         assert!(keys(&out) < keys(&dense), "{}: no key removed", input.display());
         let (at_frames, n) = worst_error(&python, &input, &out, 60, 1.0);
         assert!(n > 0, "{}: no object compared", input.display());
@@ -176,7 +171,7 @@ fn blender_plays_reduced_keys_within_the_bound() {
     }
     // The control: reduced for slerp players only, the fast sample's keys
     // lie far apart, and Blender's component lerp is far off between them.
-    let input = samples.join("sign-flips.gltf");
+    let input = Path::new(env!("CARGO_MANIFEST_DIR")).join("samples/sign-flips.gltf");
     let out = dir.path().join("slerp-only.glb");
     resample_ok(
         &input,

@@ -117,7 +117,7 @@ fn fewer_keys_than_gltf_transform_at_equal_measured_error() {
         let stem = common::asset_name(&input);
         let dense = dir.path().join(format!("{stem}-dense.glb"));
         common::resample_ok(&input, &dense, &[]);
-        let all = measure(&input, &dense, (30.0, 1.0), None);
+        let all = common::players::key_count(&dense);
 
         // glTF-Transform at its default tolerance, and keyslerp bounded by
         // the errors its output was measured to have (at least 10⁻⁴° and
@@ -134,7 +134,7 @@ fn fewer_keys_than_gltf_transform_at_equal_measured_error() {
         let m = ours(&input, &at_theirs, &bounds);
         first += &format!(
             "| {stem} | {} | {} | {:.1} | {} | {} | {} | {:.1} | {} | {} |\n",
-            all.keys,
+            all,
             theirs.keys,
             kb(&gt),
             rot(&theirs),

@@ -62,7 +62,7 @@ fn largest_difference(a: &Value, b: &Value) -> f64 {
                 // (16-bit keys are unit only to about 3e-5): rotations are
                 // compared as directions.
                 let values = |v: &Value| -> Vec<f64> {
-                    let v: Vec<f64> = v.as_array().unwrap().iter().map(|c| c.as_f64().unwrap()).collect();
+                    let v = common::f64s(v);
                     let norm = v.iter().map(|c| c * c).sum::<f64>().sqrt();
                     if property == "rotation" {
                         v.iter().map(|c| c / norm).collect()

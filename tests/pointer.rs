@@ -379,12 +379,7 @@ fn three_js_plays_the_resampled_pointer_properties() {
     resample_ok(&input, &output, &["--fps", "8"]);
     let played = common::node_json_lines("play.mjs", &[&output]);
     assert_eq!(played.len(), 1);
-    let times: Vec<f64> = played[0]["times"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|t| t.as_f64().unwrap())
-        .collect();
+    let times = common::f64s(&played[0]["times"]);
     assert_eq!(times.len(), 11, "the output's frames");
     // The specification's interpolation of the input keys, written out:
     // component-wise lerp.
@@ -420,12 +415,7 @@ fn three_js_plays_the_resampled_pointer_properties() {
             .unwrap_or_else(|| panic!("{name} not played"));
         for (k, &t) in times.iter().enumerate() {
             let want = want(name, t);
-            let got: Vec<f64> = shown[k]
-                .as_array()
-                .unwrap()
-                .iter()
-                .map(|v| v.as_f64().unwrap())
-                .collect();
+            let got = common::f64s(&shown[k]);
             for (c, w) in want.iter().enumerate() {
                 assert!(
                     (got[c] - w).abs() <= 1e-5 * (1.0 + w.abs()),

@@ -98,34 +98,6 @@ fn run(input: &Path, output: &Path, flags: &[String]) -> Result<(), String> {
     }
 }
 
-/// Validator error codes of each file, through tests/js/validate.mjs.
-fn validator_codes(files: &[PathBuf]) -> Vec<std::collections::BTreeSet<String>> {
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/js/validate.mjs");
-    let out = std::process::Command::new("node")
-        .arg(script)
-        .args(files)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "validator: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout)
-        .unwrap()
-        .lines()
-        .map(|l| {
-            let v: serde_json::Value = serde_json::from_str(l).unwrap();
-            v["errors"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .map(|e| e.as_str().unwrap().split(' ').next().unwrap().to_string())
-                .collect()
-        })
-        .collect()
-}
-
 /// Reduces every input at `bounds` and checks the result; returns
 /// (inputs reduced, inputs refused, keys before, keys after).
 fn check_all(bounds: Bounds, extra: &[&str]) -> (usize, usize, usize, usize) {
@@ -161,9 +133,9 @@ fn check_all(bounds: Bounds, extra: &[&str]) -> (usize, usize, usize, usize) {
                 }
                 assert!(broken.is_empty(), "{name} at {bounds:?}: {broken:?}");
                 run(&input, &dense, &["--key-times=frames+keys".into()]).unwrap();
-                let all = measure(&input, &dense, (30.0, 1.0), None);
-                assert!(m.keys <= all.keys, "{name}: {} keys reduced to {}", all.keys, m.keys);
-                (before, after) = (before + all.keys, after + m.keys);
+                let all = common::players::key_count(&dense);
+                assert!(m.keys <= all, "{name}: {all} keys reduced to {}", m.keys);
+                (before, after) = (before + all, after + m.keys);
                 reduced += 1;
                 pairs.extend([input.clone(), output.clone()]);
             }
@@ -188,7 +160,10 @@ fn check_all(bounds: Bounds, extra: &[&str]) -> (usize, usize, usize, usize) {
         assert!(single_keys > 10, "{single_keys} one-key channels");
     }
     // No validator error the input did not have.
-    let codes = validator_codes(&pairs);
+    let codes: Vec<_> = common::node_json_lines("validate.mjs", &pairs)
+        .iter()
+        .map(common::validator_error_codes)
+        .collect();
     for (k, pair) in codes.chunks(2).enumerate() {
         let new: Vec<_> = pair[1].difference(&pair[0]).collect();
         assert!(
@@ -435,9 +410,9 @@ fn minkowski_reductions_hold_against_the_dense_minkowski_frames() {
         );
         run(&input, &reduced, &flags).unwrap();
         let m = measure(&input, &reduced, (60.0, 1.0), Some(&dense));
-        let all = measure(&input, &dense, (60.0, 1.0), Some(&dense));
+        let all = common::players::key_count(&dense);
         assert!(m.by_property["rotation"].max() <= 0.2, "{}: {m:?}", input.display());
-        assert!(m.keys < all.keys, "{}", input.display());
+        assert!(m.keys < all, "{}", input.display());
         // The Euclidean reduction is held to another curve: against the
         // Minkowski frames it is off where the spaces' timings differ.
         let euclidean = dir.path().join("euclidean.glb");

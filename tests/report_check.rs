@@ -125,34 +125,19 @@ fn report_describes_the_frames_resample_writes() {
                 let oc = &written.channels(a)[ch];
                 assert_eq!(oc.property, Property::Rotation);
                 let at = format!("{} {space:?} animations[{a}].channels[{ch}]", input.display());
-                let times: Vec<f64> = c["times"]
-                    .as_array()
-                    .unwrap()
-                    .iter()
-                    .map(|t| t.as_f64().unwrap())
-                    .collect();
+                let times = common::f64s(&c["times"]);
                 assert_eq!(times, oc.times, "{at}: report times are not the written frame times");
                 let frames: Vec<DQuat> = (0..oc.times.len())
                     .map(|i| DQuat::from_slice(oc.key(i)).normalize())
                     .collect();
                 let want = paper_v(&frames);
-                let got: Vec<f64> = c["velocity"]
-                    .as_array()
-                    .unwrap()
-                    .iter()
-                    .map(|v| v.as_f64().unwrap())
-                    .collect();
+                let got = common::f64s(&c["velocity"]);
                 assert_eq!(got.len(), want.len(), "{at}");
                 for (i, (g, w)) in got.iter().zip(&want).enumerate() {
                     assert!((g - w).abs() < 1e-7, "{at}: V[{i}] = {g}, written frames give {w}");
                 }
                 let want = angular_speed(&times, &frames);
-                let got: Vec<f64> = c["speed_deg_per_s"]
-                    .as_array()
-                    .unwrap()
-                    .iter()
-                    .map(|v| v.as_f64().unwrap())
-                    .collect();
+                let got = common::f64s(&c["speed_deg_per_s"]);
                 for (i, (g, w)) in got.iter().zip(&want).enumerate() {
                     assert!(
                         (g - w).abs() <= 1e-6 * w.abs().max(1.0),

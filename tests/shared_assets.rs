@@ -304,34 +304,17 @@ fn output_passes_the_khronos_validator() {
     if runs.is_empty() {
         return;
     }
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/js/validate.mjs");
-    let mut cmd = std::process::Command::new("node");
-    cmd.arg(&script);
-    for run in &runs {
-        cmd.arg(&run.input).arg(&run.output);
-    }
-    let out = cmd.output().expect("node must be installed (see .ci/run)");
-    assert!(
-        out.status.success(),
-        "validator failed to run (npm ci in tests/js?): {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let reports: Vec<Value> = String::from_utf8(out.stdout)
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
+    let files: Vec<&Path> = runs
+        .iter()
+        .flat_map(|r| [r.input.as_path(), r.output.as_path()])
         .collect();
+    let reports = common::node_json_lines("validate.mjs", &files);
     assert_eq!(reports.len(), 2 * runs.len());
     for pair in reports.chunks(2) {
-        let codes = |r: &Value| -> BTreeSet<String> {
-            r["errors"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .map(|e| e.as_str().unwrap().split(' ').next().unwrap().to_string())
-                .collect()
-        };
-        let (before, after) = (codes(&pair[0]), codes(&pair[1]));
+        let (before, after) = (
+            common::validator_error_codes(&pair[0]),
+            common::validator_error_codes(&pair[1]),
+        );
         let new: Vec<_> = after.difference(&before).collect();
         assert!(
             new.is_empty(),

@@ -68,12 +68,7 @@ fn three_js_shows_the_output_keys_and_the_input_curves() {
     for line in &played {
         let (input, output) = &pairs[line["file"].as_str().unwrap()];
         let a = line["animation"].as_u64().unwrap() as usize;
-        let times: Vec<f64> = line["times"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|t| t.as_f64().unwrap())
-            .collect();
+        let times = common::f64s(&line["times"]);
         let (ins, outs) = (load(input).channels(a), load(output).channels(a));
         for (ic, oc) in ins.iter().zip(&outs) {
             let at = format!(
@@ -88,12 +83,7 @@ fn three_js_shows_the_output_keys_and_the_input_curves() {
                 .unwrap_or_else(|| panic!("{at}: not animated in three.js"));
             assert_eq!(shown.len(), times.len(), "{at}");
             for (k, &t) in times.iter().enumerate() {
-                let value: Vec<f64> = shown[k]
-                    .as_array()
-                    .unwrap()
-                    .iter()
-                    .map(|v| v.as_f64().unwrap())
-                    .collect();
+                let value = common::f64s(&shown[k]);
                 let d_out = difference(ic.property, &value, &oc.evaluate(t));
                 let d_in = difference(ic.property, &value, &ic.evaluate(t));
                 assert!(
@@ -130,12 +120,7 @@ fn three_js_plays_a_pointer_channel_as_the_node_rotation() {
     resample_ok(&sample, &output, &[]);
     let played = play(&[output]);
     assert_eq!(played.len(), 1);
-    let times: Vec<f64> = played[0]["times"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|t| t.as_f64().unwrap())
-        .collect();
+    let times = common::f64s(&played[0]["times"]);
     assert!(times.len() > 3);
     // The keys of the pointer channel, evaluated by glam's slerp.
     let doc = common::read_json(&sample);
@@ -172,12 +157,7 @@ fn three_js_plays_a_pointer_channel_as_the_node_rotation() {
             .min(key_times.len() - 2);
         let u = ((t - key_times[i]) / (key_times[i + 1] - key_times[i])).clamp(0.0, 1.0);
         let want = keys[i].slerp(keys[i + 1], u).to_array();
-        let value: Vec<f64> = shown[k]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|v| v.as_f64().unwrap())
-            .collect();
+        let value = common::f64s(&shown[k]);
         assert!(
             difference(Property::Rotation, &value, &want) <= 1e-5,
             "t = {t}: {value:?} against {want:?}"

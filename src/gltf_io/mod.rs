@@ -133,22 +133,18 @@ pub fn resample_model<'a>(model: &Model<'a>) -> Result<Resampled<'a>> {
                     }))
                 })
                 .collect();
-            // Channels with the same key times share one time accessor: the
-            // dense frames of every channel are one.
-            let mut time_accessors: Vec<(Option<Vec<f32>>, usize)> = Vec::new();
+            // The dense frames of every channel share one time accessor;
+            // reduced keys go to a builder that shares equal accessors.
+            let mut grid = None;
             for result in evaluated {
                 let (s, times, encoded, dense) = result?;
                 summary.rotation.add(&dense.report);
                 summary.sign_flips_repaired += dense.sign_flips;
                 summary.keys_dense += frames.times.len();
                 summary.keys_written += times.as_ref().map_or(frames.times.len(), Vec::len);
-                let time_accessor = match time_accessors.iter().find(|(t, _)| *t == times) {
-                    Some(&(_, handle)) => handle,
-                    None => {
-                        let handle = builder.push_times(times.as_deref().unwrap_or(&frames.times));
-                        time_accessors.push((times, handle));
-                        handle
-                    }
+                let time_accessor = match &times {
+                    None => *grid.get_or_insert_with(|| builder.push_times(&frames.times)),
+                    Some(times) => builder.push_times(times),
                 };
                 let output = builder.push(encoded);
                 builder.replace_sampler(anim.index, s, time_accessor, output);

@@ -149,6 +149,8 @@ pub struct ReducedKeys {
     pub values: Vec<f32>,
     /// Sign discontinuities repaired over the dense frames.
     pub sign_flips: usize,
+    /// What happened to the track's LINEAR rotation segments.
+    pub report: RotationReport,
 }
 
 impl<'a> Model<'a> {
@@ -301,16 +303,12 @@ impl<'a> Model<'a> {
         // The keys the reduction measured, as they are: evaluating again at
         // the kept times alone could choose other signs between keys that
         // are exactly 180° apart.
-        let report = match self.track(a, s)? {
-            Ok(track) => track.rotation_plan(self.space_of(a, s)).1,
-            Err(e) => return Some(Err(e)),
-        };
         let bytes = reduced.values.iter().flat_map(|v| v.to_le_bytes()).collect();
         Some(Ok((
             Some(times),
             DenseFloat32 {
                 bytes,
-                report,
+                report: reduced.report.clone(),
                 sign_flips: reduced.sign_flips,
             },
         )))

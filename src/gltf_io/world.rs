@@ -132,24 +132,28 @@ fn animated_slots<T>(anim: &AnimationData, nodes: usize, values: &[Option<T>]) -
 }
 
 impl Forest {
-    /// World origins of every node with local values from `value(node,
-    /// slot, width)` where it gives one, the rest transform elsewhere.
-    fn origins<'v>(&self, value: impl Fn(usize, usize, usize) -> Option<&'v [f64]>, out: &mut Vec<DVec3>) {
-        let mut world = vec![DMat4::IDENTITY; self.local.len()];
-        out.clear();
-        out.resize(self.local.len(), DVec3::ZERO);
+    /// The local transform of node `i` with the values `value(node, slot,
+    /// width)` gives where it gives one, the rest transform elsewhere; and
+    /// its scale, when it has one.
+    fn local<'v>(&self, i: usize, value: &impl Fn(usize, usize, usize) -> Option<&'v [f64]>) -> (DMat4, Option<DVec3>) {
+        match self.local[i] {
+            Local::Matrix(m) => (m, None),
+            Local::Trs(tr, r, s) => {
+                let tr = value(i, 0, 3).map_or(tr, DVec3::from_slice);
+                let r = value(i, 1, 4).map_or(r, |q| DQuat::from_slice(q).normalize());
+                let s = value(i, 2, 3).map_or(s, DVec3::from_slice);
+                (DMat4::from_scale_rotation_translation(s, r, tr), Some(s))
+            }
+        }
+    }
+
+    /// World transforms of every node, into `world`, with the local values
+    /// of [`Forest::local`].
+    fn worlds<'v>(&self, value: impl Fn(usize, usize, usize) -> Option<&'v [f64]>, world: &mut Vec<DMat4>) {
+        world.clear();
+        world.resize(self.local.len(), DMat4::IDENTITY);
         for &i in &self.order {
-            let local = match self.local[i] {
-                Local::Matrix(m) => m,
-                Local::Trs(tr, r, s) => {
-                    let tr = value(i, 0, 3).map_or(tr, DVec3::from_slice);
-                    let r = value(i, 1, 4).map_or(r, |q| DQuat::from_slice(q).normalize());
-                    let s = value(i, 2, 3).map_or(s, DVec3::from_slice);
-                    DMat4::from_scale_rotation_translation(s, r, tr)
-                }
-            };
-            world[i] = self.parent[i].map_or(DMat4::IDENTITY, |p| world[p]) * local;
-            out[i] = world[i].w_axis.truncate();
+            world[i] = self.parent[i].map_or(DMat4::IDENTITY, |p| world[p]) * self.local(i, &value).0;
         }
     }
 }
@@ -190,19 +194,26 @@ impl WorldCheck {
         check
     }
 
+    /// The per-channel limits `limit` gives, for the samplers evaluated at
+    /// `times` candidates: `values[s]`, sampler `s`'s values there (see
+    /// [`channel_limits`]).
+    pub(crate) fn channel_limits(&self, times: usize, values: &[Option<&[f64]>], limit: f64) -> Vec<Option<f64>> {
+        channel_limits(&self.forest, &self.animated, times, values, limit)
+    }
+
     fn origins_all(&self, values: &[Option<Vec<f64>>]) -> Vec<DVec3> {
         let n = self.forest.local.len();
         let mut all = Vec::with_capacity(n * self.points);
-        let mut origins = Vec::new();
+        let mut world = Vec::new();
         for j in 0..self.points {
-            self.forest.origins(
+            self.forest.worlds(
                 |i, slot, w| {
                     let s = self.animated[i][slot]?;
                     values.get(s)?.as_ref().map(|v| &v[j * w..(j + 1) * w])
                 },
-                &mut origins,
+                &mut world,
             );
-            all.extend_from_slice(&origins);
+            all.extend(world.iter().map(|m| m.w_axis.truncate()));
         }
         all
     }
@@ -266,52 +277,48 @@ fn stretch(m: DMat3) -> (f64, f64) {
 }
 
 /// The per-channel limits a world-space limit `limit` on node origins
-/// gives, for the samplers of `anim` evaluated at `times`: `values[s]` holds
+/// gives, for the samplers (animating nodes as `animated` says) evaluated
+/// at `times` candidates: `values[s]` holds
 /// sampler `s`'s values at every time (resampled translation, rotation and
 /// scale samplers of nodes; `None` for others). Returns, per sampler, the
 /// limit in its property's unit ([`crate::reduce::Bounds`]), or `None` when
 /// the world limit does not constrain it.
-pub(crate) fn channel_limits(
-    asset: &Asset,
-    anim: &AnimationData,
+fn channel_limits(
+    forest: &Forest,
+    animated: &[[Option<usize>; 3]],
     times: usize,
     values: &[Option<&[f64]>],
     limit: f64,
 ) -> Vec<Option<f64>> {
-    let forest = Forest::of(asset);
     let n = forest.local.len();
-    let animated = animated_slots(anim, n, values);
     // Reach of every node, stretch of its parent's world transform, and
     // the ratio |s| / min |sᵢ| of its scale, each the largest over time.
     let mut reach = vec![0.0f64; n];
     let mut parent_max = vec![0.0f64; n];
     let mut parent_kappa = vec![0.0f64; n];
     let mut scale_ratio = vec![0.0f64; n];
-    let mut world = vec![DMat4::IDENTITY; n];
+    let mut world = Vec::new();
     for t in 0..times {
+        let value = |i: usize, k: usize, w: usize| {
+            animated[i][k]
+                .and_then(|s| values.get(s).copied().flatten())
+                .map(|v| &v[t * w..(t + 1) * w])
+        };
+        forest.worlds(value, &mut world);
         for &i in &forest.order {
-            let at = |k: usize, w: usize| animated[i][k].and_then(|s| values[s]).map(|v| &v[t * w..(t + 1) * w]);
-            let local = match forest.local[i] {
-                Local::Matrix(m) => m,
-                Local::Trs(tr, r, s) => {
-                    let tr = at(0, 3).map_or(tr, DVec3::from_slice);
-                    let r = at(1, 4).map_or(r, |q| DQuat::from_slice(q).normalize());
-                    let s = at(2, 3).map_or(s, DVec3::from_slice);
-                    let abs = s.abs();
-                    let ratio = if abs.min_element() > 0.0 {
-                        s.length() / abs.min_element()
-                    } else {
-                        f64::INFINITY
-                    };
-                    scale_ratio[i] = scale_ratio[i].max(ratio);
-                    DMat4::from_scale_rotation_translation(s, r, tr)
-                }
-            };
+            if let (_, Some(s)) = forest.local(i, &value) {
+                let abs = s.abs();
+                let ratio = if abs.min_element() > 0.0 {
+                    s.length() / abs.min_element()
+                } else {
+                    f64::INFINITY
+                };
+                scale_ratio[i] = scale_ratio[i].max(ratio);
+            }
             let parent = forest.parent[i].map_or(DMat4::IDENTITY, |p| world[p]);
             let (hi, lo) = stretch(DMat3::from_mat4(parent));
             parent_max[i] = parent_max[i].max(hi);
             parent_kappa[i] = parent_kappa[i].max(if lo > 0.0 { hi / lo } else { f64::INFINITY });
-            world[i] = parent * local;
         }
         for &d in &forest.order {
             let pd = world[d].w_axis.truncate();

@@ -89,8 +89,9 @@ pub(crate) struct Builder<'a> {
     /// with the same type and bytes one accessor: for many small
     /// accessors (reduced keys), whose JSON would outweigh their data.
     packed: bool,
-    /// With `packed`: each new accessor's JSON and bytes, and its handle.
-    seen: std::collections::HashMap<(String, Vec<u8>), usize>,
+    /// With `packed`: the handles of the new accessors by a hash of their
+    /// JSON and bytes.
+    seen: std::collections::HashMap<u64, Vec<usize>>,
 }
 
 impl<'a> Builder<'a> {
@@ -108,24 +109,26 @@ impl<'a> Builder<'a> {
     /// Adds a new accessor; returns its handle (when packed, the handle of
     /// an equal one added before, if any).
     pub(crate) fn push(&mut self, encoded: Encoded) -> usize {
+        let handle = self.accessors.len();
         if self.packed {
-            let key = (encoded.json.to_string(), encoded.data);
-            if let Some(&handle) = self.seen.get(&key) {
-                return handle;
+            use std::hash::{Hash, Hasher};
+            let mut hasher = std::collections::hash_map::DefaultHasher::new();
+            (encoded.json.to_string(), &encoded.data).hash(&mut hasher);
+            let same = self.seen.entry(hasher.finish()).or_default();
+            let accessors = &self.accessors;
+            if let Some(&earlier) = same
+                .iter()
+                .find(|&&h| accessors[h].json == encoded.json && accessors[h].data == encoded.data)
+            {
+                return earlier;
             }
-            let handle = self.accessors.len();
-            self.accessors.push(NewAccessor {
-                json: encoded.json,
-                data: key.1.clone(),
-            });
-            self.seen.insert(key, handle);
-            return handle;
+            same.push(handle);
         }
         self.accessors.push(NewAccessor {
             json: encoded.json,
             data: encoded.data,
         });
-        self.accessors.len() - 1
+        handle
     }
 
     /// A FLOAT SCALAR time accessor with `min` and `max`; returns its handle.

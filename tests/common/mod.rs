@@ -141,6 +141,26 @@ pub fn glb_bin(file: &Path) -> Vec<u8> {
     bytes[at + 8..at + 8 + len].to_vec()
 }
 
+/// The error codes of a report of tests/js/validate.mjs (the first word
+/// of each error).
+pub fn validator_error_codes(report: &Value) -> BTreeSet<String> {
+    report["errors"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e.as_str().unwrap().split(' ').next().unwrap().to_string())
+        .collect()
+}
+
+/// A JSON array of numbers.
+pub fn f64s(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap_or_else(|| panic!("not an array: {v}"))
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
 /// The JSON document of a .gltf or .glb file.
 pub fn read_json(file: &Path) -> Value {
     let bytes = std::fs::read(file).unwrap();

@@ -207,6 +207,23 @@ fn test_times(ins: &[RefChannel], outs: &[RefChannel], rate: (f64, f64)) -> Vec<
     all
 }
 
+fn non_step_keys(channels: &[RefChannel]) -> usize {
+    channels
+        .iter()
+        .filter(|c| c.interpolation != Interpolation::Step)
+        .map(|c| c.times.len())
+        .sum()
+}
+
+/// Keys of the non-STEP channels of `file`, over its animations (as
+/// [`Measured::keys`] counts them).
+pub fn key_count(file: &Path) -> usize {
+    let loaded = load(file);
+    (0..loaded.animation_count())
+        .map(|a| non_step_keys(&loaded.channels(a)))
+        .sum()
+}
+
 /// Measures `reduced` (made from `source`) against the source's curve, as
 /// both players play it, per property and in world space, over every
 /// animation. `reference`, when given, replaces the source's curve: a file
@@ -235,11 +252,7 @@ pub fn measure(source: &Path, reduced: &Path, rate: (f64, f64), reference: Optio
                 }
             }
         }
-        m.keys += outs
-            .iter()
-            .filter(|c| c.interpolation != Interpolation::Step)
-            .map(|c| c.times.len())
-            .sum::<usize>();
+        m.keys += non_step_keys(&outs);
         let times = test_times(&ins, &outs, rate);
         for &t in &times {
             let mut exact = BTreeMap::new();

@@ -452,14 +452,7 @@ fn check(args: CheckArgs) -> Result<u8, String> {
         };
         let result = check::check_reduced_file(input, &source_asset, &roots, &options, reduction, &args.allow, fail_on)
             .map_err(|e| with_hint(e.in_file(source)))?;
-        let results = [result];
-        let text = match args.format {
-            CheckFormat::Text => check::to_text(&results),
-            CheckFormat::Json => check::to_json(&results),
-            CheckFormat::Junit => check::to_junit(&results),
-        };
-        emit(&text)?;
-        return Ok(check::exit_status(&check::summarize(&results)));
+        return print_results(&[result], args.format);
     }
     let inputs = check::collect_inputs(&args.inputs);
     // The files on the workers of `resample`, their results in order.
@@ -482,13 +475,18 @@ fn check(args: CheckArgs) -> Result<u8, String> {
         },
     );
     progress.finish();
-    let text = match args.format {
-        CheckFormat::Text => check::to_text(&results),
-        CheckFormat::Json => check::to_json(&results),
-        CheckFormat::Junit => check::to_junit(&results),
+    print_results(&results, args.format)
+}
+
+/// Prints `check`'s results in `format`; the exit status.
+fn print_results(results: &[check::FileResult], format: CheckFormat) -> Result<u8, String> {
+    let text = match format {
+        CheckFormat::Text => check::to_text(results),
+        CheckFormat::Json => check::to_json(results),
+        CheckFormat::Junit => check::to_junit(results),
     };
     emit(&text)?;
-    Ok(check::exit_status(&check::summarize(&results)))
+    Ok(check::exit_status(&check::summarize(results)))
 }
 
 fn space(args: &FrameArgs) -> Result<Space, String> {

@@ -9,22 +9,24 @@ use super::{AnimationFrames, Model, Problem, Problems, ReducedKeys, sampler_erro
 use crate::code::Code;
 use crate::error::{Error, ErrorKind, Result};
 use crate::gltf_io::animations::{AnimationData, SamplerState};
-use crate::gltf_io::world::{self, WorldCheck};
+use crate::gltf_io::world::WorldCheck;
 use crate::reduce::{self, Curve, Measured, Player, Reduction};
 use crate::resample::KeyTimes;
-use crate::track::{Interpolation, Plan, Property, make_sign_continuous};
+use crate::track::{Interpolation, Plan, Property, RotationReport, make_sign_continuous};
 
 /// A sampler's reference curve and candidate keys, ready to reduce.
-struct Prepared {
-    property: Property,
-    width: usize,
+pub(super) struct Prepared {
+    pub(super) property: Property,
+    pub(super) width: usize,
     /// Candidate key values (float32, sign-continuous rotations).
     keys: Vec<f64>,
     /// The reference at the candidates.
-    exact: Vec<f64>,
+    pub(super) exact: Vec<f64>,
     /// The reference between them ([`reduce::SUBSTEPS`] per interval).
-    between: Vec<f64>,
+    pub(super) between: Vec<f64>,
     sign_flips: usize,
+    /// What happened to the track's LINEAR rotation segments.
+    report: RotationReport,
 }
 
 impl Prepared {
@@ -62,7 +64,7 @@ impl Model<'_> {
         let this = &*self;
         let prepare = |s: usize| -> Option<Result<Prepared>> {
             anim.samplers[s].resampled()?;
-            Some(this.prepare(a, s, frames))
+            Some(this.prepare(a, s, &frames.seconds))
         };
         let results: Vec<Option<Result<ReducedKeys>>> = match reduction.bounds.world {
             // One sampler at a time per thread: only those in flight are held.
@@ -103,7 +105,7 @@ impl Model<'_> {
     pub fn reduced_errors(&self, a: usize, s: usize) -> Option<Result<(Measured, Measured)>> {
         let kept = &self.reduced(a, s)?.kept;
         let frames = self.frames(a)?;
-        Some(self.prepare(a, s, frames).map(|p| {
+        Some(self.prepare(a, s, &frames.seconds).map(|p| {
             let curve = p.curve(&frames.seconds);
             // Keys shrunk to one (constant channels) play as two equal ones.
             let kept = if kept.len() == 1 {
@@ -115,16 +117,17 @@ impl Model<'_> {
         }))
     }
 
-    /// The reference curve of sampler `s` of animation `a` at the frames and
-    /// between them, and the keys candidates would store.
-    fn prepare(&self, a: usize, s: usize, frames: &AnimationFrames) -> Result<Prepared> {
+    /// The reference curve of sampler `s` of animation `a` at candidate
+    /// times `times` (the animation's frames, or those and more) and between
+    /// them, and the keys candidates would store.
+    pub(super) fn prepare(&self, a: usize, s: usize, times: &[f64]) -> Result<Prepared> {
         let anim = &self.animations[a];
         let track = self.track(a, s).expect("a resampled sampler has a track")?;
-        let (plan, _) = track.rotation_plan(self.space_of(a, s));
+        let (plan, report) = track.rotation_plan(self.space_of(a, s));
         let (property, width) = (track.property(), track.width());
-        let mut exact = Vec::with_capacity(frames.seconds.len() * width);
+        let mut exact = Vec::with_capacity(times.len() * width);
         track
-            .sample_segments(&plan, &frames.seconds, &mut exact)
+            .sample_segments(&plan, times, &mut exact)
             .map_err(|e| sampler_error(anim, s, e))?;
         let mut keys = exact.clone();
         let sign_flips = if property == Property::Rotation {
@@ -140,12 +143,12 @@ impl Model<'_> {
             KeyTimes::FramesAndKeys => {
                 let mut between = Vec::new();
                 track
-                    .sample_segments(&plan, &reduce::substep_times(&frames.seconds), &mut between)
+                    .sample_segments(&plan, &reduce::substep_times(times), &mut between)
                     .map_err(|e| sampler_error(anim, s, e))?;
                 between
             }
             // The dense frames as a slerp player plays them.
-            KeyTimes::Frames => reduce::played_between(property, width, &frames.seconds, &keys),
+            KeyTimes::Frames => reduce::played_between(property, width, times, &keys),
         };
         Ok(Prepared {
             property,
@@ -154,6 +157,7 @@ impl Model<'_> {
             exact,
             between,
             sign_flips,
+            report,
         })
     }
 
@@ -161,7 +165,7 @@ impl Model<'_> {
     /// every node origin stays within `limit` in world space.
     ///
     /// Each node channel first gets its share of `limit` from
-    /// [`world::channel_limits`], which holds by construction but is
+    /// [`WorldCheck::channel_limits`], which holds by construction but is
     /// cautious (it adds up every worst case at once). The shares are then
     /// scaled by the largest factor for which the origins, measured at every
     /// test time with the same remainder as the channels ([`WorldCheck`]),
@@ -188,7 +192,6 @@ impl Model<'_> {
                     .or(held[s].as_ref().map(|h| h.0.as_slice()))
             })
             .collect();
-        let shares = world::channel_limits(self.asset, anim, frames.seconds.len(), &exact, limit);
         let reference: Vec<Option<Vec<f64>>> = (0..prepared.len())
             .map(|s| match ok(s) {
                 Some(p) => Some(reduce::reference_points(&p.curve(times))),
@@ -196,6 +199,7 @@ impl Model<'_> {
             })
             .collect();
         let check = WorldCheck::new(self.asset, anim, times.len(), &reference);
+        let shares = check.channel_limits(frames.seconds.len(), &exact, limit);
         let own = |s: usize| ok(s).map_or(0.0, |p| reduction.bounds.of(p.property));
         let bound_at = |s: usize, widening: f64| shares[s].map_or(own(s), |w| (w * widening).min(own(s)));
         // Keys per sampler at a widening; `None` where a sampler fails.
@@ -386,6 +390,7 @@ fn keep(p: &Prepared, kept: Vec<usize>, bound: f64, world_bound: Option<f64>) ->
     ReducedKeys {
         values,
         sign_flips: p.sign_flips,
+        report: p.report.clone(),
         kept,
         bound,
         world_bound,

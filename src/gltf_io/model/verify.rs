@@ -11,8 +11,8 @@ use crate::gltf_io::animations::ChannelInfo;
 use crate::gltf_io::world::WorldCheck;
 use crate::json_path::JsonPath;
 use crate::reduce::{self, Curve, Player, Reduction};
-use crate::resample::{KeyTimes, merge_times};
-use crate::track::{Interpolation, Property, Space, make_sign_continuous};
+use crate::resample::merge_times;
+use crate::track::{Interpolation, Space};
 
 /// A bound the reduced file does not hold.
 #[derive(Debug, Clone)]
@@ -25,16 +25,6 @@ pub struct Exceeded {
     pub time: Option<f64>,
     /// What is over the bound.
     pub message: String,
-}
-
-fn property_name(p: Property) -> &'static str {
-    match p {
-        Property::Translation => "translation",
-        Property::Rotation => "rotation",
-        Property::Scale => "scale",
-        Property::Weights => "weights",
-        Property::Vector(_) => "value",
-    }
 }
 
 impl Model<'_> {
@@ -103,49 +93,27 @@ impl Model<'_> {
                 .map(f64::from)
                 .filter(|t| (frames.seconds[0]..=*frames.seconds.last().expect("frames")).contains(t))
                 .collect();
-            let substeps = reduce::substep_times(&times);
             let mut reference = vec![None; anim.samplers.len()];
             let mut played = [vec![None; anim.samplers.len()], vec![None; anim.samplers.len()]];
             for (s, entry) in tracks.iter().enumerate() {
                 let Some((rtrack, rc)) = entry else { continue };
-                let source = self.track(a, s).expect("resampled")?;
-                let (plan, _) = source.rotation_plan(self.space_of(a, s));
-                let channel_error = |e| super::sampler_error(anim, s, e);
-                let mut exact = Vec::new();
-                source
-                    .sample_segments(&plan, &times, &mut exact)
-                    .map_err(channel_error)?;
+                // The source's curve at the candidates and between them, as
+                // the reduction prepares it.
+                let source = self.prepare(a, s, &times)?;
                 // What the reduced keys play at the candidates (their own
                 // values at their key times), by glTF's slerp.
                 let (rplan, _) = rtrack.rotation_plan(Space::Euclidean);
                 let mut keys = Vec::new();
                 rtrack
                     .sample_segments(&rplan, &times, &mut keys)
-                    .map_err(channel_error)?;
-                let between = match self.options.key_times {
-                    KeyTimes::FramesAndKeys => {
-                        let mut between = Vec::new();
-                        source
-                            .sample_segments(&plan, &substeps, &mut between)
-                            .map_err(channel_error)?;
-                        between
-                    }
-                    KeyTimes::Frames => {
-                        let mut dense = exact.clone();
-                        if source.property() == Property::Rotation {
-                            make_sign_continuous(&mut dense);
-                        }
-                        let dense: Vec<f64> = dense.iter().map(|&v| v as f32 as f64).collect();
-                        reduce::played_between(source.property(), source.width(), &times, &dense)
-                    }
-                };
+                    .map_err(|e| super::sampler_error(anim, s, e))?;
                 let curve = Curve {
-                    property: source.property(),
-                    width: source.width(),
+                    property: source.property,
+                    width: source.width,
                     times: &times,
                     keys: &keys,
-                    exact: &exact,
-                    between: &between,
+                    exact: &source.exact,
+                    between: &source.between,
                 };
                 // Its keys among the candidates, and the clip's ends, where
                 // a player holds the first and last key.
@@ -158,7 +126,7 @@ impl Model<'_> {
                 kept.push(times.len() - 1);
                 kept.sort_unstable();
                 kept.dedup();
-                let bound = reduction.bounds.of(source.property());
+                let bound = reduction.bounds.of(source.property);
                 for (k, &player) in [Player::Slerp, Player::Lerp].iter().enumerate() {
                     if !reduction.players.list().contains(&player) {
                         continue;
@@ -171,12 +139,12 @@ impl Model<'_> {
                             time: Some(m.time),
                             message: format!(
                                 "{} plays {:.3e}{} from the source's curve for {} players (at t = {} s), over the bound of {bound:e}{}",
-                                property_name(source.property()),
+                                source.property.name(),
                                 m.error,
-                                reduce::unit(source.property()),
+                                reduce::unit(source.property),
                                 player.name(),
                                 m.time as f32,
-                                reduce::unit(source.property())
+                                reduce::unit(source.property)
                             ),
                         });
                     }
