@@ -306,10 +306,10 @@ pub fn dense_float32(
 ) -> Result<DenseFloat32, TrackError> {
     let mut bytes = Vec::with_capacity(frames.len() * track.width() * 4);
     let sign_flips = float32_frames(track, plan, frames, |run| {
-        let start = bytes.len();
-        bytes.resize(start + 4 * run.len(), 0);
-        for (to, v) in bytes[start..].chunks_exact_mut(4).zip(run) {
-            to.copy_from_slice(&v.to_le_bytes());
+        if cfg!(target_endian = "little") {
+            bytes.extend_from_slice(bytemuck::cast_slice(run));
+        } else {
+            bytes.extend(run.iter().flat_map(|v| v.to_le_bytes()));
         }
     })?;
     Ok(DenseFloat32 {
@@ -339,6 +339,22 @@ pub fn float32_frames(
     let mut rounded = Vec::with_capacity(run_values.capacity());
     let mut cursor = 0;
     let mut signs = SignContinuity::default();
+    if track.is_slerp() {
+        // One pass per run: each rotation is made, its sign continued and
+        // rounded as soon as it is evaluated.
+        for run in frames.chunks(RUN) {
+            rounded.clear();
+            track.slerp_from(plan, run, &mut cursor, |q| {
+                let q = signs.next(q);
+                rounded.extend_from_slice(&[q[0] as f32, q[1] as f32, q[2] as f32, q[3] as f32]);
+            });
+            if let Some(i) = rounded.iter().position(|v| !v.is_finite()) {
+                return Err(TrackError::OutOfRange { time: run[i / 4] });
+            }
+            put(&rounded);
+        }
+        return Ok(signs.discontinuities);
+    }
     for run in frames.chunks(RUN) {
         run_values.clear();
         track.sample_segments_from(plan, run, &mut run_values, &mut cursor)?;

@@ -208,6 +208,7 @@ pub enum Plan {
 
 impl Plan {
     /// Segment `i` of `track`, prepared already or now.
+    #[inline]
     fn segment(&self, track: &Track, i: usize) -> Segment {
         match self {
             Plan::Prepared(segments) => segments[i],
@@ -478,6 +479,7 @@ impl Track {
     }
 
     /// Rotation key `i`, of unit length (normalised by [`Track::new`]).
+    #[inline]
     fn rotation(&self, i: usize) -> DQuat {
         DQuat::from_slice(self.value(i))
     }
@@ -580,6 +582,44 @@ impl Track {
             }
         }
         Ok(())
+    }
+
+    /// [`Track::sample_segments_from`] for a slerp track
+    /// ([`Track::is_slerp`]), handing each rotation to `each` instead of
+    /// appending it: the same values, with each segment prepared once for
+    /// all the times inside it and nothing buffered.
+    pub fn slerp_from(&self, plan: &Plan, times: &[f64], cursor: &mut usize, mut each: impl FnMut([f64; 4])) {
+        debug_assert!(self.is_slerp());
+        let keys = &self.times;
+        let last = keys.len() - 1;
+        let key = |i: usize| -> [f64; 4] { self.value(i).try_into().expect("rotations have 4 components") };
+        let mut i = 0;
+        while i < times.len() {
+            let t = times[i];
+            if t <= keys[0] {
+                each(key(0));
+                i += 1;
+                continue;
+            }
+            if t >= keys[last] {
+                each(key(last));
+                i += 1;
+                continue;
+            }
+            while keys[*cursor + 1] <= t {
+                *cursor += 1;
+            }
+            let seg = *cursor;
+            let (t0, t1) = (keys[seg], keys[seg + 1]);
+            let dt = t1 - t0;
+            let segment = plan.segment(self, seg);
+            // Every time from here up to the segment's end lies inside it
+            // (times do not decrease), so the cursor stays at `seg`.
+            for &t in times[i..].iter().take_while(|&&t| t < t1) {
+                each(segment.eval(((t - t0) / dt).clamp(0.0, 1.0)).to_array());
+                i += 1;
+            }
+        }
     }
 
     /// Finds, without evaluating the whole track, whether sampling it at
@@ -871,18 +911,22 @@ impl SignContinuity {
     /// continue the signs of those before it, in place.
     pub fn apply(&mut self, quats: &mut [f64]) {
         for q in quats.chunks_exact_mut(4) {
-            let raw = [q[0], q[1], q[2], q[3]];
-            if let Some(prev) = self.prev
-                && raw.iter().zip(&prev).map(|(a, b)| a * b).sum::<f64>() < 0.0
-            {
-                self.negate = !self.negate;
-                self.discontinuities += 1;
-            }
-            if self.negate {
-                q.iter_mut().for_each(|c| *c = -*c);
-            }
-            self.prev = Some(raw);
+            let next = self.next([q[0], q[1], q[2], q[3]]);
+            q.copy_from_slice(&next);
         }
+    }
+
+    /// The next quaternion, negated when it must be to continue the signs
+    /// of those before it.
+    pub fn next(&mut self, raw: [f64; 4]) -> [f64; 4] {
+        if let Some(prev) = self.prev
+            && raw.iter().zip(&prev).map(|(a, b)| a * b).sum::<f64>() < 0.0
+        {
+            self.negate = !self.negate;
+            self.discontinuities += 1;
+        }
+        self.prev = Some(raw);
+        if self.negate { raw.map(|c| -c) } else { raw }
     }
 }
 

@@ -30,16 +30,18 @@ pub struct Kernel {
 enum Form {
     /// |1 − c| < 1e−2: the series in z = (1 − c)/2.
     Series { z: f64 },
-    /// −1 < c < 1: sin(tθ)/sin θ.
-    Elliptic { theta: f64, sin_theta: f64 },
-    /// c > 1: sinh(tφ)/sinh φ in overflow-free form; `denom` = expm1(−2φ).
-    Hyperbolic { phi: f64, denom: f64 },
+    /// −1 < c < 1: sin(tθ)/sin θ, with `inv_sin` = 1/sin θ.
+    Elliptic { theta: f64, inv_sin: f64 },
+    /// c > 1: sinh(tφ)/sinh φ in overflow-free form; `inv_denom` =
+    /// 1/expm1(−2φ).
+    Hyperbolic { phi: f64, inv_denom: f64 },
     /// c ≤ −1 or not finite: outside the domain.
     Invalid,
 }
 
 impl Kernel {
     /// Prepares the kernel for cosine `c`.
+    #[inline]
     pub fn new(c: f64) -> Kernel {
         let s = 1.0 - c;
         let form = if !c.is_finite() {
@@ -57,7 +59,7 @@ impl Kernel {
                 let sin_theta = (s * (1.0 + c)).sqrt();
                 Form::Elliptic {
                     theta: c.acos(),
-                    sin_theta,
+                    inv_sin: 1.0 / sin_theta,
                 }
             }
         } else {
@@ -70,13 +72,14 @@ impl Kernel {
             };
             Form::Hyperbolic {
                 phi,
-                denom: (-2.0 * phi).exp_m1(),
+                inv_denom: 1.0 / (-2.0 * phi).exp_m1(),
             }
         };
         Kernel { form }
     }
 
     /// `b(t; c)`; exactly 0 at t = 0 and 1 at t = 1.
+    #[inline]
     pub fn coefficient(&self, t: f64) -> f64 {
         if t == 0.0 {
             return 0.0;
@@ -85,29 +88,106 @@ impl Kernel {
             return 1.0;
         }
         match self.form {
-            Form::Series { z } => {
-                // t · ₂F₁(1 − t, 1 + t; 3/2; z), |z| < 5e−3: 12 terms are
-                // far more than the 7 needed for full f64 precision.
-                let mut term = 1.0;
-                let mut sum = 1.0;
-                for k in 1..=12 {
-                    let k = k as f64;
-                    term *= (k * k - t * t) / ((k + 0.5) * k) * z;
-                    sum += term;
-                }
-                t * sum
-            }
-            Form::Elliptic { theta, sin_theta } => (t * theta).sin() / sin_theta,
+            Form::Series { z } => t * series(t, z),
+            Form::Elliptic { theta, inv_sin } => sin_0_pi(t * theta) * inv_sin,
             // sinh(tφ)/sinh φ = e^{(t−1)φ} (1 − e^{−2tφ}) / (1 − e^{−2φ}).
-            Form::Hyperbolic { phi, denom } => ((t - 1.0) * phi).exp() * (-2.0 * t * phi).exp_m1() / denom,
+            Form::Hyperbolic { phi, inv_denom } => ((t - 1.0) * phi).exp() * (-2.0 * t * phi).exp_m1() * inv_denom,
             Form::Invalid => f64::NAN,
         }
     }
 
     /// Both weights `(a(t), b(t)) = (b(1 − t; c), b(t; c))`.
+    #[inline]
     pub fn weights(&self, t: f64) -> (f64, f64) {
-        (self.coefficient(1.0 - t), self.coefficient(t))
+        let s = 1.0 - t;
+        match self.form {
+            // Both series at once: independent chains, no branch on t.
+            // (Exact at the ends: the k = 1 factor 1 − t² vanishes at t = 1.)
+            Form::Series { z } => {
+                let (mut term_a, mut term_b) = (1.0, 1.0);
+                let (mut sum_a, mut sum_b) = (1.0, 1.0);
+                for (k2, r) in SQUARES.iter().zip(&SERIES_RECIPROCALS) {
+                    term_a *= (k2 - s * s) * r * z;
+                    term_b *= (k2 - t * t) * r * z;
+                    sum_a += term_a;
+                    sum_b += term_b;
+                }
+                (s * sum_a, t * sum_b)
+            }
+            _ => (self.coefficient(s), self.coefficient(t)),
+        }
     }
+}
+
+/// Terms of the series after the first: with `|z| < 5e−3` each term is
+/// below `z` times the one before, so the eighth is under 4e−19 of the sum.
+const SERIES_TERMS: usize = 8;
+
+/// `k²` for `k = 1 … SERIES_TERMS`.
+const SQUARES: [f64; SERIES_TERMS] = {
+    let mut out = [0.0; SERIES_TERMS];
+    let mut k = 0;
+    while k < SERIES_TERMS {
+        let kf = (k + 1) as f64;
+        out[k] = kf * kf;
+        k += 1;
+    }
+    out
+};
+
+/// `1/((k + ½)·k)` for `k = 1 … SERIES_TERMS`: the series' ratios
+/// `(k² − t²)/((k + ½)·k)·z` without a division.
+const SERIES_RECIPROCALS: [f64; SERIES_TERMS] = {
+    let mut out = [0.0; SERIES_TERMS];
+    let mut k = 0;
+    while k < SERIES_TERMS {
+        let kf = (k + 1) as f64;
+        out[k] = 1.0 / ((kf + 0.5) * kf);
+        k += 1;
+    }
+    out
+};
+
+/// `₂F₁(1 − t, 1 + t; 3/2; z)` for `|z| < 5e−3`.
+#[inline]
+fn series(t: f64, z: f64) -> f64 {
+    let mut term = 1.0;
+    let mut sum = 1.0;
+    for (k2, r) in SQUARES.iter().zip(&SERIES_RECIPROCALS) {
+        term *= (k2 - t * t) * r * z;
+        sum += term;
+    }
+    sum
+}
+
+/// `sin x` for `x ∈ [0, π]`, without branches or range reduction: the
+/// Taylor polynomial of degree 21 on `[0, π/2]`, with `sin x = sin(π − x)`
+/// above π/2 (`π − x` is exact there, so only the rounding of π, 1.2e−16,
+/// enters). The truncation error is below `(π/2)²³/23! < 1.3e−18`; with the
+/// coefficients' and Horner's rounding the result is within 4e−16 of
+/// `sin x` (the tests compare it with the library's `sin`).
+#[inline]
+fn sin_0_pi(x: f64) -> f64 {
+    const C: [f64; 10] = [
+        -1.0 / 6.0,
+        1.0 / 120.0,
+        -1.0 / 5040.0,
+        1.0 / 362_880.0,
+        -1.0 / 39_916_800.0,
+        1.0 / 6_227_020_800.0,
+        -1.0 / 1_307_674_368_000.0,
+        1.0 / 355_687_428_096_000.0,
+        -1.0 / 121_645_100_408_832_000.0,
+        1.0 / 51_090_942_171_709_440_000.0,
+    ];
+    let x = if x > std::f64::consts::FRAC_PI_2 {
+        std::f64::consts::PI - x
+    } else {
+        x
+    };
+    let x2 = x * x;
+    let p = C.iter().rev().fold(0.0, |acc, &c| acc * x2 + c);
+    x + x * x2 * p
 }
 
 /// The slerp coefficient `b(t; c)`.
@@ -175,6 +255,46 @@ mod tests {
                 };
                 assert!(close(coefficient(t, c), want, 1e-13), "t={t} c={c}");
             }
+        }
+    }
+
+    #[test]
+    fn polynomial_sine_is_within_its_bound() {
+        // Dense in [0, π], and packed near 0, π/2 and π where the fold and
+        // the truncation are at their worst.
+        let golden = 0.618_033_988_749_895;
+        let mut points: Vec<f64> = (0..200_000)
+            .map(|i| (i as f64 * golden).fract() * std::f64::consts::PI)
+            .collect();
+        for k in 0..60 {
+            let d = 2f64.powi(-k);
+            let h = std::f64::consts::FRAC_PI_2;
+            points.extend([d, h - d, h + d, std::f64::consts::PI - d]);
+        }
+        for x in points {
+            let (got, want) = (sin_0_pi(x), x.sin());
+            assert!((got - want).abs() <= 4e-16, "x = {x:e}: {got:e} vs {want:e}");
+        }
+        assert_eq!(sin_0_pi(0.0), 0.0);
+    }
+
+    #[test]
+    fn weights_are_the_coefficients_at_both_ends_of_the_arc() {
+        // `weights` sums both series in one loop; it must be the two
+        // coefficients, in every form, and exact at t = 0 and t = 1.
+        for &c in &[1.0 - 9e-3, 1.0 - 1e-7, 1.0, 1.0 + 1e-7, 1.0 + 9e-3, 0.5, -0.9, 3.0] {
+            for i in 0..=64 {
+                let t = i as f64 / 64.0;
+                let k = Kernel::new(c);
+                let (a, b) = k.weights(t);
+                let (want_a, want_b) = (k.coefficient(1.0 - t), k.coefficient(t));
+                assert!(
+                    (a - want_a).abs() <= 2e-16 && (b - want_b).abs() <= 2e-16,
+                    "c={c} t={t}"
+                );
+            }
+            assert_eq!(Kernel::new(c).weights(0.0), (1.0, 0.0));
+            assert_eq!(Kernel::new(c).weights(1.0), (0.0, 1.0));
         }
     }
 

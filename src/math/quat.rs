@@ -79,6 +79,7 @@ impl Segment {
 
     /// [`Segment::euclidean`] for keys already of unit length (up to
     /// rounding), which are used as they are: no normalisation, no failure.
+    #[inline]
     pub fn euclidean_unit(p: DQuat, q: DQuat) -> Segment {
         let q = align_sign(p, q);
         // Rounding can push the dot product of unit vectors past 1.
@@ -88,6 +89,7 @@ impl Segment {
 
     /// The segment `normalize(s0·b(1 − t; c)·p + s1·b(t; c)·q)` from its parts:
     /// `p` and `q` unit, `c > −1`, `s0, s1 > 0`.
+    #[inline]
     pub fn new(p: DQuat, q: DQuat, c: f64, s0: f64, s1: f64) -> Segment {
         Segment {
             p,
@@ -101,6 +103,7 @@ impl Segment {
 
     /// The point at parameter `t ∈ [0, 1]`, unit length. Exact keys at
     /// `t = 0` and `t = 1`; `t` outside [0, 1] is clamped.
+    #[inline]
     pub fn eval(&self, t: f64) -> DQuat {
         if t <= 0.0 {
             return self.p;
@@ -112,7 +115,7 @@ impl Segment {
         let x = self.p * (self.s0 * a) + self.q * (self.s1 * b);
         // a, b ≥ 0 and p, q lie within 90° of each other, so |x| ≥ a minimum
         // bounded away from 0: the division is safe.
-        x / x.length()
+        x * (1.0 / x.length())
     }
 }
 
