@@ -58,7 +58,7 @@ impl Kernel {
                 // its singular end (acos is the cheaper of the two).
                 let sin_theta = (s * (1.0 + c)).sqrt();
                 Form::Elliptic {
-                    theta: c.acos(),
+                    theta: libm::acos(c),
                     inv_sin: 1.0 / sin_theta,
                 }
             }
@@ -68,11 +68,11 @@ impl Kernel {
                 c.ln() + std::f64::consts::LN_2
             } else {
                 let cm1 = c - 1.0;
-                (cm1 + (cm1 * (c + 1.0)).sqrt()).ln_1p()
+                libm::log1p(cm1 + (cm1 * (c + 1.0)).sqrt())
             };
             Form::Hyperbolic {
                 phi,
-                inv_denom: 1.0 / (-2.0 * phi).exp_m1(),
+                inv_denom: 1.0 / libm::expm1(-2.0 * phi),
             }
         };
         Kernel { form }
@@ -91,7 +91,9 @@ impl Kernel {
             Form::Series { z } => t * series(t, z),
             Form::Elliptic { theta, inv_sin } => sin_0_pi(t * theta) * inv_sin,
             // sinh(tφ)/sinh φ = e^{(t−1)φ} (1 − e^{−2tφ}) / (1 − e^{−2φ}).
-            Form::Hyperbolic { phi, inv_denom } => ((t - 1.0) * phi).exp() * (-2.0 * t * phi).exp_m1() * inv_denom,
+            Form::Hyperbolic { phi, inv_denom } => {
+                libm::exp((t - 1.0) * phi) * libm::expm1(-2.0 * t * phi) * inv_denom
+            }
             Form::Invalid => f64::NAN,
         }
     }
