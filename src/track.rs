@@ -782,27 +782,58 @@ impl Track {
 /// The timelike axis for a track: most segments with a Minkowski path, then
 /// the largest minimum |N| over the keys, then x before y before z.
 fn best_axis(keys: &[DQuat], hemisphere: Hemisphere) -> (Axis, minkowski::AxisKeys) {
+    /// Whether score `a` of axis `x` wins over score `b` of axis `y`: more
+    /// segments with a path, then the larger smallest |N|, then the axis
+    /// first in x, y, z order.
+    fn wins((a, x): ((usize, f64), Axis), (b, y): ((usize, f64), Axis)) -> bool {
+        a.0 > b.0 || (a.0 == b.0 && (a.1 > b.1 || (a.1 == b.1 && x < y)))
+    }
     let normalized = minkowski::normalized(keys);
-    let score = |axis: Axis| {
-        let prepared = minkowski::AxisKeys::of_normalized(&normalized, axis);
-        let valid = (0..keys.len().saturating_sub(1))
-            .filter(|&i| prepared.check(i, hemisphere).is_ok())
-            .count();
-        let min_n = keys
-            .iter()
-            .map(|&k| minkowski::split_norm(k, axis).abs())
-            .fold(f64::INFINITY, f64::min);
-        ((valid, min_n), prepared)
-    };
-    let (s, prepared) = score(Axis::X);
-    let mut best = (Axis::X, s, prepared);
-    for axis in [Axis::Y, Axis::Z] {
-        let (s, prepared) = score(axis);
-        if s.0 > best.1.0 || (s.0 == best.1.0 && s.1 > best.1.1) {
-            best = (axis, s, prepared);
+    let segments = keys.len().saturating_sub(1);
+    // Each axis's score is at most (segments on one sheet, smallest |N|),
+    // which costs no pair: axes are tried from the highest such bound, and
+    // one whose bound cannot win is not scored at all.
+    type Bound = (Axis, (usize, f64), Vec<Result<f64, MathError>>);
+    let mut bounds: Vec<Bound> = Axis::ALL
+        .iter()
+        .map(|&axis| {
+            let norms = minkowski::key_norms(&normalized, axis);
+            let on_one_sheet = minkowski::segments_on_one_sheet(&norms);
+            let min_n = keys
+                .iter()
+                .map(|&k| minkowski::split_norm(k, axis).abs())
+                .fold(f64::INFINITY, f64::min);
+            (axis, (on_one_sheet.min(segments), min_n), norms)
+        })
+        .collect();
+    bounds.sort_by(|&(x, a, _), &(y, b, _)| {
+        if wins((a, x), (b, y)) {
+            std::cmp::Ordering::Less
+        } else if wins((b, y), (a, x)) {
+            std::cmp::Ordering::Greater
+        } else {
+            std::cmp::Ordering::Equal
+        }
+    });
+    let mut best: Option<(Axis, (usize, f64), minkowski::AxisKeys)> = None;
+    for (axis, bound, norms) in bounds {
+        if let Some((b_axis, b_score, _)) = &best
+            && !wins((bound, axis), (*b_score, *b_axis))
+        {
+            continue;
+        }
+        let prepared = minkowski::AxisKeys::with_norms(&normalized, &norms, axis);
+        let valid = (0..segments).filter(|&i| prepared.check(i, hemisphere).is_ok()).count();
+        let score = (valid, bound.1);
+        if best
+            .as_ref()
+            .is_none_or(|(b_axis, b_score, _)| wins((score, axis), (*b_score, *b_axis)))
+        {
+            best = Some((axis, score, prepared));
         }
     }
-    (best.0, best.2)
+    let (axis, _, prepared) = best.expect("three axes, the first always scored");
+    (axis, prepared)
 }
 
 fn no_path_message(
@@ -1159,6 +1190,55 @@ mod tests {
     /// A scale: magnitudes from 1e-3 to 1e38, some near float32's limit.
     fn magnitude() -> impl Strategy<Value = f64> {
         prop_oneof![(-3.0f64..38.6).prop_map(|e| 10f64.powf(e)), Just(0.0)]
+    }
+
+    /// The axis choice by scoring every axis, in x, y, z order: the most
+    /// segments with a path, then the largest smallest |N|, the first axis
+    /// on a tie.
+    fn axis_by_scoring_all(keys: &[DQuat], hemisphere: Hemisphere) -> Axis {
+        let mut best: Option<(Axis, (usize, f64))> = None;
+        for axis in Axis::ALL {
+            let valid = keys
+                .windows(2)
+                .filter(|w| minkowski::check_path(w[0], w[1], axis, hemisphere).is_ok())
+                .count();
+            let min_n = keys
+                .iter()
+                .map(|&k| minkowski::split_norm(k, axis).abs())
+                .fold(f64::INFINITY, f64::min);
+            let score = (valid, min_n);
+            if best.is_none_or(|(_, b)| score.0 > b.0 || (score.0 == b.0 && score.1 > b.1)) {
+                best = Some((axis, score));
+            }
+        }
+        best.unwrap().0
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(1000))]
+
+        #[test]
+        fn the_axis_choice_skips_only_axes_that_cannot_win(
+            steps in prop::collection::vec((-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0, 0.0f64..1.0), 1..40),
+            spread in prop_oneof![Just(5.0), Just(40.0), Just(170.0)],
+            lorentz in any::<bool>(),
+            ties in any::<bool>(),
+        ) {
+            // Random walks of small to large steps: every axis valid
+            // everywhere (the pruned case), some invalid, many invalid; and
+            // walks about one axis, where two axes tie exactly.
+            let mut q = DQuat::IDENTITY;
+            let mut keys = vec![q];
+            for &(x, y, z, a) in &steps {
+                let axis = if ties { glam::DVec3::Z } else { glam::DVec3::new(x, y, z + 1e-3).normalize() };
+                q = (DQuat::from_axis_angle(axis, (spread * a).to_radians()) * q).normalize();
+                keys.push(q);
+            }
+            let hemisphere = if lorentz { Hemisphere::Lorentz } else { Hemisphere::Euclidean };
+            let track = rotation_track(&keys);
+            let keys: Vec<DQuat> = (0..keys.len()).map(|i| track.rotation(i)).collect();
+            prop_assert_eq!(best_axis(&keys, hemisphere).0, axis_by_scoring_all(&keys, hemisphere));
+        }
     }
 
     proptest! {

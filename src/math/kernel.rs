@@ -32,6 +32,9 @@ enum Form {
     Series { z: f64 },
     /// −1 < c < 1: sin(tθ)/sin θ, with `inv_sin` = 1/sin θ.
     Elliptic { theta: f64, inv_sin: f64 },
+    /// c > 1 with φ ≤ [`SINH_LIMIT`]: sinh(tφ)/sinh φ from one `expm1`
+    /// per weight, with `inv_sinh` = 1/sinh φ.
+    Sinh { phi: f64, inv_sinh: f64 },
     /// c > 1: sinh(tφ)/sinh φ in overflow-free form; `inv_denom` =
     /// 1/expm1(−2φ).
     Hyperbolic { phi: f64, inv_denom: f64 },
@@ -70,9 +73,16 @@ impl Kernel {
                 let cm1 = c - 1.0;
                 libm::log1p(cm1 + (cm1 * (c + 1.0)).sqrt())
             };
-            Form::Hyperbolic {
-                phi,
-                inv_denom: 1.0 / libm::expm1(-2.0 * phi),
+            if phi <= SINH_LIMIT {
+                Form::Sinh {
+                    phi,
+                    inv_sinh: 1.0 / sinh(phi),
+                }
+            } else {
+                Form::Hyperbolic {
+                    phi,
+                    inv_denom: 1.0 / libm::expm1(-2.0 * phi),
+                }
             }
         };
         Kernel { form }
@@ -90,10 +100,9 @@ impl Kernel {
         match self.form {
             Form::Series { z } => t * series(t, z),
             Form::Elliptic { theta, inv_sin } => sin_0_pi(t * theta) * inv_sin,
+            Form::Sinh { phi, inv_sinh } => sinh(t * phi) * inv_sinh,
             // sinh(tφ)/sinh φ = e^{(t−1)φ} (1 − e^{−2tφ}) / (1 − e^{−2φ}).
-            Form::Hyperbolic { phi, inv_denom } => {
-                libm::exp((t - 1.0) * phi) * libm::expm1(-2.0 * t * phi) * inv_denom
-            }
+            Form::Hyperbolic { phi, inv_denom } => libm::exp((t - 1.0) * phi) * libm::expm1(-2.0 * t * phi) * inv_denom,
             Form::Invalid => f64::NAN,
         }
     }
@@ -119,6 +128,19 @@ impl Kernel {
             _ => (self.coefficient(s), self.coefficient(t)),
         }
     }
+}
+
+/// Below this φ the kernel evaluates sinh directly ([`sinh`]); above it
+/// `E(E + 2)` could overflow and the overflow-free form takes over.
+const SINH_LIMIT: f64 = 300.0;
+
+/// `sinh x` for `0 ≤ x ≤ SINH_LIMIT` from `E = expm1(x)`:
+/// `sinh x = (e^{2x} − 1)/(2e^x) = E(E + 2)/(2(E + 1))`, every factor
+/// free of cancellation, so a few ulps like `expm1` itself.
+#[inline]
+fn sinh(x: f64) -> f64 {
+    let e = libm::expm1(x);
+    e * (e + 2.0) / (2.0 * (e + 1.0))
 }
 
 /// Terms of the series after the first: with `|z| < 5e−3` each term is
@@ -297,6 +319,25 @@ mod tests {
             }
             assert_eq!(Kernel::new(c).weights(0.0), (1.0, 0.0));
             assert_eq!(Kernel::new(c).weights(1.0), (0.0, 1.0));
+        }
+    }
+
+    #[test]
+    fn both_hyperbolic_forms_agree() {
+        // One expm1 per weight up to φ = SINH_LIMIT, the overflow-free form
+        // beyond: the same function on both sides of the limit and near the
+        // series switch, against the library's sinh.
+        for &phi in &[0.1415f64, 0.2, 1.0, 7.0, 60.0, 299.0, 300.0, 300.5, 400.0] {
+            let k = Kernel::new(phi.cosh());
+            for i in 1..64 {
+                let t = i as f64 / 64.0;
+                let overflow_free = ((t - 1.0) * phi).exp() * (-2.0 * t * phi).exp_m1() / (-2.0 * phi).exp_m1();
+                assert!(close(k.coefficient(t), overflow_free, 1e-14), "phi={phi} t={t}");
+                if phi < 300.0 {
+                    let library = (t * phi).sinh() / phi.sinh();
+                    assert!(close(k.coefficient(t), library, 1e-14), "phi={phi} t={t}");
+                }
+            }
         }
     }
 

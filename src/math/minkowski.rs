@@ -146,6 +146,24 @@ pub fn normalized(keys: &[DQuat]) -> Vec<Result<DQuat, MathError>> {
     keys.iter().map(|&h| normalize(h)).collect()
 }
 
+/// N of each normalised key ([`normalized`]) for `axis`, checked as
+/// [`AxisKeys`] checks it.
+pub fn key_norms(keys: &[Result<DQuat, MathError>], axis: Axis) -> Vec<Result<f64, MathError>> {
+    keys.iter()
+        .map(|h| h.and_then(|h| checked_norm(to_split(h, axis))))
+        .collect()
+}
+
+/// The segments between keys of these norms ([`key_norms`]) that pass
+/// the checks needing no pair: both keys have an N, and of one sign. No
+/// more segments than these have a path.
+pub fn segments_on_one_sheet(norms: &[Result<f64, MathError>]) -> usize {
+    norms
+        .windows(2)
+        .filter(|w| matches!((w[0], w[1]), (Ok(n0), Ok(n1)) if n0 * n1 >= 0.0))
+        .count()
+}
+
 /// One key of [`AxisKeys`]: Euclidean-normalised, and in split space its N
 /// and the key rescaled to |N| = 1.
 #[derive(Debug, Clone, Copy)]
@@ -176,12 +194,18 @@ impl AxisKeys {
     /// [`AxisKeys::new`] for keys already normalised by [`normalized`], so
     /// that several axes share that work.
     pub fn of_normalized(keys: &[Result<DQuat, MathError>], axis: Axis) -> AxisKeys {
+        AxisKeys::with_norms(keys, &key_norms(keys, axis), axis)
+    }
+
+    /// [`AxisKeys::of_normalized`] with the keys' [`key_norms`] for `axis`
+    /// already computed.
+    pub fn with_norms(keys: &[Result<DQuat, MathError>], norms: &[Result<f64, MathError>], axis: Axis) -> AxisKeys {
         let keys = keys
             .iter()
-            .map(|h| {
+            .zip(norms)
+            .map(|(h, &n)| {
                 let h = (*h)?;
                 let split = to_split(h, axis);
-                let n = checked_norm(split);
                 let scaled = split * (1.0 / n.unwrap_or(1.0).abs().sqrt());
                 Ok(AxisKey { h, n, scaled })
             })
