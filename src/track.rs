@@ -815,25 +815,23 @@ fn best_axis(keys: &[DQuat], hemisphere: Hemisphere) -> (Axis, minkowski::AxisKe
             std::cmp::Ordering::Equal
         }
     });
-    let mut best: Option<(Axis, (usize, f64), minkowski::AxisKeys)> = None;
+    let mut best: Option<Bound> = None;
     for (axis, bound, norms) in bounds {
         if let Some((b_axis, b_score, _)) = &best
             && !wins((bound, axis), (*b_score, *b_axis))
         {
             continue;
         }
-        let prepared = minkowski::AxisKeys::with_norms(&normalized, &norms, axis);
-        let valid = (0..segments).filter(|&i| prepared.check(i, hemisphere).is_ok()).count();
-        let score = (valid, bound.1);
+        let score = (minkowski::count_paths(&normalized, &norms, axis, hemisphere), bound.1);
         if best
             .as_ref()
             .is_none_or(|(b_axis, b_score, _)| wins((score, axis), (*b_score, *b_axis)))
         {
-            best = Some((axis, score, prepared));
+            best = Some((axis, score, norms));
         }
     }
-    let (axis, _, prepared) = best.expect("three axes, the first always scored");
-    (axis, prepared)
+    let (axis, _, norms) = best.expect("three axes, the first always scored");
+    (axis, minkowski::AxisKeys::with_norms(&normalized, &norms, axis))
 }
 
 fn no_path_message(

@@ -164,12 +164,54 @@ pub fn segments_on_one_sheet(norms: &[Result<f64, MathError>]) -> usize {
         .count()
 }
 
+/// The segments with a Minkowski path for `axis` ([`AxisKeys::check`] is
+/// `Ok`), counted in one pass over the keys without preparing segments:
+/// the same checks on the same values. `keys` are [`normalized`] and
+/// `norms` their [`key_norms`] for `axis`.
+///
+/// Under [`Hemisphere::Lorentz`] `c` is made non-negative, so a segment
+/// has a path exactly when it is on one sheet ([`segments_on_one_sheet`]).
+/// Under [`Hemisphere::Euclidean`], `c = σ B(p, ±q)` for the rescaled
+/// keys, with the second negated when `h0 · h1 < 0`; negating it negates
+/// `B` exactly, so `c` is computed from one bilinear product per segment.
+// The negated comparisons are those of `AxisKeys::pair`, NaN included.
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
+pub fn count_paths(
+    keys: &[Result<DQuat, MathError>],
+    norms: &[Result<f64, MathError>],
+    axis: Axis,
+    hemisphere: Hemisphere,
+) -> usize {
+    if hemisphere == Hemisphere::Lorentz {
+        return segments_on_one_sheet(norms);
+    }
+    let prepared = keys.iter().zip(norms).map(|(h, n)| match (h, n) {
+        (Ok(h), Ok(n)) => Some((*h, *n, to_split(*h, axis) * (1.0 / n.abs().sqrt()))),
+        _ => None,
+    });
+    let mut count = 0;
+    let mut previous: Option<(DQuat, f64, SplitQuat)> = None;
+    for key in prepared {
+        if let (Some((h0, n0, p)), Some((h1, n1, q))) = (previous, key)
+            && !(n0 * n1 < 0.0)
+        {
+            let b = p.bilinear(q);
+            let c = n0.signum() * if h0.dot(h1) < 0.0 { -b } else { b };
+            count += usize::from(!(c <= -1.0 + TOL_ANTI));
+        }
+        previous = key;
+    }
+    count
+}
+
 /// One key of [`AxisKeys`]: Euclidean-normalised, and in split space its N
 /// and the key rescaled to |N| = 1.
 #[derive(Debug, Clone, Copy)]
 struct AxisKey {
     h: DQuat,
     n: Result<f64, MathError>,
+    /// `1/√|N|` (1 when N failed its check).
+    inv_sqrt_n: f64,
     scaled: SplitQuat,
 }
 
@@ -206,8 +248,13 @@ impl AxisKeys {
             .map(|(h, &n)| {
                 let h = (*h)?;
                 let split = to_split(h, axis);
-                let scaled = split * (1.0 / n.unwrap_or(1.0).abs().sqrt());
-                Ok(AxisKey { h, n, scaled })
+                let inv_sqrt_n = 1.0 / n.unwrap_or(1.0).abs().sqrt();
+                Ok(AxisKey {
+                    h,
+                    n,
+                    inv_sqrt_n,
+                    scaled: split * inv_sqrt_n,
+                })
             })
             .collect();
         AxisKeys { keys }
@@ -246,6 +293,11 @@ impl AxisKeys {
         Ok((k0.h, start, euclid, c, flipped, n0, n1))
     }
 
+    /// `1/√|N|` of key `i`, which [`AxisKeys::pair`] found to have an N.
+    fn inv_sqrt_n(&self, i: usize) -> f64 {
+        self.keys[i].as_ref().map_or(1.0, |k| k.inv_sqrt_n)
+    }
+
     /// Whether the segment from key `i` to key `i + 1` has a Minkowski path
     /// ([`check_path`]).
     pub fn check(&self, i: usize, hemisphere: Hemisphere) -> Result<(), MathError> {
@@ -255,9 +307,11 @@ impl AxisKeys {
     /// The segment from key `i` to key `i + 1` ([`minkowski_info`]).
     pub fn info(&self, i: usize, hemisphere: Hemisphere) -> Result<MinkowskiInfo, MathError> {
         let (h0, start, euclid, c, flipped, n0, n1) = self.pair(i, hemisphere)?;
-        // The kernel is prepared once, for the Euclidean form of the segment.
+        // The kernel is prepared once, for the Euclidean form of the segment;
+        // the scales are the keys' 1/√|N|, computed once per key.
         let q = if flipped { -start } else { start };
-        let segment = Segment::new(h0, q, c, 1.0 / n0.abs().sqrt(), 1.0 / n1.abs().sqrt());
+        let (s0, s1) = (self.inv_sqrt_n(i), self.inv_sqrt_n(i + 1));
+        let segment = Segment::new(h0, q, c, s0, s1);
         Ok(MinkowskiInfo {
             segment,
             n0,
@@ -318,7 +372,7 @@ mod tests {
     proptest! {
         #[test]
         fn prepared_keys_give_the_pairs_segments_bit_for_bit(
-            keys in proptest::collection::vec((-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0), 2..8),
+            keys in proptest::collection::vec((-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0), 2..12),
         ) {
             let keys: Vec<DQuat> = keys.into_iter().map(|(x, y, z, w)| DQuat::from_xyzw(x, y, z, w)).collect();
             for axis in Axis::ALL {
@@ -329,6 +383,9 @@ mod tests {
                         prop_assert_eq!(prepared.info(i, hemisphere), want);
                         prop_assert_eq!(prepared.check(i, hemisphere), check_path(w[0], w[1], axis, hemisphere));
                     }
+                    let normalized = normalized(&keys);
+                    let paths = keys.windows(2).filter(|w| check_path(w[0], w[1], axis, hemisphere).is_ok()).count();
+                    prop_assert_eq!(count_paths(&normalized, &key_norms(&normalized, axis), axis, hemisphere), paths);
                 }
             }
         }
