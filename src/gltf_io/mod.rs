@@ -128,6 +128,10 @@ pub fn resample_model<'a>(model: &Model<'a>) -> Result<Resampled<'a>> {
                     let track = sampler.resampled()?;
                     let keys = model.output_keys(a, sampler.index)?;
                     Some(keys.map(|(times, mut d)| {
+                        // Only the report's counts are summed: the list of
+                        // segments with no Minkowski path is not kept for
+                        // every sampler until the output is assembled.
+                        d.report.invalid_segments = Vec::new();
                         let encoded = write::Encoded::float32(track.property(), std::mem::take(&mut d.bytes));
                         (sampler.index, times, encoded, d)
                     }))
