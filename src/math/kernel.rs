@@ -32,9 +32,9 @@ enum Form {
     Series { z: f64 },
     /// −1 < c < 1: sin(tθ)/sin θ, with `inv_sin` = 1/sin θ.
     Elliptic { theta: f64, inv_sin: f64 },
-    /// c > 1 with φ ≤ [`SINH_LIMIT`]: sinh(tφ)/sinh φ from one `expm1`
-    /// per weight, with `inv_sinh` = 1/sinh φ.
-    Sinh { phi: f64, inv_sinh: f64 },
+    /// c > 1 with φ ≤ [`SINH_LIMIT`]: sinh(tφ)/sinh φ from `expm1`, with
+    /// `inv_sinh` = 1/sinh φ and `expm1_phi` = e^φ − 1.
+    Sinh { phi: f64, inv_sinh: f64, expm1_phi: f64 },
     /// c > 1: sinh(tφ)/sinh φ in overflow-free form; `inv_denom` =
     /// 1/expm1(−2φ).
     Hyperbolic { phi: f64, inv_denom: f64 },
@@ -74,9 +74,11 @@ impl Kernel {
                 libm::log1p(cm1 + (cm1 * (c + 1.0)).sqrt())
             };
             if phi <= SINH_LIMIT {
+                let expm1_phi = libm::expm1(phi);
                 Form::Sinh {
                     phi,
-                    inv_sinh: 1.0 / sinh(phi),
+                    inv_sinh: 1.0 / sinh_of_expm1(expm1_phi),
+                    expm1_phi,
                 }
             } else {
                 Form::Hyperbolic {
@@ -100,7 +102,7 @@ impl Kernel {
         match self.form {
             Form::Series { z } => t * series(t, z),
             Form::Elliptic { theta, inv_sin } => sin_0_pi(t * theta) * inv_sin,
-            Form::Sinh { phi, inv_sinh } => sinh(t * phi) * inv_sinh,
+            Form::Sinh { phi, inv_sinh, .. } => sinh_of_expm1(libm::expm1(t * phi)) * inv_sinh,
             // sinh(tφ)/sinh φ = e^{(t−1)φ} (1 − e^{−2tφ}) / (1 − e^{−2φ}).
             Form::Hyperbolic { phi, inv_denom } => libm::exp((t - 1.0) * phi) * libm::expm1(-2.0 * t * phi) * inv_denom,
             Form::Invalid => f64::NAN,
@@ -125,6 +127,19 @@ impl Kernel {
                 }
                 (s * sum_a, t * sum_b)
             }
+            // One expm1 for both: e^{(1−t)φ} − 1 = (e^φ − e^{tφ})/e^{tφ}.
+            // Near t = 1 the difference cancels to an absolute error of
+            // about ulp(e^φ)/e^{tφ} ≈ 1e−16, so a(t) is off by at most
+            // 1e−16/sinh φ < 1e−15 (φ > 0.14 here).
+            Form::Sinh {
+                phi,
+                inv_sinh,
+                expm1_phi,
+            } if t > 0.0 && t < 1.0 => {
+                let e1 = libm::expm1(t * phi);
+                let e2 = (expm1_phi - e1) / (e1 + 1.0);
+                (sinh_of_expm1(e2) * inv_sinh, sinh_of_expm1(e1) * inv_sinh)
+            }
             _ => (self.coefficient(s), self.coefficient(t)),
         }
     }
@@ -134,12 +149,11 @@ impl Kernel {
 /// `E(E + 2)` could overflow and the overflow-free form takes over.
 const SINH_LIMIT: f64 = 300.0;
 
-/// `sinh x` for `0 ≤ x ≤ SINH_LIMIT` from `E = expm1(x)`:
-/// `sinh x = (e^{2x} − 1)/(2e^x) = E(E + 2)/(2(E + 1))`, every factor
+/// `sinh x` for `0 ≤ x ≤ SINH_LIMIT` from `e = expm1(x)`:
+/// `sinh x = (e^{2x} − 1)/(2e^x) = e(e + 2)/(2(e + 1))`, every factor
 /// free of cancellation, so a few ulps like `expm1` itself.
 #[inline]
-fn sinh(x: f64) -> f64 {
-    let e = libm::expm1(x);
+fn sinh_of_expm1(e: f64) -> f64 {
     e * (e + 2.0) / (2.0 * (e + 1.0))
 }
 
@@ -306,15 +320,25 @@ mod tests {
     fn weights_are_the_coefficients_at_both_ends_of_the_arc() {
         // `weights` sums both series in one loop; it must be the two
         // coefficients, in every form, and exact at t = 0 and t = 1.
-        for &c in &[1.0 - 9e-3, 1.0 - 1e-7, 1.0, 1.0 + 1e-7, 1.0 + 9e-3, 0.5, -0.9, 3.0] {
-            for i in 0..=64 {
-                let t = i as f64 / 64.0;
+        // The hyperbolic weights share one expm1: within 1e−15 of the
+        // coefficients, plus φ ulps of the weight (the rounding of the
+        // coefficient's own exponent (1 − t)φ), near the series switch, at
+        // large φ and across the overflow-free limit.
+        let hyperbolic = [1.0101f64, 1.5, 3.0, 1e4, 50f64.cosh(), 299f64.cosh(), 301f64.cosh()];
+        for &c in [1.0 - 9e-3, 1.0 - 1e-7, 1.0, 1.0 + 1e-7, 1.0 + 9e-3, 0.5, -0.9]
+            .iter()
+            .chain(&hyperbolic)
+        {
+            let phi = if c > 1.0 { c.acosh() } else { 0.0 };
+            for i in 0..=256 {
+                let t = i as f64 / 256.0;
                 let k = Kernel::new(c);
                 let (a, b) = k.weights(t);
                 let (want_a, want_b) = (k.coefficient(1.0 - t), k.coefficient(t));
+                let tol = |w: f64| if c > 1.01 { 1e-15 + 2.3e-16 * phi * w } else { 2e-16 };
                 assert!(
-                    (a - want_a).abs() <= 2e-16 && (b - want_b).abs() <= 2e-16,
-                    "c={c} t={t}"
+                    (a - want_a).abs() <= tol(want_a) && (b - want_b).abs() <= tol(want_b),
+                    "c={c} t={t}: {a} vs {want_a}"
                 );
             }
             assert_eq!(Kernel::new(c).weights(0.0), (1.0, 0.0));
