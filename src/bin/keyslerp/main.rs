@@ -309,7 +309,30 @@ fn parse_limit(s: &str) -> Result<f64, String> {
 /// Exit status for errors of any kind (usage, I/O, invalid asset).
 pub(crate) const EXIT_ERROR: u8 = 2;
 
+/// Keeps glibc's allocator from handing memory back to the system between
+/// tracks. Each worker evaluates one track after another, and a track's
+/// buffers (keys, segments, frames) are freed just before the next
+/// track's of the same size are allocated: with glibc's defaults, buffers
+/// over 128 KiB are mapped and unmapped each time and a thread's heap is
+/// trimmed as soon as its top is free, so every track faults its pages in
+/// anew (Minkowski on the 4x benchmark asset: 117,000 page faults, 16,000
+/// with these settings, for the same peak memory).
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+fn keep_freed_memory() {
+    // SAFETY: mallopt only sets allocator parameters; it is called before
+    // any other thread exists or allocates.
+    unsafe {
+        libc::mallopt(libc::M_MMAP_THRESHOLD, 4 << 20);
+        libc::mallopt(libc::M_TRIM_THRESHOLD, 64 << 20);
+        libc::mallopt(libc::M_TOP_PAD, 16 << 20);
+    }
+}
+
+#[cfg(not(all(target_os = "linux", target_env = "gnu")))]
+fn keep_freed_memory() {}
+
 fn main() -> ExitCode {
+    keep_freed_memory();
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => {
