@@ -107,6 +107,7 @@ pub struct ChannelReport {
     /// First and last key time, seconds.
     pub time_range: [f64; 2],
     /// Key times, seconds.
+    #[serde(serialize_with = "shared_series")]
     pub key_times: Vec<f64>,
     /// Consecutive keys stored in opposite hemispheres (negative dot product).
     pub sign_flips: usize,
@@ -118,6 +119,7 @@ pub struct ChannelReport {
     /// STEP channels (which `resample` keeps as they are).
     pub frames: usize,
     /// Frame times, seconds.
+    #[serde(serialize_with = "shared_series")]
     pub times: Vec<f64>,
     /// The paper's V at every frame.
     pub velocity: Vec<f64>,
@@ -348,19 +350,31 @@ impl<'w> JsonDoc<'w> {
     }
 
     /// One channel, pretty-printed at the depth it has in the document
-    /// (two levels in), into `out`.
-    fn serialise(c: &ChannelReport, out: &mut dyn std::io::Write) -> Result<()> {
-        let mut out = std::io::BufWriter::with_capacity(1 << 16, out);
-        let mut serializer = serde_json::Serializer::with_formatter(&mut out, Nested::at_depth(2));
-        c.serialize(&mut serializer)
-            .map_err(|e| ErrorKind::Json(e.to_string()))?;
-        std::io::Write::flush(&mut out)?;
+    /// ([`CHANNEL_DEPTH`] levels in), into `out`. The key times and frame
+    /// times that channels share are formatted once per thread
+    /// ([`shared_series`]).
+    fn serialise(c: &ChannelReport, out: impl std::io::Write) -> Result<()> {
+        let mut serializer = serde_json::Serializer::with_formatter(out, Nested::at_depth(CHANNEL_DEPTH));
+        let written = SeriesCache::while_active(|| c.serialize(&mut serializer));
+        written.map_err(|e| ErrorKind::Json(e.to_string()))?;
         Ok(())
+    }
+
+    /// [`JsonDoc::serialise`] into memory, sized for the channel's numbers
+    /// (about 24 bytes each as the document lays them out).
+    fn serialise_to_vec(c: &ChannelReport) -> Result<Vec<u8>> {
+        let numbers = c.key_times.len() + c.times.len() + c.velocity.len() + c.speed_deg_per_s.len();
+        let mut bytes = Vec::with_capacity(1024 + 24 * numbers);
+        JsonDoc::serialise(c, &mut bytes)?;
+        Ok(bytes)
     }
 
     fn channel(&mut self, c: &ChannelReport) -> Result<()> {
         self.next()?;
-        JsonDoc::serialise(c, &mut *self.out)
+        let mut out = std::io::BufWriter::with_capacity(1 << 16, &mut *self.out);
+        JsonDoc::serialise(c, &mut out)?;
+        std::io::Write::flush(&mut out)?;
+        Ok(())
     }
 
     /// A channel already serialised by [`JsonDoc::serialise`].
@@ -415,9 +429,7 @@ pub fn write_json(file: &str, asset: &Asset, options: &ReportOptions, out: &mut 
                     let Some(c) = channel_report(&model, a, info, options)? else {
                         return Ok(None);
                     };
-                    let mut bytes = Vec::new();
-                    JsonDoc::serialise(&c, &mut bytes)?;
-                    Ok(Some(bytes))
+                    JsonDoc::serialise_to_vec(&c).map(Some)
                 })
                 .collect();
             for bytes in serialised {
@@ -442,6 +454,109 @@ pub fn to_json(file: &str, report: &Report) -> String {
     String::from_utf8(out).expect("JSON is UTF-8")
 }
 
+/// How deep a channel's object lies in the report document (inside the
+/// root object and its `channels` array).
+const CHANNEL_DEPTH: usize = 2;
+
+/// Lists longer than this are formatted each time rather than kept as
+/// text: the frame times of a clip near the frame cap would take hundreds
+/// of megabytes.
+const SHARED_SERIES_MAX: usize = 1 << 16;
+
+/// The JSON text of float lists a thread has written as a channel's field
+/// ([`shared_series`]), the latest few; active only while
+/// [`JsonDoc::serialise`] writes a channel, whose fields are at a known
+/// depth.
+struct SeriesCache {
+    active: bool,
+    /// Each list and its text, most recent last.
+    texts: Vec<(Vec<f64>, Box<serde_json::value::RawValue>)>,
+}
+
+impl SeriesCache {
+    /// Distinct lists kept: an animation's frame times and a few inputs.
+    const ENTRIES: usize = 4;
+
+    thread_local! {
+        static CACHE: std::cell::RefCell<SeriesCache> = const {
+            std::cell::RefCell::new(SeriesCache { active: false, texts: Vec::new() })
+        };
+    }
+
+    /// Runs `f` with the cache active on this thread.
+    fn while_active<T>(f: impl FnOnce() -> T) -> T {
+        struct Deactivate;
+        impl Drop for Deactivate {
+            fn drop(&mut self) {
+                SeriesCache::CACHE.with(|c| c.borrow_mut().active = false);
+            }
+        }
+        SeriesCache::CACHE.with(|c| c.borrow_mut().active = true);
+        let _deactivate = Deactivate;
+        f()
+    }
+
+    /// Serialises `values`, a field of a channel, as the text kept for an
+    /// equal list (bit for bit), formatted now and kept if there is none.
+    /// Hands `serializer` back when the cache is not active or the list is
+    /// too long to keep.
+    fn serialize<S: serde::Serializer>(
+        values: &[f64],
+        serializer: S,
+    ) -> std::result::Result<std::result::Result<S::Ok, S::Error>, S> {
+        if values.len() > SHARED_SERIES_MAX {
+            return Err(serializer);
+        }
+        SeriesCache::CACHE.with(|c| {
+            let mut cache = c.borrow_mut();
+            if !cache.active {
+                return Err(serializer);
+            }
+            let same = |kept: &[f64]| {
+                kept.len() == values.len() && kept.iter().zip(values).all(|(a, b)| a.to_bits() == b.to_bits())
+            };
+            match cache.texts.iter().position(|(kept, _)| same(kept)) {
+                Some(i) => {
+                    let entry = cache.texts.remove(i);
+                    cache.texts.push(entry);
+                }
+                None => {
+                    // Formatted exactly as the channel's serializer would at
+                    // the depth of its fields.
+                    let mut bytes = Vec::with_capacity(24 * values.len() + 16);
+                    let mut nested =
+                        serde_json::Serializer::with_formatter(&mut bytes, Nested::at_depth(CHANNEL_DEPTH + 1));
+                    let text = values
+                        .serialize(&mut nested)
+                        .ok()
+                        .and_then(|()| String::from_utf8(bytes).ok())
+                        .and_then(|text| serde_json::value::RawValue::from_string(text).ok());
+                    let Some(text) = text else {
+                        return Err(serializer);
+                    };
+                    if cache.texts.len() == SeriesCache::ENTRIES {
+                        cache.texts.remove(0);
+                    }
+                    cache.texts.push((values.to_vec(), text));
+                }
+            }
+            let (_, text) = cache.texts.last().expect("just kept");
+            Ok(text.serialize(serializer))
+        })
+    }
+}
+
+/// Serialises a channel's key times or frame times: while
+/// [`JsonDoc::serialise`] writes the channel, as the text kept for an equal
+/// list ([`SeriesCache`]), so that the lists channels share are formatted
+/// once; otherwise as any list.
+fn shared_series<S: serde::Serializer>(values: &[f64], serializer: S) -> std::result::Result<S::Ok, S::Error> {
+    match SeriesCache::serialize(values, serializer) {
+        Ok(written) => written,
+        Err(serializer) => values.serialize(serializer),
+    }
+}
+
 /// serde_json's pretty layout (two spaces per level) for a value that
 /// starts `depth` levels into a document: the bytes `to_writer_pretty`
 /// writes, with every line after the first indented `depth` levels more.
@@ -459,9 +574,20 @@ impl Nested {
     }
 
     fn line<W: ?Sized + std::io::Write>(&self, out: &mut W, separator: &[u8]) -> std::io::Result<()> {
+        // ",\n" or "\n" and the indentation in one write where they fit.
+        const LINE: &[u8; 66] = b",\n                                                                ";
+        let indent = 2 * self.depth;
+        let line = match separator {
+            b",\n" => LINE.get(..2 + indent),
+            b"\n" => LINE.get(1..2 + indent),
+            _ => None,
+        };
+        if let Some(line) = line {
+            return out.write_all(line);
+        }
         const SPACES: &[u8; 64] = &[b' '; 64];
         out.write_all(separator)?;
-        let mut indent = 2 * self.depth;
+        let mut indent = indent;
         while indent > 0 {
             let n = indent.min(SPACES.len());
             out.write_all(&SPACES[..n])?;

@@ -524,3 +524,87 @@ fn speed_limit_is_exact() {
     assert!(text.contains("error over-speed"), "{text}");
     assert_eq!(check(&["samples/step-and-cubic.glb", "--max-deg-per-s", &above]).0, 0);
 }
+
+#[test]
+fn report_json_is_the_pretty_layout_of_its_own_values() {
+    // The channels of an animation share their frame times, and often
+    // their key times: the document formats such a list once per thread
+    // and writes it again as kept text, which must be byte for byte what
+    // formatting it in place gives (serde_json's pretty layout of the
+    // parsed document), with the times of each channel's own keys.
+    // Two channels whose key times have the same length and differ: each
+    // keeps its own.
+    let tmp = tempfile::tempdir().unwrap();
+    let bin: Vec<u8> = [0.0f32, 1.0, 2.0, 0.0, 1.5, 2.0]
+        .iter()
+        .chain(&[0.0, 0.0, 0.0, 1.0, 0.0, 0.6, 0.0, 0.8, 0.0, 1.0, 0.0, 0.0])
+        .flat_map(|v| v.to_le_bytes())
+        .collect();
+    use base64::Engine as _;
+    let doc = json!({
+        "asset": { "version": "2.0" },
+        "nodes": [{}, {}],
+        "scenes": [{ "nodes": [0, 1] }],
+        "buffers": [{ "byteLength": bin.len(), "uri": format!(
+            "data:application/octet-stream;base64,{}",
+            base64::engine::general_purpose::STANDARD.encode(&bin)
+        ) }],
+        "bufferViews": [
+            { "buffer": 0, "byteOffset": 0, "byteLength": 12 },
+            { "buffer": 0, "byteOffset": 12, "byteLength": 12 },
+            { "buffer": 0, "byteOffset": 24, "byteLength": 48 }
+        ],
+        "accessors": [
+            { "bufferView": 0, "componentType": 5126, "count": 3, "type": "SCALAR", "min": [0.0], "max": [2.0] },
+            { "bufferView": 1, "componentType": 5126, "count": 3, "type": "SCALAR", "min": [0.0], "max": [2.0] },
+            { "bufferView": 2, "componentType": 5126, "count": 3, "type": "VEC4" }
+        ],
+        "animations": [{
+            "samplers": [{ "input": 0, "output": 2 }, { "input": 1, "output": 2 }],
+            "channels": [
+                { "sampler": 0, "target": { "node": 0, "path": "rotation" } },
+                { "sampler": 1, "target": { "node": 1, "path": "rotation" } }
+            ]
+        }]
+    });
+    let same_length = tmp.path().join("same-length.gltf");
+    std::fs::write(&same_length, serde_json::to_vec(&doc).unwrap()).unwrap();
+    // One thread writes both channels, with one kept list between them.
+    let out = keyslerp()
+        .env("RAYON_NUM_THREADS", "1")
+        .args(["report", same_length.to_str().unwrap(), "--format", "json"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = String::from_utf8(out.stdout).unwrap();
+    let value: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(f64s(&value["channels"][0]["key_times"]), [0.0, 1.0, 2.0]);
+    assert_eq!(f64s(&value["channels"][1]["key_times"]), [0.0, 1.5, 2.0]);
+    assert_eq!(out, serde_json::to_string_pretty(&value).unwrap() + "\n");
+    let Some(dir) = shared_assets() else { return };
+    for asset in ["CesiumMan/CesiumMan.glb", "RecursiveSkeletons/RecursiveSkeletons.glb"] {
+        let path = dir.join(asset);
+        let (code, out, err) = run(&["report", path.to_str().unwrap(), "--format", "json"]);
+        assert_eq!(code, 0, "{asset}: {err}");
+        let value: Value = serde_json::from_str(&out).unwrap();
+        assert_eq!(out, serde_json::to_string_pretty(&value).unwrap() + "\n", "{asset}");
+        let gltf = gltf::Gltf::open(&path).unwrap();
+        let blob = gltf.blob.as_deref().unwrap();
+        let channels = value["channels"].as_array().unwrap();
+        assert!(channels.len() > 10, "{asset}: {} channels", channels.len());
+        for c in channels {
+            let animation = gltf
+                .animations()
+                .nth(c["animation"].as_u64().unwrap() as usize)
+                .unwrap();
+            let channel = animation
+                .channels()
+                .nth(c["channel"].as_u64().unwrap() as usize)
+                .unwrap();
+            let reader = channel.reader(|_| Some(blob));
+            let want: Vec<f64> = reader.read_inputs().unwrap().map(f64::from).collect();
+            assert_eq!(f64s(&c["key_times"]), want, "{asset}: {}", c["pointer"]);
+            assert_eq!(f64s(&c["times"]).len(), c["frames"].as_u64().unwrap() as usize);
+        }
+    }
+}
