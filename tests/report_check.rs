@@ -588,6 +588,16 @@ fn report_json_is_the_pretty_layout_of_its_own_values() {
         assert_eq!(code, 0, "{asset}: {err}");
         let value: Value = serde_json::from_str(&out).unwrap();
         assert_eq!(out, serde_json::to_string_pretty(&value).unwrap() + "\n", "{asset}");
+        // Each thread keeps its own lists: the document is the same whatever
+        // the number of threads.
+        for threads in ["1", "3"] {
+            let again = keyslerp()
+                .env("RAYON_NUM_THREADS", threads)
+                .args(["report", path.to_str().unwrap(), "--format", "json"])
+                .output()
+                .unwrap();
+            assert!(again.stdout == out.as_bytes(), "{asset}: {threads} thread(s)");
+        }
         let gltf = gltf::Gltf::open(&path).unwrap();
         let blob = gltf.blob.as_deref().unwrap();
         let channels = value["channels"].as_array().unwrap();
