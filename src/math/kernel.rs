@@ -15,6 +15,12 @@
 //! case boundary: near `c = 1` it sums the hypergeometric series (no 0/0),
 //! for large `c` it computes acosh without cancellation and sinh ratios
 //! without overflow. Euclidean slerp uses it with `c = cos Ω ∈ [0, 1]`.
+//!
+//! What a weight costs, once the kernel is prepared: the series, with its
+//! ratios' divisors precomputed; or an odd polynomial for sin on [0, π]
+//! (no range reduction, no branch); or, up to φ = 300, one `expm1` (both
+//! weights share it), beyond that the overflow-free exponential form. The
+//! angle itself (`acos`, `log1p`) is computed once per kernel.
 
 /// Below this |1 − c| the kernel sums the hypergeometric series.
 const SERIES_SWITCH: f64 = 1e-2;
