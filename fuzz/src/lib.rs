@@ -59,14 +59,23 @@ pub fn exercise_bytes(bytes: &[u8]) {
 /// disagree or an output does not read back.
 pub fn exercise(asset: &Asset) {
     for options in option_sets() {
-        let model = Model::new(asset, &options);
-        let frames: usize = (0..model.animations().len())
-            .filter_map(|a| model.frames(a))
+        // Frames are counted by a model that does not reduce: a reduction,
+        // which the model makes, costs O(n log n) in the frames.
+        let unreduced = Model::new(
+            asset,
+            &ResampleOptions {
+                reduce: None,
+                ..options
+            },
+        );
+        let frames: usize = (0..unreduced.animations().len())
+            .filter_map(|a| unreduced.frames(a))
             .map(|f| f.times.len())
             .sum();
         if frames > MAX_FUZZ_FRAMES {
             continue;
         }
+        let model = Model::new(asset, &options);
         let resampled = keyslerp::gltf_io::resample_model(&model);
         let check = CheckOptions {
             resample: options,

@@ -174,10 +174,12 @@ impl<'a> Model<'a> {
         };
         if model.check_output_size(&mut problems) {
             for a in 0..model.animations.len() {
-                let before = problems.0.len();
                 model.plan_animation(a, &mut problems);
-                // An animation whose frames cannot be made is not reduced.
-                if let (Some(reduction), true) = (model.options.reduce, problems.0.len() == before) {
+                // Nothing is reduced once the asset is refused: the
+                // reduction is the costliest step, and no output could use it
+                // (a 13 KB file with a broken sampler beside a clip of a
+                // million frames otherwise took seconds to refuse).
+                if let (Some(reduction), true) = (model.options.reduce, problems.0.is_empty()) {
                     model.reduce_animation(a, reduction, &mut problems);
                 }
             }
