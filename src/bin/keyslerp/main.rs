@@ -319,8 +319,8 @@ pub(crate) const EXIT_ERROR: u8 = 2;
 /// with these settings, for the same peak memory).
 #[cfg(all(target_os = "linux", target_env = "gnu"))]
 fn keep_freed_memory() {
-    // SAFETY: mallopt only sets allocator parameters; it is called before
-    // any other thread exists or allocates.
+    // SAFETY: mallopt only sets allocator parameters, and main calls this
+    // first, before any other thread exists.
     unsafe {
         libc::mallopt(libc::M_MMAP_THRESHOLD, 4 << 20);
         libc::mallopt(libc::M_TRIM_THRESHOLD, 64 << 20);
