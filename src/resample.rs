@@ -323,7 +323,7 @@ pub fn dense_float32(
 const RUN: usize = 1 << 14;
 
 /// The one place where output frames are made: evaluates `track` at
-/// `frames`, a run of [`RUN`] frames at a time (the segment cursor and the
+/// `frames`, a run of 16,384 frames (`RUN`) at a time (the segment cursor and the
 /// signs carry across runs), makes rotations sign-continuous, and hands
 /// every run of scalars, rounded to the float32 the file stores, to `put`.
 /// Returns the sign discontinuities repaired; fails for the first value
