@@ -526,12 +526,14 @@ impl Track {
         cursor: &mut usize,
     ) -> Result<(), TrackError> {
         out.reserve(times.len() * self.width);
+        if self.is_slerp() {
+            self.slerp_from(plan, times, cursor, |q| out.extend_from_slice(&q));
+            return Ok(());
+        }
         let keys = &self.times;
         let last = keys.len() - 1;
         // Segment cursor: keys[seg] <= t < keys[seg + 1] while inside.
         let seg = cursor;
-        // The slerp segment of the last rotation sampled, and its index.
-        let mut slerp: Option<(usize, Segment)> = None;
         for &t in times {
             if t <= keys[0] {
                 out.extend_from_slice(self.value(0));
@@ -550,13 +552,6 @@ impl Track {
             let u = ((t - t0) / dt).clamp(0.0, 1.0);
             match (self.interpolation, self.property) {
                 (Interpolation::Step, _) => out.extend_from_slice(self.value(seg)),
-                (Interpolation::Linear, Property::Rotation) => {
-                    if slerp.as_ref().is_none_or(|&(i, _)| i != seg) {
-                        slerp = Some((seg, plan.segment(self, seg)));
-                    }
-                    let (_, segment) = slerp.as_ref().expect("prepared above");
-                    out.extend_from_slice(&segment.eval(u).to_array());
-                }
                 (Interpolation::Linear, _) => {
                     let (a, b) = (self.value(seg), self.value(seg + 1));
                     out.extend(a.iter().zip(b).map(|(&a, &b)| a + (b - a) * u));
@@ -797,7 +792,7 @@ fn best_axis(keys: &[DQuat], hemisphere: Hemisphere) -> (Axis, minkowski::AxisKe
     let mut bounds: Vec<Bound> = Axis::ALL
         .iter()
         .map(|&axis| {
-            let norms = minkowski::key_norms(&normalized, axis);
+            let norms = minkowski::checked_norms(&normalized, axis);
             let on_one_sheet = minkowski::segments_on_one_sheet(&norms);
             let min_n = keys
                 .iter()

@@ -120,19 +120,9 @@ impl Kernel {
     pub fn weights(&self, t: f64) -> (f64, f64) {
         let s = 1.0 - t;
         match self.form {
-            // Both series at once: independent chains, no branch on t.
-            // (Exact at the ends: the k = 1 factor 1 − t² vanishes at t = 1.)
-            Form::Series { z } => {
-                let (mut term_a, mut term_b) = (1.0, 1.0);
-                let (mut sum_a, mut sum_b) = (1.0, 1.0);
-                for (k2, r) in SQUARES.iter().zip(&SERIES_RECIPROCALS) {
-                    term_a *= (k2 - s * s) * r * z;
-                    term_b *= (k2 - t * t) * r * z;
-                    sum_a += term_a;
-                    sum_b += term_b;
-                }
-                (s * sum_a, t * sum_b)
-            }
+            // Both series, with no branch on t. (Exact at the ends: the
+            // k = 1 factor 1 − t² vanishes at t = 1.)
+            Form::Series { z } => (s * series(s, z), t * series(t, z)),
             // One expm1 for both: e^{(1−t)φ} − 1 = (e^φ − e^{tφ})/e^{tφ}.
             // Near t = 1 the difference cancels to an absolute error of
             // about ulp(e^φ)/e^{tφ} ≈ 1e−16, so a(t) is off by at most

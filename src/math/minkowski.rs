@@ -148,13 +148,13 @@ pub fn normalized(keys: &[DQuat]) -> Vec<Result<DQuat, MathError>> {
 
 /// N of each normalised key ([`normalized`]) for `axis`, checked as
 /// [`AxisKeys`] checks it.
-pub fn key_norms(keys: &[Result<DQuat, MathError>], axis: Axis) -> Vec<Result<f64, MathError>> {
+pub fn checked_norms(keys: &[Result<DQuat, MathError>], axis: Axis) -> Vec<Result<f64, MathError>> {
     keys.iter()
         .map(|h| h.and_then(|h| checked_norm(to_split(h, axis))))
         .collect()
 }
 
-/// The segments between keys of these norms ([`key_norms`]) that pass
+/// The segments between keys of these norms ([`checked_norms`]) that pass
 /// the checks needing no pair: both keys have an N, and of one sign. No
 /// more segments than these have a path.
 pub fn segments_on_one_sheet(norms: &[Result<f64, MathError>]) -> usize {
@@ -167,15 +167,13 @@ pub fn segments_on_one_sheet(norms: &[Result<f64, MathError>]) -> usize {
 /// The segments with a Minkowski path for `axis` ([`AxisKeys::check`] is
 /// `Ok`), counted in one pass over the keys without preparing segments:
 /// the same checks on the same values. `keys` are [`normalized`] and
-/// `norms` their [`key_norms`] for `axis`.
+/// `norms` their [`checked_norms`] for `axis`.
 ///
 /// Under [`Hemisphere::Lorentz`] `c` is made non-negative, so a segment
 /// has a path exactly when it is on one sheet ([`segments_on_one_sheet`]).
 /// Under [`Hemisphere::Euclidean`], `c = σ B(p, ±q)` for the rescaled
 /// keys, with the second negated when `h0 · h1 < 0`; negating it negates
 /// `B` exactly, so `c` is computed from one bilinear product per segment.
-// The negated comparisons are those of `AxisKeys::pair`, NaN included.
-#[allow(clippy::neg_cmp_op_on_partial_ord)]
 pub fn count_paths(
     keys: &[Result<DQuat, MathError>],
     norms: &[Result<f64, MathError>],
@@ -186,22 +184,58 @@ pub fn count_paths(
         return segments_on_one_sheet(norms);
     }
     let prepared = keys.iter().zip(norms).map(|(h, n)| match (h, n) {
-        (Ok(h), Ok(n)) => Some((*h, *n, to_split(*h, axis) * (1.0 / n.abs().sqrt()))),
+        (Ok(h), Ok(n)) => Some((*h, *n, rescaled(*h, Ok(*n), axis).1)),
         _ => None,
     });
     let mut count = 0;
     let mut previous: Option<(DQuat, f64, SplitQuat)> = None;
     for key in prepared {
-        if let (Some((h0, n0, p)), Some((h1, n1, q))) = (previous, key)
-            && !(n0 * n1 < 0.0)
-        {
-            let b = p.bilinear(q);
-            let c = n0.signum() * if h0.dot(h1) < 0.0 { -b } else { b };
-            count += usize::from(!(c <= -1.0 + TOL_ANTI));
+        if let (Some((h0, n0, p)), Some((h1, n1, q))) = (previous, key) {
+            count += usize::from(cosine(h0.dot(h1) < 0.0, n0, p, n1, q, hemisphere).is_ok());
         }
         previous = key;
     }
     count
+}
+
+/// A key's `1/√|N|` (1 when N failed its check) and its split form for
+/// `axis` rescaled by it.
+#[inline]
+fn rescaled(h: DQuat, n: Result<f64, MathError>, axis: Axis) -> (f64, SplitQuat) {
+    let inv_sqrt_n = 1.0 / n.unwrap_or(1.0).abs().sqrt();
+    (inv_sqrt_n, to_split(h, axis) * inv_sqrt_n)
+}
+
+/// The checks of a segment between two prepared keys (their N and
+/// rescaled split forms `p`, `q`), as `rescale_pair` makes them, given
+/// whether the keys lie in opposite hemispheres (`h0 · h1 < 0`): the
+/// pair's `c` and whether the second was flipped in split space. The
+/// Euclidean hemisphere rule negates the second key, which negates its
+/// rescaled form and `B(p, q)` exactly.
+#[inline]
+fn cosine(
+    opposite: bool,
+    n0: f64,
+    p: SplitQuat,
+    n1: f64,
+    q: SplitQuat,
+    hemisphere: Hemisphere,
+) -> Result<(f64, bool), MathError> {
+    if n0 * n1 < 0.0 {
+        return Err(MathError::MixedSign { n0, n1 });
+    }
+    let b = p.bilinear(q);
+    let negated = opposite && hemisphere == Hemisphere::Euclidean;
+    let mut c = n0.signum() * if negated { -b } else { b };
+    let mut flipped = false;
+    if hemisphere == Hemisphere::Lorentz && c < 0.0 {
+        c = -c;
+        flipped = true;
+    }
+    if c <= -1.0 + TOL_ANTI {
+        return Err(MathError::NoGeodesic { c });
+    }
+    Ok((c, flipped))
 }
 
 /// One key of [`AxisKeys`]: Euclidean-normalised, and in split space its N
@@ -236,10 +270,10 @@ impl AxisKeys {
     /// [`AxisKeys::new`] for keys already normalised by [`normalized`], so
     /// that several axes share that work.
     pub fn of_normalized(keys: &[Result<DQuat, MathError>], axis: Axis) -> AxisKeys {
-        AxisKeys::with_norms(keys, &key_norms(keys, axis), axis)
+        AxisKeys::with_norms(keys, &checked_norms(keys, axis), axis)
     }
 
-    /// [`AxisKeys::of_normalized`] with the keys' [`key_norms`] for `axis`
+    /// [`AxisKeys::of_normalized`] with the keys' [`checked_norms`] for `axis`
     /// already computed.
     pub fn with_norms(keys: &[Result<DQuat, MathError>], norms: &[Result<f64, MathError>], axis: Axis) -> AxisKeys {
         let keys = keys
@@ -247,13 +281,12 @@ impl AxisKeys {
             .zip(norms)
             .map(|(h, &n)| {
                 let h = (*h)?;
-                let split = to_split(h, axis);
-                let inv_sqrt_n = 1.0 / n.unwrap_or(1.0).abs().sqrt();
+                let (inv_sqrt_n, scaled) = rescaled(h, n, axis);
                 Ok(AxisKey {
                     h,
                     n,
                     inv_sqrt_n,
-                    scaled: split * inv_sqrt_n,
+                    scaled,
                 })
             })
             .collect();
@@ -268,28 +301,15 @@ impl AxisKeys {
     fn pair(&self, i: usize, hemisphere: Hemisphere) -> Result<(DQuat, DQuat, DQuat, f64, bool, f64, f64), MathError> {
         let k0 = self.keys[i].as_ref().map_err(|e| *e)?;
         let k1 = self.keys[i + 1].as_ref().map_err(|e| *e)?;
-        let euclid = align_sign(k0.h, k1.h);
-        let negated = k0.h.dot(k1.h) < 0.0;
-        let (start, start_negated, rule) = match hemisphere {
-            Hemisphere::Euclidean => (euclid, negated, SplitHemisphere::None),
-            Hemisphere::Lorentz => (k1.h, false, SplitHemisphere::Lorentz),
-        };
-        // As rescale_pair on the split forms of k0 and `start`.
+        let opposite = k0.h.dot(k1.h) < 0.0;
+        let euclid = if opposite { -k1.h } else { k1.h };
+        // As rescale_pair on the split forms of k0 and the representative.
         let (n0, n1) = (k0.n?, k1.n?);
-        if n0 * n1 < 0.0 {
-            return Err(MathError::MixedSign { n0, n1 });
-        }
-        let sigma = n0.signum();
-        let q = if start_negated { -k1.scaled } else { k1.scaled };
-        let mut c = sigma * k0.scaled.bilinear(q);
-        let mut flipped = false;
-        if rule == SplitHemisphere::Lorentz && c < 0.0 {
-            c = -c;
-            flipped = true;
-        }
-        if c <= -1.0 + TOL_ANTI {
-            return Err(MathError::NoGeodesic { c });
-        }
+        let (c, flipped) = cosine(opposite, n0, k0.scaled, n1, k1.scaled, hemisphere)?;
+        let start = match hemisphere {
+            Hemisphere::Euclidean => euclid,
+            Hemisphere::Lorentz => k1.h,
+        };
         Ok((k0.h, start, euclid, c, flipped, n0, n1))
     }
 
@@ -385,7 +405,7 @@ mod tests {
                     }
                     let normalized = normalized(&keys);
                     let paths = keys.windows(2).filter(|w| check_path(w[0], w[1], axis, hemisphere).is_ok()).count();
-                    prop_assert_eq!(count_paths(&normalized, &key_norms(&normalized, axis), axis, hemisphere), paths);
+                    prop_assert_eq!(count_paths(&normalized, &checked_norms(&normalized, axis), axis, hemisphere), paths);
                 }
             }
         }
