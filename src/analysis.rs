@@ -13,7 +13,7 @@
 use glam::DQuat;
 use serde::Serialize;
 
-use crate::math::angle_between;
+use crate::math::{align_sign, angle_between};
 use crate::math::minkowski::{Axis, split_norm};
 
 /// min, mean and max of a series, and max/min (`None` when min is 0).
@@ -167,31 +167,55 @@ pub struct KeyStats {
     /// Indices `i` where keys `i` and `i + 1` have a negative dot product
     /// (stored in opposite hemispheres).
     pub sign_flips: Vec<usize>,
-    /// Rotation angle between consecutive keys, degrees, the shorter way.
-    pub step_deg: Vec<f64>,
-    /// The largest of `step_deg` (0 for a single key).
+    /// The largest rotation angle between consecutive keys, degrees, the
+    /// shorter way (0 for a single key).
     pub max_step_deg: f64,
-    /// Indices `i` of segments whose rotation is 180° ± 1°, where the
-    /// direction of slerp hangs on the keys' signs.
-    pub half_turns: Vec<usize>,
+    /// Segments `(i, angle)` whose rotation is 180° ± 1°, where the
+    /// direction of slerp hangs on the keys' signs: keys `i` and `i + 1`
+    /// and the angle between them, degrees.
+    pub half_turns: Vec<(usize, f64)>,
 }
 
+/// The steps' ratio at or above which a step may be a half turn:
+/// `tan(178.84°/4)`, below `tan(179°/4)` by far more than any rounding.
+const HALF_TURN_RATIO: f64 = 0.99;
+
 /// Statistics of unit rotation `keys` (any sign).
+///
+/// Each step's angle is [`angle_between`], `4·atan2(|a − b'|, |a + b'|)`;
+/// it grows with the ratio `|a − b'|/|a + b'|`, so `atan2` is evaluated
+/// only for the steps whose ratio is within 1e−9 (relative) of the
+/// largest, or at least [`HALF_TURN_RATIO`]: a step further below cannot
+/// have the largest angle, not even by rounding (atan2 and the ratio are
+/// each within a few ulps). The results are the angles of every step
+/// computed and compared one by one, bit for bit.
 pub fn key_stats(keys: &[DQuat]) -> KeyStats {
-    let sign_flips = (0..keys.len().saturating_sub(1))
-        .filter(|&i| keys[i].dot(keys[i + 1]) < 0.0)
-        .collect();
-    let step_deg: Vec<f64> = keys
+    let mut sign_flips = Vec::new();
+    let ratios: Vec<f64> = keys
         .windows(2)
-        .map(|w| angle_between(w[0], w[1]).to_degrees())
+        .enumerate()
+        .map(|(i, w)| {
+            if w[0].dot(w[1]) < 0.0 {
+                sign_flips.push(i);
+            }
+            let b = align_sign(w[0], w[1]);
+            (w[0] - b).length() / (w[0] + b).length()
+        })
         .collect();
-    let half_turns = (0..step_deg.len())
-        .filter(|&i| (180.0 - step_deg[i]).abs() <= HALF_TURN_TOLERANCE_DEG)
-        .collect();
+    let largest = ratios.iter().copied().fold(0.0, f64::max);
+    let candidate = (largest * (1.0 - 1e-9)).min(HALF_TURN_RATIO);
+    let mut max_step_deg = 0.0f64;
+    let mut half_turns = Vec::new();
+    for (i, _) in ratios.iter().enumerate().filter(|&(_, &r)| r >= candidate) {
+        let step = angle_between(keys[i], keys[i + 1]).to_degrees();
+        max_step_deg = max_step_deg.max(step);
+        if (180.0 - step).abs() <= HALF_TURN_TOLERANCE_DEG {
+            half_turns.push((i, step));
+        }
+    }
     KeyStats {
-        max_step_deg: step_deg.iter().copied().fold(0.0, f64::max),
         sign_flips,
-        step_deg,
+        max_step_deg,
         half_turns,
     }
 }
@@ -279,10 +303,64 @@ mod tests {
         let keys = [y(0.0), -y(90.0), y(200.0), y(380.5)];
         let k = key_stats(&keys);
         assert_eq!(k.sign_flips, vec![0, 1, 2]);
-        for (g, w) in k.step_deg.iter().zip([90.0, 110.0, 179.5]) {
-            assert!((g - w).abs() < 1e-9, "{g} vs {w}");
-        }
-        assert_eq!(k.half_turns, vec![2]);
+        assert_eq!(k.half_turns.len(), 1);
+        assert_eq!(k.half_turns[0].0, 2);
+        assert!((k.half_turns[0].1 - 179.5).abs() < 1e-9, "{:?}", k.half_turns);
         assert!((k.max_step_deg - 179.5).abs() < 1e-9);
+        assert_eq!(key_stats(&keys[..1]).max_step_deg, 0.0);
+    }
+
+    /// `key_stats` by the definition: every step's angle, compared.
+    fn key_stats_of_every_step(keys: &[DQuat]) -> (f64, Vec<(usize, f64)>) {
+        let steps: Vec<f64> = keys
+            .windows(2)
+            .map(|w| angle_between(w[0], w[1]).to_degrees())
+            .collect();
+        let half_turns = (0..steps.len())
+            .filter(|&i| (180.0 - steps[i]).abs() <= HALF_TURN_TOLERANCE_DEG)
+            .map(|i| (i, steps[i]))
+            .collect();
+        (steps.iter().copied().fold(0.0, f64::max), half_turns)
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(2000))]
+        /// Only the steps that can be the largest or a half turn have their
+        /// angle computed: the results are those of every step, bit for
+        /// bit, with near-ties (a step repeated with the last bits of one
+        /// key changed), steps around 179° and keys stored in either sign
+        /// or not quite unit.
+        #[test]
+        fn key_stats_are_those_of_every_step(
+            steps in proptest::collection::vec(
+                (-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0, 0usize..6, proptest::bool::ANY, -4i64..=4),
+                1..40,
+            ),
+        ) {
+            let mut q = DQuat::IDENTITY;
+            let mut keys = vec![q];
+            let mut last = (DVec3::X, 0.5);
+            for (x, y, z, kind, negate, ulps) in steps {
+                let axis = DVec3::new(x, y, z).try_normalize().unwrap_or(DVec3::Z);
+                let angle = match kind {
+                    0 => (179.0 + 0.002 * x).to_radians(),
+                    1 => (180.0 - 0.5 * y.abs()).to_radians(),
+                    2 => last.1,
+                    3 => 1e-7 * x.abs(),
+                    _ => std::f64::consts::PI * 0.5 * (1.0 + x),
+                };
+                let axis = if kind == 2 { last.0 } else { axis };
+                last = (axis, angle);
+                q = (DQuat::from_axis_angle(axis, angle) * q).normalize();
+                let mut key = if negate { -q } else { q };
+                // A few ulps off unit, as float32 keys read back are.
+                key.w = f64::from_bits(key.w.to_bits().wrapping_add_signed(ulps));
+                keys.push(key);
+            }
+            let k = key_stats(&keys);
+            let (max, half_turns) = key_stats_of_every_step(&keys);
+            proptest::prop_assert_eq!(k.max_step_deg.to_bits(), max.to_bits());
+            proptest::prop_assert_eq!(k.half_turns, half_turns);
+        }
     }
 }

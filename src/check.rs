@@ -182,7 +182,7 @@ fn key_findings(findings: &mut Vec<Finding>, model: &Model, a: usize, sampler: &
         ));
     }
     if track.interpolation() == Interpolation::Linear {
-        for &i in &stats.half_turns {
+        for &(i, step_deg) in &stats.half_turns {
             findings.push(Finding::new(
                 Code::HalfTurn,
                 output.clone(),
@@ -191,7 +191,7 @@ fn key_findings(findings: &mut Vec<Finding>, model: &Model, a: usize, sampler: &
                 format!(
                     "keys {i}→{} are {:.3}° apart: which way slerp turns depends on the stored signs",
                     i + 1,
-                    stats.step_deg[i]
+                    step_deg
                 ),
             ));
         }

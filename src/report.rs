@@ -361,10 +361,18 @@ impl<'w> JsonDoc<'w> {
     }
 
     /// [`JsonDoc::serialise`] into memory, sized for the channel's numbers
-    /// (about 24 bytes each as the document lays them out).
+    /// so that the buffer is rarely grown (and copied): at the depth of a
+    /// channel's lists a number usually takes about 28 bytes (8 spaces,
+    /// about 18 characters, `,` and a newline), 32 are reserved.
     fn serialise_to_vec(c: &ChannelReport) -> Result<Vec<u8>> {
-        let numbers = c.key_times.len() + c.times.len() + c.velocity.len() + c.speed_deg_per_s.len();
-        let mut bytes = Vec::with_capacity(1024 + 24 * numbers);
+        let mut numbers = c.key_times.len() + c.times.len() + c.velocity.len() + c.speed_deg_per_s.len();
+        if let Some(m) = &c.minkowski {
+            numbers += m.key_norms.len() + m.segment_end_speed_ratio.len();
+        }
+        if let Some(k) = &c.compare {
+            numbers += k.velocity.len() + k.speed_deg_per_s.len();
+        }
+        let mut bytes = Vec::with_capacity(1024 + 32 * numbers);
         JsonDoc::serialise(c, &mut bytes)?;
         Ok(bytes)
     }
