@@ -19,11 +19,17 @@ impl Rng {
     }
 }
 
+#[allow(dead_code)]
 fn main() {
     let mut args = std::env::args().skip(1);
     let out = args.next().expect("usage: make_large OUT.glb [NODES] [KEYS]");
     let nodes: usize = args.next().map_or(200, |s| s.parse().unwrap());
     let keys: usize = args.next().map_or(2000, |s| s.parse().unwrap());
+    std::fs::write(out, large_glb(nodes, keys)).unwrap();
+}
+
+/// The GLB of `nodes` nodes × `keys` rotation keys described above.
+pub fn large_glb(nodes: usize, keys: usize) -> Vec<u8> {
     let mut rng = Rng(1);
     let mut bin: Vec<u8> = Vec::new();
     let times: Vec<f32> = (0..keys).map(|k| k as f32 / 24.0).collect();
@@ -41,7 +47,10 @@ fn main() {
         for _ in 0..keys {
             let axis = glam::DVec3::new(rng.next() - 0.5, rng.next() - 0.5, rng.next() - 0.5).normalize();
             let angle = (10.0 + 160.0 * rng.next()).to_radians();
-            q = (glam::DQuat::from_axis_angle(axis, angle) * q).normalize();
+            // sin and cos from the libm crate: the same asset on every machine.
+            let (sin, cos) = (libm::sin(angle / 2.0), libm::cos(angle / 2.0));
+            let step = glam::DQuat::from_xyzw(axis.x * sin, axis.y * sin, axis.z * sin, cos);
+            q = (step * q).normalize();
             let s = if rng.next() < 0.5 { -1.0 } else { 1.0 };
             for c in (q * s).to_array() {
                 bin.extend((c as f32).to_le_bytes());
@@ -71,5 +80,5 @@ fn main() {
         json: serde_json::to_vec(&root).unwrap().into(),
         bin: Some(bin.into()),
     };
-    std::fs::write(out, glb.to_vec().unwrap()).unwrap();
+    glb.to_vec().unwrap()
 }

@@ -171,7 +171,8 @@ fn write_json(path: &Path, root: &Value) {
 /// Rotation by `deg` degrees about a unit `axis`, glTF order (x, y, z, w).
 fn rot(axis: [f64; 3], deg: f64) -> [f64; 4] {
     let h = deg.to_radians() / 2.0;
-    [axis[0] * h.sin(), axis[1] * h.sin(), axis[2] * h.sin(), h.cos()]
+    let (s, c) = (libm::sin(h), libm::cos(h));
+    [axis[0] * s, axis[1] * s, axis[2] * s, c]
 }
 
 fn neg(q: [f64; 4]) -> [f64; 4] {

@@ -13,8 +13,8 @@
 use glam::DQuat;
 use serde::Serialize;
 
-use crate::math::{align_sign, angle_between};
 use crate::math::minkowski::{Axis, split_norm};
+use crate::math::{align_sign, angle_between};
 
 /// min, mean and max of a series, and max/min (`None` when min is 0).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -226,6 +226,8 @@ pub fn key_norms(keys: &[DQuat], axis: Axis) -> Vec<f64> {
 }
 
 #[cfg(test)]
+// The standard library's functions are the independent reference here.
+#[allow(clippy::disallowed_methods)]
 mod tests {
     use super::*;
     use crate::math::{Segment, slerp};

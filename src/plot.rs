@@ -213,6 +213,8 @@ pub fn write_plots(title: &str, report: &Report, dir: &Path) -> Result<usize> {
 }
 
 #[cfg(test)]
+// The standard library's functions are the independent reference here.
+#[allow(clippy::disallowed_methods)]
 mod tests {
     use super::*;
 

@@ -325,7 +325,7 @@ fn raw_error(property: Property, r: &[f64], d: &[f64], remainder: f64) -> f64 {
 fn from_raw(property: Property, raw: f64) -> f64 {
     match property {
         // Quaternions θ/2 apart on the 3-sphere have chord 2 sin(θ/4).
-        Property::Rotation if raw.is_finite() => (4.0 * (raw / 2.0).min(1.0).asin()).to_degrees(),
+        Property::Rotation if raw.is_finite() => (4.0 * libm::asin((raw / 2.0).min(1.0))).to_degrees(),
         Property::Rotation => 180.0,
         _ => raw,
     }
@@ -336,7 +336,7 @@ fn from_raw(property: Property, raw: f64) -> f64 {
 fn to_raw(property: Property, error: f64) -> f64 {
     match property {
         Property::Rotation if error >= 180.0 => f64::INFINITY,
-        Property::Rotation => 2.0 * (error.to_radians() / 4.0).sin(),
+        Property::Rotation => 2.0 * libm::sin(error.to_radians() / 4.0),
         _ => error,
     }
 }
@@ -577,6 +577,8 @@ pub fn reduce(curve: &Curve, bound: f64, players: Players) -> Result<Vec<usize>,
 }
 
 #[cfg(test)]
+// The standard library's functions are the independent reference here.
+#[allow(clippy::disallowed_methods)]
 mod tests {
     use super::*;
     use glam::DVec3;

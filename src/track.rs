@@ -955,6 +955,8 @@ impl SignContinuity {
 }
 
 #[cfg(test)]
+// The standard library's functions are the independent reference here.
+#[allow(clippy::disallowed_methods)]
 mod tests {
     use super::*;
 

@@ -10,6 +10,8 @@
 //!
 //! Runs without the test harness so that it always prints the size of its
 //! corpus.
+// The standard library's math is the independent reference in tests.
+#![allow(clippy::disallowed_methods)]
 
 mod common;
 

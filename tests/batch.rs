@@ -2,6 +2,8 @@
 //! file and a path-escaping file mixed in, parallel and serial runs, the
 //! JSON lines, depfiles driving Make and Ninja, and buffer files outside
 //! the asset's folder.
+// The standard library's math is the independent reference in tests.
+#![allow(clippy::disallowed_methods)]
 
 mod common;
 

@@ -6,6 +6,8 @@
 //!
 //! The interpreter is `$KEYSLERP_BLENDER_PYTHON`, or the venv that
 //! scripts/test.sh installs. Under `CI=true` a missing Blender is a failure.
+// The standard library's math is the independent reference in tests.
+#![allow(clippy::disallowed_methods)]
 
 mod common;
 

@@ -4,6 +4,8 @@
 //!
 //! Chromium is `$KEYSLERP_CHROMIUM` or /usr/bin/chromium (scripts/test.sh
 //! installs Debian's package). Under `CI=true` a missing browser is a failure.
+// The standard library's math is the independent reference in tests.
+#![allow(clippy::disallowed_methods)]
 
 mod common;
 

@@ -1,5 +1,7 @@
 //! The command-line contract: exit codes, one-line errors naming the file
 //! and JSON path, and no output left behind on failure.
+// The standard library's math is the independent reference in tests.
+#![allow(clippy::disallowed_methods)]
 
 mod common;
 

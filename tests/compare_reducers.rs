@@ -10,6 +10,8 @@
 //! 10⁻⁴° and 10⁻⁶ units, below which float32 keys cannot go), and must keep
 //! fewer keys while staying within those bounds. The table is printed;
 //! `scripts/compare-reducers.sh` shows it.
+// The standard library's math is the independent reference in tests.
+#![allow(clippy::disallowed_methods)]
 
 mod common;
 

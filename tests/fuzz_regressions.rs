@@ -3,6 +3,8 @@
 //! shared asset, and a fixed set of mutations of them, through the checked
 //! model and `resample`, `report` and `check`, with the targets' own
 //! assertions (fuzz/src/lib.rs).
+// The standard library's math is the independent reference in tests.
+#![allow(clippy::disallowed_methods)]
 
 mod common;
 

@@ -1,5 +1,7 @@
 //! The high-precision golden vectors of ../shared/docs/golden-minkowski.json
 //! (60-digit reference values), reproduced to 1e-12 through the public API.
+// The standard library's math is the independent reference in tests.
+#![allow(clippy::disallowed_methods)]
 
 use std::path::Path;
 

@@ -4,6 +4,8 @@
 //! `--decode-meshopt` writes them all decoded; the outputs pass the
 //! validator, gltfpack reads them back, and three.js (with its meshopt
 //! decoder) plays them as it plays the same asset decompressed by gltfpack.
+// The standard library's math is the independent reference in tests.
+#![allow(clippy::disallowed_methods)]
 
 mod common;
 

@@ -5,6 +5,8 @@
 //! angular speeds at a segment's ends are in the ratio |N0|/|N1|. The split
 //! norm N and the segment classification are computed here from the
 //! definitions, independently of the crate.
+// The standard library's math is the independent reference in tests.
+#![allow(clippy::disallowed_methods)]
 
 mod common;
 

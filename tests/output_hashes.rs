@@ -5,6 +5,8 @@
 //! threads and with one. Any change to what the tool writes shows up here
 //! and must be deliberate: regenerate the list with
 //! `KEYSLERP_BLESS=1 cargo test --test output_hashes`.
+// The standard library's math is the independent reference in tests.
+#![allow(clippy::disallowed_methods)]
 
 mod common;
 

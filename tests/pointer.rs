@@ -3,6 +3,8 @@
 //! (checked against the specification's formulas written out here), STEP
 //! and unknown pointers kept, and pointers that do not resolve or do not
 //! match their accessor refused by every command with the same words.
+// The standard library's math is the independent reference in tests.
+#![allow(clippy::disallowed_methods)]
 
 mod common;
 

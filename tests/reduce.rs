@@ -3,6 +3,8 @@
 //! that lerp components, per channel and in world space, on every shared
 //! asset and bundled sample, at several bounds; a refusal is justified by
 //! the same checker finding the bound broken even with every candidate key.
+// The standard library's math is the independent reference in tests.
+#![allow(clippy::disallowed_methods)]
 
 mod common;
 

@@ -1,6 +1,8 @@
 //! `report` and `check`: the report describes exactly the frames `resample`
 //! writes; golden files for one sample's JSON and SVG; the exit codes and
 //! formats of `check` over clean and broken inputs.
+// The standard library's math is the independent reference in tests.
+#![allow(clippy::disallowed_methods)]
 
 mod common;
 

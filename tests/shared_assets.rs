@@ -3,6 +3,8 @@
 //! and checked against an independent evaluation of the input, for
 //! preservation of everything outside the animations, and with the Khronos
 //! glTF-Validator.
+// The standard library's math is the independent reference in tests.
+#![allow(clippy::disallowed_methods)]
 
 mod common;
 

@@ -4,6 +4,8 @@
 //! with an AnimationMixer at every frame time. What three.js shows must be
 //! the output's keys, and what the specification says the input shows (an
 //! evaluation independent of keyslerp, `common::RefChannel`).
+// The standard library's math is the independent reference in tests.
+#![allow(clippy::disallowed_methods)]
 
 mod common;
 

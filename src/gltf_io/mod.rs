@@ -160,6 +160,8 @@ pub fn resample_model<'a>(model: &Model<'a>) -> Result<Resampled<'a>> {
 }
 
 #[cfg(test)]
+// The standard library's functions are the independent reference here.
+#[allow(clippy::disallowed_methods)]
 mod tests {
     use super::*;
     use crate::code::Code;

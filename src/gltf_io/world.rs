@@ -266,9 +266,9 @@ fn stretch(m: DMat3) -> (f64, f64) {
         let p2 = (a00 - q).powi(2) + (a11 - q).powi(2) + (a22 - q).powi(2) + 2.0 * p1;
         let p = (p2 / 6.0).sqrt();
         let b = (a - DMat3::from_diagonal(DVec3::splat(q))) * (1.0 / p);
-        let phi = (b.determinant() / 2.0).clamp(-1.0, 1.0).acos() / 3.0;
-        let e1 = q + 2.0 * p * phi.cos();
-        let e3 = q + 2.0 * p * (phi + 2.0 * std::f64::consts::FRAC_PI_3).cos();
+        let phi = libm::acos((b.determinant() / 2.0).clamp(-1.0, 1.0)) / 3.0;
+        let e1 = q + 2.0 * p * libm::cos(phi);
+        let e3 = q + 2.0 * p * libm::cos(phi + 2.0 * std::f64::consts::FRAC_PI_3);
         (e1, e3)
     };
     let hi = hi.max(0.0).sqrt() * (1.0 + 1e-9);

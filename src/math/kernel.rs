@@ -74,7 +74,7 @@ impl Kernel {
         } else {
             // φ = acosh c, by log1p near 1 and ln(2c) where c² would overflow.
             let phi = if c > 1e8 {
-                c.ln() + std::f64::consts::LN_2
+                libm::log(c) + std::f64::consts::LN_2
             } else {
                 let cm1 = c - 1.0;
                 libm::log1p(cm1 + (cm1 * (c + 1.0)).sqrt())
@@ -245,6 +245,8 @@ pub fn weights(t: f64, c: f64) -> (f64, f64) {
 }
 
 #[cfg(test)]
+// The standard library's functions are the independent reference here.
+#[allow(clippy::disallowed_methods)]
 mod tests {
     use super::*;
 

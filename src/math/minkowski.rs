@@ -348,7 +348,7 @@ pub fn arc_angle(segment: &Segment, t: f64) -> f64 {
     let (alpha, beta) = (a * segment.s0, b * segment.s1);
     let cos = segment.p.dot(segment.q).clamp(-1.0, 1.0);
     let sin = (1.0 - cos * cos).max(0.0).sqrt();
-    (beta * sin).atan2(alpha + beta * cos)
+    libm::atan2(beta * sin, alpha + beta * cos)
 }
 
 /// The parameter t at which a segment has covered `fraction` of its arc
@@ -368,6 +368,8 @@ pub fn time_at_arc_fraction(segment: &Segment, fraction: f64) -> f64 {
 }
 
 #[cfg(test)]
+// The standard library's functions are the independent reference here.
+#[allow(clippy::disallowed_methods)]
 mod tests {
     use super::*;
     use crate::math::split::MinkowskiSegment;

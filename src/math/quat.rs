@@ -38,7 +38,7 @@ pub fn align_sign(reference: DQuat, q: DQuat) -> DQuat {
 /// accurate for tiny angles, unlike `2·acos(a · b)`.
 pub fn angle_between(a: DQuat, b: DQuat) -> f64 {
     let b = align_sign(a, b);
-    4.0 * (a - b).length().atan2((a + b).length())
+    4.0 * libm::atan2((a - b).length(), (a + b).length())
 }
 
 /// One slerp segment between two keys: the keys plus the cosine of the pair.
@@ -126,6 +126,8 @@ pub fn slerp(p: DQuat, q: DQuat, t: f64) -> Result<DQuat, MathError> {
 }
 
 #[cfg(test)]
+// The standard library's functions are the independent reference here.
+#[allow(clippy::disallowed_methods)]
 mod tests {
     use super::*;
     use glam::DVec3;

@@ -276,11 +276,11 @@ impl SplitQuat {
         let n = n2.abs().sqrt();
         let g = v.metric(v);
         if n2 < 0.0 {
-            let phi = (self.a0 / n).asinh();
+            let phi = libm::asinh(self.a0 / n);
             return Polar::Spacelike {
                 n,
                 phi,
-                eps: v * (1.0 / (n * phi.cosh())),
+                eps: v * (1.0 / (n * libm::cosh(phi))),
             };
         }
         match self.vector_kind() {
@@ -291,7 +291,7 @@ impl SplitQuat {
                 Polar::Hyperbolic {
                     s,
                     n,
-                    phi: (sg / n).asinh(),
+                    phi: libm::asinh(sg / n),
                     eps: v * (s / sg),
                 }
             }
@@ -299,7 +299,7 @@ impl SplitQuat {
                 let sv = (-g).sqrt();
                 Polar::Elliptic {
                     n,
-                    phi: sv.atan2(self.a0),
+                    phi: libm::atan2(sv, self.a0),
                     eps: v * (1.0 / sv),
                 }
             }
@@ -327,12 +327,12 @@ impl SplitQuat {
             (c, s)
         } else if lambda > 0.0 {
             let r = lambda.sqrt();
-            (r.cosh(), r.sinh() / r)
+            (libm::cosh(r), libm::sinh(r) / r)
         } else {
             let r = (-lambda).sqrt();
-            (r.cos(), r.sin() / r)
+            (libm::cos(r), libm::sin(r) / r)
         };
-        let e = self.a0.exp();
+        let e = libm::exp(self.a0);
         SplitQuat::new(e * c, e * s * v.a1, e * s * v.a2, e * s * v.a3)
     }
 
@@ -355,7 +355,7 @@ impl SplitQuat {
         }
         let f = log_factor(c);
         let v = self.vector() * (f / n);
-        Ok(SplitQuat::new(n.ln(), v.a1, v.a2, v.a3))
+        Ok(SplitQuat::new(libm::log(n), v.a1, v.a2, v.a3))
     }
 
     /// `q^t = exp(t log q)`, on the domain of [`SplitQuat::log`].
@@ -426,14 +426,14 @@ fn log_factor(c: f64) -> f64 {
         sum
     } else if c < 1.0 {
         let sin = (s * (1.0 + c)).sqrt();
-        sin.atan2(c) / sin
+        libm::atan2(sin, c) / sin
     } else {
         let cm1 = c - 1.0;
         let sinh = (cm1 * (c + 1.0)).sqrt();
         let acosh = if c > 1e8 {
-            c.ln() + std::f64::consts::LN_2
+            libm::log(c) + std::f64::consts::LN_2
         } else {
-            (cm1 + sinh).ln_1p()
+            libm::log1p(cm1 + sinh)
         };
         acosh / sinh
     }
@@ -621,6 +621,8 @@ pub fn slerp(p: SplitQuat, q: SplitQuat, t: f64, hemisphere: SplitHemisphere) ->
 }
 
 #[cfg(test)]
+// The standard library's functions are the independent reference here.
+#[allow(clippy::disallowed_methods)]
 mod tests {
     use super::*;
     use proptest::prelude::*;
