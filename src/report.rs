@@ -419,7 +419,7 @@ pub fn write_json(file: &str, asset: &Asset, options: &ReportOptions, out: &mut 
     model.ensure_ok()?;
     // Nothing is written before the first channel or the end.
     let mut doc = JsonDoc::new(file, &head(options), out)?;
-    let window = 2 * rayon::current_num_threads();
+    let window = 4 * rayon::current_num_threads();
     for (a, anim) in model.animations().iter().enumerate() {
         let channels: Vec<&ChannelInfo> = rotation_channels(anim).collect();
         if model.frames(a).is_some_and(|f| f.times.len() > PARALLEL_FRAMES) {

@@ -420,10 +420,8 @@ impl Asset {
                 if component == ComponentType::F32 && stride == elem_size {
                     // Tightly packed floats, the common case.
                     let data = &bytes[offset as usize..(offset + count * elem_size) as usize];
-                    out.extend(
-                        data.chunks_exact(4)
-                            .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64),
-                    );
+                    let (floats, _) = data.as_chunks::<4>();
+                    out.extend(floats.iter().map(|&b| f32::from_le_bytes(b) as f64));
                 } else {
                     for e in 0..count as usize {
                         let start = offset as usize + e * stride as usize;
