@@ -39,6 +39,7 @@ pub mod gltf_io;
 pub mod json_path;
 pub mod math;
 pub mod names;
+mod ordered;
 pub mod plot;
 pub mod reduce;
 pub mod report;
@@ -48,7 +49,7 @@ pub mod track;
 pub use error::{Error, ErrorKind, Result};
 pub use gltf_io::{
     AnimationSummary, Asset, Model, OutputFormat, Problem, ReadRoots, ResampleOptions, Resampled, resample,
-    resample_model,
+    resample_model, write_resampled,
 };
 pub use json_path::JsonPath;
 pub use math::{Axis, Hemisphere};

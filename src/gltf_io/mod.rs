@@ -38,10 +38,6 @@ use crate::reduce::Reduction;
 use crate::resample::{DenseFloat32, FrameRate, KeyTimes};
 use crate::track::{RotationReport, Space};
 
-/// A sampler's output keys: its index, key times (`None`: the frames),
-/// encoded values, and what evaluation reported.
-type Evaluated = (usize, Option<Vec<f32>>, write::Encoded, DenseFloat32);
-
 /// Options for [`resample`].
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct ResampleOptions {
@@ -102,10 +98,109 @@ pub fn resample<'a>(asset: &'a Asset, options: &ResampleOptions) -> Result<Resam
 /// Evaluates the dense frames of a checked model and assembles the output.
 /// Fails with the model's first problem, if it has any.
 pub fn resample_model<'a>(model: &Model<'a>) -> Result<Resampled<'a>> {
+    let (mut out, later) = plan_output(model)?;
+    // The samplers are evaluated in parallel, and their data kept in
+    // document order: the output does not depend on the threads.
+    let made: Vec<Result<DenseFloat32>> = later.par_iter().map(|l| l.evaluate(model)).collect();
+    let mut bytes = Vec::with_capacity(made.len());
+    for (l, dense) in later.iter().zip(made) {
+        let dense = dense?;
+        l.add_to(&mut out.summaries_mut()[l.summary], &dense);
+        bytes.push(Some(dense.bytes));
+    }
+    out.fill(|key| {
+        bytes
+            .get_mut(key)
+            .and_then(Option::take)
+            .ok_or_else(|| later_missing(key))
+    })?;
+    Ok(out)
+}
+
+/// [`resample_model`] and [`Resampled::write`] in one, in less memory: the
+/// dense frames of each sampler are evaluated (in parallel, a few samplers
+/// ahead) while the file is written, in order, and only those in hand are
+/// held. Writes the same bytes; returns what happened to each animation.
+/// Fails with the model's first problem before anything is written; on an
+/// error nothing is left at `path`.
+pub fn write_resampled(model: &Model, path: &std::path::Path) -> Result<Vec<AnimationSummary>> {
+    let (mut out, later) = plan_output(model)?;
+    let order = out.later_keys();
+    let threads = rayon::current_num_threads();
+    let mut summaries = out.summaries_mut().to_vec();
+    let source = model.asset().source().map(std::path::Path::to_path_buf);
+    crate::ordered::in_order(
+        order.len(),
+        threads,
+        2 * threads,
+        |i| later[order[i]].evaluate(model),
+        |next| {
+            let mut made = |key: usize| {
+                let l = &later[key];
+                let dense = next().ok_or_else(|| later_missing(key))?;
+                // An error of the evaluation is the input's, not the output's.
+                let dense = dense.map_err(|e| match &source {
+                    Some(file) => e.in_file(file),
+                    None => e,
+                })?;
+                l.add_to(&mut summaries[l.summary], &dense);
+                Ok(dense.bytes)
+            };
+            out.write_with(path, &mut made)
+        },
+    )?;
+    Ok(summaries)
+}
+
+fn later_missing(key: usize) -> crate::error::Error {
+    crate::error::ErrorKind::Io(std::io::Error::other(format!(
+        "internal error: the dense frames of new accessor data {key} were not made"
+    )))
+    .into()
+}
+
+/// A sampler whose dense frames are made while the output is written.
+struct LaterSampler {
+    /// Its animation's position in the summaries.
+    summary: usize,
+    animation: usize,
+    sampler: usize,
+}
+
+impl LaterSampler {
+    fn evaluate(&self, model: &Model) -> Result<DenseFloat32> {
+        match model.output_keys(self.animation, self.sampler) {
+            Some(Ok((_, dense))) => Ok(dense),
+            Some(Err(e)) => Err(e),
+            None => Err(later_missing(self.sampler)),
+        }
+    }
+
+    /// Adds what evaluating it reported to its animation's summary.
+    fn add_to(&self, summary: &mut AnimationSummary, dense: &DenseFloat32) {
+        add_evaluated(summary, dense);
+    }
+}
+
+/// Adds what evaluating a sampler reported to its animation's summary: the
+/// counts only (the list of segments with no Minkowski path is not kept for
+/// every sampler until the output is assembled).
+fn add_evaluated(summary: &mut AnimationSummary, dense: &DenseFloat32) {
+    summary.rotation.add(&dense.report);
+    summary.sign_flips_repaired += dense.sign_flips;
+}
+
+/// The output of a checked model, laid out: every new accessor's place and
+/// length are known; the dense frames of samplers without a reduction are
+/// to be made ([`LaterSampler`], by key), and reduced keys are written as
+/// the model holds them. Fails with the model's first problem, if it has
+/// any.
+fn plan_output<'a>(model: &Model<'a>) -> Result<(Resampled<'a>, Vec<LaterSampler>)> {
     model.ensure_ok()?;
     let options = model.options();
     let mut builder = write::Builder::new(model.asset(), options.decode_meshopt, options.reduce.is_some());
     let mut summaries = Vec::with_capacity(model.animations().len());
+    let mut later = Vec::new();
     for (a, anim) in model.animations().iter().enumerate() {
         let mut summary = AnimationSummary::default();
         for c in &anim.channels {
@@ -118,37 +213,36 @@ pub fn resample_model<'a>(model: &Model<'a>) -> Result<Resampled<'a>> {
         }
         if let Some(frames) = model.frames(a) {
             summary.frames = frames.times.len();
-            // The samplers are evaluated in parallel, and their data kept in
-            // document order: the output does not depend on the threads.
-            // Each worker keeps only the float32 bytes it writes.
-            let evaluated: Vec<Result<Evaluated>> = anim
-                .samplers
-                .par_iter()
-                .filter_map(|sampler| {
-                    let track = sampler.resampled()?;
-                    let keys = model.output_keys(a, sampler.index)?;
-                    Some(keys.map(|(times, mut d)| {
-                        // Only the report's counts are summed: the list of
-                        // segments with no Minkowski path is not kept for
-                        // every sampler until the output is assembled.
-                        d.report.invalid_segments = Vec::new();
-                        let encoded = write::Encoded::float32(track.property(), std::mem::take(&mut d.bytes));
-                        (sampler.index, times, encoded, d)
-                    }))
-                })
-                .collect();
             // The dense frames of every channel share one time accessor;
             // reduced keys go to a builder that shares equal accessors.
             let mut grid = None;
-            for result in evaluated {
-                let (s, times, encoded, dense) = result?;
-                summary.rotation.add(&dense.report);
-                summary.sign_flips_repaired += dense.sign_flips;
+            for sampler in &anim.samplers {
+                let Some(track) = sampler.resampled() else {
+                    continue;
+                };
+                let s = sampler.index;
                 summary.keys_dense += frames.times.len();
-                summary.keys_written += times.as_ref().map_or(frames.times.len(), Vec::len);
-                let time_accessor = match &times {
-                    None => *grid.get_or_insert_with(|| builder.push_times(&frames.times)),
-                    Some(times) => builder.push_times(times),
+                let (time_accessor, encoded) = if model.reduced(a, s).is_some() {
+                    let Some(keys) = model.output_keys(a, s) else {
+                        continue;
+                    };
+                    let (times, dense) = keys?;
+                    add_evaluated(&mut summary, &dense);
+                    let times = times.unwrap_or_else(|| frames.times.clone());
+                    summary.keys_written += times.len();
+                    let encoded = write::Encoded::float32(track.property(), dense.bytes);
+                    (builder.push_times(&times), encoded)
+                } else {
+                    summary.keys_written += frames.times.len();
+                    let len = frames.times.len() * track.width() * 4;
+                    let key = later.len();
+                    later.push(LaterSampler {
+                        summary: summaries.len(),
+                        animation: a,
+                        sampler: s,
+                    });
+                    let grid = *grid.get_or_insert_with(|| builder.push_times(&frames.times));
+                    (grid, write::Encoded::float32_later(track.property(), len, key))
                 };
                 let output = builder.push(encoded);
                 builder.replace_sampler(anim.index, s, time_accessor, output);
@@ -156,7 +250,7 @@ pub fn resample_model<'a>(model: &Model<'a>) -> Result<Resampled<'a>> {
         }
         summaries.push(summary);
     }
-    builder.finish(summaries)
+    Ok((builder.finish(summaries)?, later))
 }
 
 #[cfg(test)]
@@ -192,6 +286,76 @@ mod tests {
         };
         let out = resample(a, &options).unwrap();
         Asset::from_slice(&out.to_glb(Path::new(".")).unwrap(), None).unwrap()
+    }
+
+    #[test]
+    fn writing_while_evaluating_gives_the_bytes_of_resample_model() {
+        // Every bundled sample (rotations, STEP and CUBICSPLINE, kept
+        // pointer channels, sparse and quantized accessors), as .glb and as
+        // .gltf + .bin, Euclidean and Minkowski, on one thread and on three
+        // with a window of six samplers.
+        let samples = Path::new(env!("CARGO_MANIFEST_DIR")).join("samples");
+        let dir = tempfile::tempdir().unwrap();
+        let mink = Space::Minkowski(crate::track::MinkowskiOptions {
+            on_invalid: crate::track::OnInvalid::Euclidean,
+            ..Default::default()
+        });
+        let mut checked = 0;
+        for name in [
+            "sign-flips.gltf",
+            "step-and-cubic.glb",
+            "pointer-and-extras.gltf",
+            "quantized-sparse.glb",
+        ] {
+            let asset = Asset::open(samples.join(name)).unwrap();
+            for space in [Space::Euclidean, mink] {
+                let options = ResampleOptions {
+                    space,
+                    ..Default::default()
+                };
+                let model = Model::new(&asset, &options);
+                let eager = resample_model(&model).unwrap();
+                for threads in [1, 3] {
+                    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+                    for ext in ["glb", "gltf"] {
+                        let (a, b) = (dir.path().join(format!("a.{ext}")), dir.path().join(format!("b.{ext}")));
+                        for f in [&a, &b, &a.with_extension("bin"), &b.with_extension("bin")] {
+                            let _ = std::fs::remove_file(f);
+                        }
+                        eager.write(&a).unwrap();
+                        let summaries = pool.install(|| write_resampled(&model, &b)).unwrap();
+                        assert_eq!(summaries, eager.summaries(), "{name}");
+                        let read = |p: &Path| std::fs::read(p).unwrap();
+                        if ext == "glb" {
+                            assert!(read(&a) == read(&b), "{name} {space:?} {threads} threads");
+                        } else {
+                            let text = |p: &Path, bin: &str| String::from_utf8(read(p)).unwrap().replace(bin, "X.bin");
+                            assert_eq!(text(&a, "a.bin"), text(&b, "b.bin"), "{name}");
+                            if a.with_extension("bin").exists() {
+                                assert!(
+                                    read(&a.with_extension("bin")) == read(&b.with_extension("bin")),
+                                    "{name}"
+                                );
+                            }
+                        }
+                        checked += 1;
+                    }
+                }
+            }
+        }
+        assert_eq!(checked, 32);
+        // Refused before anything is evaluated or written: a missing folder,
+        // and the input itself.
+        let asset = Asset::open(samples.join("sign-flips.gltf")).unwrap();
+        let model = Model::new(&asset, &ResampleOptions::default());
+        let missing = dir.path().join("no-such-folder").join("out.glb");
+        assert!(write_resampled(&model, &missing).is_err());
+        assert!(!missing.parent().unwrap().exists());
+        let input = samples.join("sign-flips.gltf");
+        let before = std::fs::read(&input).unwrap();
+        let e = write_resampled(&model, &input).unwrap_err();
+        assert!(e.to_string().contains("refusing to overwrite"), "{e}");
+        assert!(std::fs::read(&input).unwrap() == before);
     }
 
     #[test]

@@ -32,23 +32,50 @@ impl OutputFormat {
     }
 }
 
+/// The bytes of a new accessor: known, or made while the output is
+/// written ([`Resampled::write_with`] asks for them by `key`).
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub(crate) enum Data {
+    Bytes(Vec<u8>),
+    Later { len: usize, key: usize },
+}
+
+impl Data {
+    fn len(&self) -> usize {
+        match self {
+            Data::Bytes(b) => b.len(),
+            Data::Later { len, .. } => *len,
+        }
+    }
+}
+
 /// A new accessor: its JSON (without `bufferView`) and its bytes.
 struct NewAccessor {
     json: Value,
-    data: Vec<u8>,
+    data: Data,
 }
 
 /// A new accessor, encoded: its JSON (without `bufferView`) and its bytes.
 pub(crate) struct Encoded {
     json: Value,
-    data: Vec<u8>,
+    data: Data,
 }
 
 impl Encoded {
     /// A float32 output accessor for `property` of `bytes`, little-endian
     /// float32 scalars.
     pub(crate) fn float32(property: Property, bytes: Vec<u8>) -> Encoded {
-        let scalars = bytes.len() / 4;
+        Encoded::float32_of(property, Data::Bytes(bytes))
+    }
+
+    /// [`Encoded::float32`] of `len` bytes made while the output is
+    /// written, asked for by `key`.
+    pub(crate) fn float32_later(property: Property, len: usize, key: usize) -> Encoded {
+        Encoded::float32_of(property, Data::Later { len, key })
+    }
+
+    fn float32_of(property: Property, data: Data) -> Encoded {
+        let scalars = data.len() / 4;
         let (ty, count) = match property {
             Property::Translation | Property::Scale => ("VEC3", scalars / 3),
             Property::Rotation => ("VEC4", scalars / 4),
@@ -59,7 +86,7 @@ impl Encoded {
         };
         Encoded {
             json: json!({ "componentType": 5126, "count": count, "type": ty }),
-            data: bytes,
+            data,
         }
     }
 }
@@ -142,7 +169,7 @@ impl<'a> Builder<'a> {
         });
         self.push(Encoded {
             json,
-            data: float32_bytes(times.iter().copied()),
+            data: Data::Bytes(float32_bytes(times.iter().copied())),
         })
     }
 
@@ -220,15 +247,23 @@ impl<'a> Builder<'a> {
                 }
             }
         }
-        let mut new_data: Vec<Vec<u8>> = this.accessors.into_iter().map(|a| a.data).collect();
-        if this.packed && !new_data.is_empty() {
-            let mut all = Vec::with_capacity(at);
-            for d in new_data {
-                all.extend_from_slice(&d);
-                all.resize(all.len().next_multiple_of(4), 0);
+        let data = this.accessors.into_iter().map(|a| a.data);
+        // One view per accessor, or one view of all of them, each padded to
+        // 4 bytes, when packed.
+        let new_data: Vec<NewView> = if this.packed {
+            let parts: Vec<Data> = data.collect();
+            if parts.is_empty() {
+                Vec::new()
+            } else {
+                vec![NewView { parts, padded: true }]
             }
-            new_data = vec![all];
-        }
+        } else {
+            data.map(|d| NewView {
+                parts: vec![d],
+                padded: false,
+            })
+            .collect()
+        };
         let (bin, fallback) = pack(&mut root, asset, &view_slots, new_data, this.decode_meshopt)?;
 
         if bin.len > 0 || fallback.is_some() {
@@ -370,13 +405,13 @@ fn pack<'a>(
     root: &mut Map<String, Value>,
     asset: &'a Asset,
     view_slots: &SlotPlan,
-    new_data: Vec<Vec<u8>>,
+    new_data: Vec<NewView>,
     decode_meshopt: bool,
 ) -> Result<(Bin<'a>, Option<(&'static str, usize)>)> {
     let mut fallback: Option<(&'static str, usize)> = None;
     enum Source {
         Old(usize, Value),
-        New(Vec<u8>),
+        New(NewView),
     }
     let mut sources: Vec<Option<Source>> = (0..view_slots.len).map(|_| None).collect();
     for (i, view) in take_array(root, "bufferViews").into_iter().enumerate() {
@@ -430,15 +465,30 @@ fn pack<'a>(
                 }
                 views.push(view);
             }
-            Source::New(data) => {
-                views.push(json!({ "buffer": 0, "byteOffset": offset, "byteLength": data.len() }));
-                bin.push(Piece::New(data));
+            Source::New(view) => {
+                for part in view.parts {
+                    match part {
+                        Data::Bytes(bytes) => bin.push(Piece::New(bytes)),
+                        Data::Later { len, key } => bin.push(Piece::Later { len, key }),
+                    }
+                    if view.padded {
+                        bin.pad4();
+                    }
+                }
+                views.push(json!({ "buffer": 0, "byteOffset": offset, "byteLength": bin.len - offset }));
             }
         }
     }
     bin.pad4();
     put_array(root, "accessors", "bufferViews", views);
     Ok((bin, fallback))
+}
+
+/// The new data of one new buffer view: one accessor's, or (`padded`) all
+/// of them, each padded to 4 bytes.
+struct NewView {
+    parts: Vec<Data>,
+    padded: bool,
 }
 
 /// The output's one binary buffer, as the pieces it is written from: no
@@ -456,6 +506,9 @@ enum Piece<'a> {
     Input(&'a [u8]),
     /// New data.
     New(Vec<u8>),
+    /// `len` bytes of new data made while the buffer is written, asked for
+    /// by `key`.
+    Later { len: usize, key: usize },
     /// Zero padding.
     Zeros(usize),
 }
@@ -465,9 +518,31 @@ impl<'a> Bin<'a> {
         self.len += match &piece {
             Piece::Input(b) => b.len(),
             Piece::New(b) => b.len(),
+            Piece::Later { len, .. } => *len,
             Piece::Zeros(n) => *n,
         };
         self.pieces.push(piece);
+    }
+
+    /// The keys of the pieces made later, in the order they are written.
+    pub(crate) fn later_keys(&self) -> Vec<usize> {
+        self.pieces
+            .iter()
+            .filter_map(|p| match p {
+                Piece::Later { key, .. } => Some(*key),
+                _ => None,
+            })
+            .collect()
+    }
+
+    /// Gives every piece made later its bytes, `made(key)`, now.
+    fn fill(&mut self, mut made: impl FnMut(usize) -> Result<Vec<u8>>) -> Result<()> {
+        for piece in &mut self.pieces {
+            if let Piece::Later { len, key } = *piece {
+                *piece = Piece::New(checked_length(made(key)?, len)?);
+            }
+        }
+        Ok(())
     }
 
     /// Zeros up to the next multiple of 4 bytes.
@@ -478,21 +553,42 @@ impl<'a> Bin<'a> {
         }
     }
 
-    fn write_to(&self, w: &mut dyn std::io::Write) -> std::io::Result<()> {
+    /// Writes the buffer, asking `later` for the bytes of each piece made
+    /// later, in order.
+    fn write_to(&self, w: &mut dyn std::io::Write, later: &mut Later) -> Result<()> {
         for piece in &self.pieces {
             match piece {
                 Piece::Input(b) => w.write_all(b)?,
                 Piece::New(b) => w.write_all(b)?,
+                Piece::Later { len, key } => w.write_all(&checked_length(later(*key)?, *len)?)?,
                 Piece::Zeros(n) => w.write_all(&[0; 4][..*n])?,
             }
         }
         Ok(())
     }
+}
 
-    fn to_vec(&self) -> Vec<u8> {
-        let mut out = Vec::with_capacity(self.len);
-        self.write_to(&mut out).expect("writing to a Vec cannot fail");
-        out
+/// Where the bytes of the pieces made later come from, by key.
+pub(crate) type Later<'l> = dyn FnMut(usize) -> Result<Vec<u8>> + 'l;
+
+/// For a [`Resampled`] whose every piece is made already.
+fn nothing_later(key: usize) -> Result<Vec<u8>> {
+    Err(ErrorKind::Io(std::io::Error::other(format!(
+        "internal error: the bytes of new accessor data {key} were never made"
+    )))
+    .into())
+}
+
+/// `bytes`, when they are the `len` the layout gave them.
+fn checked_length(bytes: Vec<u8>, len: usize) -> Result<Vec<u8>> {
+    if bytes.len() == len {
+        Ok(bytes)
+    } else {
+        Err(ErrorKind::Io(std::io::Error::other(format!(
+            "internal error: new accessor data of {} bytes where the layout has {len}",
+            bytes.len()
+        )))
+        .into())
     }
 }
 
@@ -643,12 +739,31 @@ impl Resampled<'_> {
 
     /// The packed binary buffer (assembled on each call).
     pub fn bin(&self) -> Vec<u8> {
-        self.bin.to_vec()
+        let mut out = Vec::with_capacity(self.bin.len);
+        self.bin
+            .write_to(&mut out, &mut nothing_later)
+            .expect("every piece is made and a Vec takes any write");
+        out
     }
 
     /// What happened to each animation, in document order.
     pub fn summaries(&self) -> &[AnimationSummary] {
         &self.summaries
+    }
+
+    pub(crate) fn summaries_mut(&mut self) -> &mut [AnimationSummary] {
+        &mut self.summaries
+    }
+
+    /// The keys of the new data made while the output is written, in the
+    /// order [`Resampled::write_with`] asks for them.
+    pub(crate) fn later_keys(&self) -> Vec<usize> {
+        self.bin.later_keys()
+    }
+
+    /// Makes every piece of new data now, `made(key)`.
+    pub(crate) fn fill(&mut self, made: impl FnMut(usize) -> Result<Vec<u8>>) -> Result<()> {
+        self.bin.fill(made)
     }
 
     /// The document with relative image URIs rewritten so they resolve from
@@ -684,11 +799,11 @@ impl Resampled<'_> {
     /// The asset as a binary glTF. Relative image URIs resolve from `out_dir`.
     pub fn to_glb(&self, out_dir: &Path) -> Result<Vec<u8>> {
         let mut out = Vec::new();
-        self.write_glb(out_dir, &mut out)?;
+        self.write_glb(out_dir, &mut out, &mut nothing_later)?;
         Ok(out)
     }
 
-    fn write_glb(&self, out_dir: &Path, writer: &mut dyn std::io::Write) -> Result<()> {
+    fn write_glb(&self, out_dir: &Path, writer: &mut dyn std::io::Write, later: &mut Later) -> Result<()> {
         let root = self.document_for(out_dir, None)?;
         let json = serde_json::to_vec(&root).map_err(|e| ErrorKind::Json(e.to_string()))?;
         // The container of glTF 2.0 §4.4: a 12-byte header, the JSON chunk
@@ -714,7 +829,7 @@ impl Resampled<'_> {
         if self.bin.len > 0 {
             writer.write_all(&(self.bin.len as u32).to_le_bytes())?;
             writer.write_all(b"BIN\0")?;
-            self.bin.write_to(writer)?;
+            self.bin.write_to(writer, later)?;
         }
         Ok(())
     }
@@ -724,6 +839,13 @@ impl Resampled<'_> {
     /// renamed into place, so an error leaves no partial output; the input's
     /// own files are never overwritten. Errors name the file.
     pub fn write(&self, path: &Path) -> Result<()> {
+        self.write_with(path, &mut nothing_later)
+    }
+
+    /// [`Resampled::write`], with the bytes of the pieces made later from
+    /// `later`, asked for in the order they are written
+    /// ([`Bin::later_keys`]). Errors of `later` keep the file they name.
+    pub(crate) fn write_with(&self, path: &Path, later: &mut Later) -> Result<()> {
         let in_file = |e: Error| e.in_file(path);
         let format = OutputFormat::from_path(path).ok_or_else(|| {
             in_file(Error::new(ErrorKind::Usage(
@@ -743,7 +865,7 @@ impl Resampled<'_> {
         match format {
             OutputFormat::Glb => {
                 self.refuse_overwrite(path)?;
-                let tmp = write_temp(dir, path, |w| self.write_glb(dir, w)).map_err(in_file)?;
+                let tmp = write_temp(dir, path, |w| self.write_glb(dir, w, later)).map_err(in_file)?;
                 tmp.persist(path).map_err(in_file)?;
             }
             OutputFormat::Gltf => {
@@ -764,8 +886,8 @@ impl Resampled<'_> {
                 json.push(b'\n');
                 let json_tmp = write_temp(dir, path, |w| Ok(w.write_all(&json)?)).map_err(in_file)?;
                 if bin_uri.is_some() {
-                    let bin_tmp =
-                        write_temp(dir, &bin_path, |w| Ok(self.bin.write_to(w)?)).map_err(|e| e.in_file(&bin_path))?;
+                    let bin_tmp = write_temp(dir, &bin_path, |w| self.bin.write_to(w, later))
+                        .map_err(|e| e.in_file(&bin_path))?;
                     bin_tmp.persist(&bin_path).map_err(|e| e.in_file(&bin_path))?;
                 }
                 json_tmp.persist(path).map_err(in_file)?;
@@ -1036,10 +1158,16 @@ mod tests {
         let mut root = asset.root.clone();
         // View 0 goes; the new data (2 bytes) takes its slot.
         let slots = SlotPlan::new(&[true, false], 1);
-        let (bin, fallback) = pack(&mut root, &asset, &slots, vec![vec![0xaa, 0xbb]], false).unwrap();
+        let new = NewView {
+            parts: vec![Data::Bytes(vec![0xaa, 0xbb])],
+            padded: false,
+        };
+        let (bin, fallback) = pack(&mut root, &asset, &slots, vec![new], false).unwrap();
         assert_eq!(fallback, None);
         assert_eq!(bin.len, 12);
-        assert_eq!(bin.to_vec(), [0xaa, 0xbb, 0, 0, 5, 6, 7, 8, 9, 10, 0, 0]);
+        let mut written = Vec::new();
+        bin.write_to(&mut written, &mut nothing_later).unwrap();
+        assert_eq!(written, [0xaa, 0xbb, 0, 0, 5, 6, 7, 8, 9, 10, 0, 0]);
         assert_eq!(
             root["bufferViews"],
             json!([

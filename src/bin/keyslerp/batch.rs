@@ -253,19 +253,21 @@ impl Progress {
 /// dropped.
 fn resample_one(job: &Job, options: &ResampleOptions, roots: &ReadRoots, batch: bool) -> Result<Written, String> {
     let asset = Asset::open_within(&job.input, roots).map_err(with_hint)?;
-    let out = keyslerp::resample(&asset, options).map_err(|e| with_hint(e.in_file(&job.input)))?;
+    let model = keyslerp::Model::new(&asset, options);
+    model.ensure_ok().map_err(|e| with_hint(e.in_file(&job.input)))?;
     if batch
         && let Some(dir) = job.output.parent()
         && !dir.as_os_str().is_empty()
     {
         std::fs::create_dir_all(dir).map_err(|e| format!("{}: cannot create folder: {e}", dir.display()))?;
     }
-    out.write(&job.output).map_err(|e| e.to_string())?;
+    // Evaluated while written: only the samplers in hand are held.
+    let summaries = keyslerp::write_resampled(&model, &job.output).map_err(|e| e.to_string())?;
     let mut sources = vec![job.input.clone()];
     sources.extend(asset.buffer_files().iter().cloned());
     Ok(Written {
-        summaries: out.summaries().to_vec(),
-        warnings: warnings(&out, &job.input),
+        warnings: warnings(&summaries, &job.input),
+        summaries,
         sources,
     })
 }

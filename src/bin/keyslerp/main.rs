@@ -535,10 +535,10 @@ fn space(args: &FrameArgs) -> Result<Space, String> {
 
 /// Warnings about the Minkowski interpolation of the input `file`, printed
 /// even with --quiet.
-fn warnings(out: &keyslerp::Resampled, file: &Path) -> Vec<String> {
+fn warnings(summaries: &[keyslerp::AnimationSummary], file: &Path) -> Vec<String> {
     let mut total = keyslerp::RotationReport::default();
     let mut unknown_pointers = 0;
-    for s in out.summaries() {
+    for s in summaries {
         total.add(&s.rotation);
         unknown_pointers += s.unknown_pointers;
     }

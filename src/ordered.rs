@@ -1,0 +1,227 @@
+//! Parallel work whose results are taken in order, with a bounded number
+//! of them made ahead. Knows nothing of files.
+
+use std::collections::BTreeMap;
+use std::sync::{Condvar, Mutex, MutexGuard};
+
+/// What the workers and the taker share.
+struct State<T> {
+    /// The next item a worker takes.
+    next: usize,
+    /// Items taken so far (every item before this one).
+    taken: usize,
+    /// Results made and not yet taken, by item.
+    ready: BTreeMap<usize, T>,
+    /// No worker takes another item: the taker is done, or a worker
+    /// panicked.
+    stop: bool,
+    /// A worker panicked.
+    panicked: bool,
+}
+
+struct Shared<T> {
+    state: Mutex<State<T>>,
+    /// Signalled when an item is ready or a worker panicked.
+    ready: Condvar,
+    /// Signalled when an item is taken or the work stops.
+    room: Condvar,
+}
+
+impl<T> Shared<T> {
+    fn lock(&self) -> MutexGuard<'_, State<T>> {
+        // The lock is never held across user code: its state stays whole.
+        self.state.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
+    }
+
+    fn stop(&self, panicked: bool) {
+        let mut state = self.lock();
+        state.stop = true;
+        state.panicked |= panicked;
+        self.ready.notify_all();
+        self.room.notify_all();
+    }
+
+    fn work(&self, count: usize, window: usize, make: &(impl Fn(usize) -> T + Sync)) {
+        let _guard = PanicGuard(self);
+        loop {
+            let i = {
+                let mut state = self.lock();
+                while !state.stop && state.next < count && state.next >= state.taken + window {
+                    state = self.room.wait(state).unwrap_or_else(|p| p.into_inner());
+                }
+                if state.stop || state.next >= count {
+                    return;
+                }
+                state.next += 1;
+                state.next - 1
+            };
+            let value = make(i);
+            self.lock().ready.insert(i, value);
+            self.ready.notify_all();
+        }
+    }
+
+    /// Item `i`, once made; `None` when a worker panicked.
+    fn take(&self, i: usize) -> Option<T> {
+        let mut state = self.lock();
+        loop {
+            if let Some(value) = state.ready.remove(&i) {
+                state.taken = i + 1;
+                self.room.notify_all();
+                return Some(value);
+            }
+            if state.panicked {
+                return None;
+            }
+            state = self.ready.wait(state).unwrap_or_else(|p| p.into_inner());
+        }
+    }
+}
+
+/// Stops the work when a worker unwinds, so that the taker does not wait
+/// for an item that will never come.
+struct PanicGuard<'a, T>(&'a Shared<T>);
+
+impl<T> Drop for PanicGuard<'_, T> {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            self.0.stop(true);
+        }
+    }
+}
+
+/// Makes `make(i)` for `i` in `0..count` on `threads` threads while `body`
+/// runs on the calling thread, handing `body` a function that returns the
+/// results in order of `i`: the next one, as soon as it is made (`None`
+/// after the last).
+///
+/// Workers take items in order and never more than `window` past the last
+/// one returned, so at most `window` results are held at once, whatever
+/// each costs, and no batch waits for its slowest item. Items not taken
+/// when `body` returns are not made (those in hand are finished and
+/// dropped). A panic in `make` is resumed once `body` returns; `body` sees
+/// `None` in its place.
+pub(crate) fn in_order<T: Send, R>(
+    count: usize,
+    threads: usize,
+    window: usize,
+    make: impl Fn(usize) -> T + Sync,
+    body: impl FnOnce(&mut dyn FnMut() -> Option<T>) -> R,
+) -> R {
+    let window = window.max(1);
+    let shared = Shared {
+        state: Mutex::new(State {
+            next: 0,
+            taken: 0,
+            ready: BTreeMap::new(),
+            stop: false,
+            panicked: false,
+        }),
+        ready: Condvar::new(),
+        room: Condvar::new(),
+    };
+    std::thread::scope(|scope| {
+        for _ in 0..threads.clamp(1, count.max(1)) {
+            scope.spawn(|| shared.work(count, window, &make));
+        }
+        let mut next = 0;
+        let mut take = || {
+            if next >= count {
+                return None;
+            }
+            next += 1;
+            shared.take(next - 1)
+        };
+        let result = body(&mut take);
+        shared.stop(false);
+        result
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+
+    #[test]
+    fn results_come_in_order_with_at_most_a_window_made_ahead() {
+        for threads in [1, 2, 5] {
+            for window in [1, 3, 16] {
+                let in_hand = AtomicUsize::new(0);
+                let most = AtomicUsize::new(0);
+                let seen = in_order(
+                    40,
+                    threads,
+                    window,
+                    |i| {
+                        let now = in_hand.fetch_add(1, Ordering::SeqCst) + 1;
+                        most.fetch_max(now, Ordering::SeqCst);
+                        // Uneven costs: later items often finish first.
+                        std::thread::sleep(std::time::Duration::from_micros(((i * 7) % 5) as u64 * 200));
+                        i * i
+                    },
+                    |next| {
+                        let mut seen = Vec::new();
+                        while let Some(v) = next() {
+                            in_hand.fetch_sub(1, Ordering::SeqCst);
+                            seen.push(v);
+                        }
+                        seen
+                    },
+                );
+                assert_eq!(seen, (0..40).map(|i| i * i).collect::<Vec<_>>());
+                // Counted here as handed on only once `next` has returned, by
+                // when a worker may have begun the item a window ahead.
+                let most = most.load(Ordering::SeqCst);
+                assert!(most <= window + 1, "threads {threads}, window {window}: {most} in hand");
+            }
+        }
+    }
+
+    #[test]
+    fn nothing_is_made_far_past_where_the_taker_stops() {
+        let made = AtomicUsize::new(0);
+        let taken = in_order(
+            1000,
+            2,
+            4,
+            |i| {
+                made.fetch_add(1, Ordering::SeqCst);
+                i
+            },
+            |next| (0..11).map(|_| next().unwrap()).collect::<Vec<_>>(),
+        );
+        assert_eq!(taken, (0..11).collect::<Vec<_>>());
+        let made = made.load(Ordering::SeqCst);
+        assert!(made <= 11 + 4, "{made} made");
+    }
+
+    #[test]
+    fn a_panic_in_a_worker_reaches_the_caller() {
+        let caught = std::panic::catch_unwind(|| {
+            in_order(
+                50,
+                2,
+                4,
+                |i| {
+                    assert!(i != 7, "item 7");
+                    i
+                },
+                |next| {
+                    let mut n = 0;
+                    while next().is_some() {
+                        n += 1;
+                    }
+                    assert!(n <= 7, "the items after the panic are not handed on");
+                },
+            );
+        });
+        assert!(caught.is_err());
+    }
+
+    #[test]
+    fn no_items() {
+        let none = in_order(0, 3, 4, |i| i, |next| next());
+        assert_eq!(none, None);
+    }
+}
