@@ -9,7 +9,6 @@
 
 use std::path::{Path, PathBuf};
 
-use glam::DQuat;
 use serde::Serialize;
 
 use crate::analysis::{ProfileScan, key_stats};
@@ -164,9 +163,7 @@ fn key_findings(findings: &mut Vec<Finding>, model: &Model, a: usize, sampler: &
             ),
         ));
     }
-    let keys: Vec<DQuat> = (0..track.times().len())
-        .map(|i| DQuat::from_slice(track.value(i)))
-        .collect();
+    let keys = track.rotation_keys();
     let stats = key_stats(&keys);
     if let Some(&first) = stats.sign_flips.first() {
         findings.push(Finding::new(

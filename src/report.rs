@@ -1,7 +1,6 @@
 //! The `report` view of an asset: for every rotation channel, its keys and
 //! the velocity profile of exactly the frames `resample` writes.
 
-use glam::DQuat;
 use serde::Serialize;
 
 use crate::analysis::{
@@ -12,7 +11,6 @@ use crate::gltf_io::{AnimationData, Asset, ChannelInfo, Model, ResampleOptions, 
 use crate::json_path::JsonPath;
 use crate::resample::float32_frames;
 use crate::track::{Interpolation, MinkowskiOptions, OnInvalid, Property, RotationReport, Space, Track};
-use rayon::prelude::*;
 
 /// Options for [`report`].
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -364,8 +362,10 @@ impl<'w> JsonDoc<'w> {
     /// so that the buffer is rarely grown (and copied): at the depth of a
     /// channel's lists a number usually takes about 28 bytes (8 spaces,
     /// about 18 characters, `,` and a newline), 32 are reserved.
-    fn serialise_to_vec(c: &ChannelReport) -> Result<Vec<u8>> {
-        let mut numbers = c.key_times.len() + c.times.len() + c.velocity.len() + c.speed_deg_per_s.len();
+    fn serialise_to_vec(c: &ChannelReport) -> Result<SerialisedChannel> {
+        // The kept lists are left out (up to SHARED_SERIES_MAX numbers).
+        let kept = |n: usize| if n > SHARED_SERIES_MAX { n } else { 0 };
+        let mut numbers = kept(c.key_times.len()) + kept(c.times.len()) + c.velocity.len() + c.speed_deg_per_s.len();
         if let Some(m) = &c.minkowski {
             numbers += m.key_norms.len() + m.segment_end_speed_ratio.len();
         }
@@ -373,8 +373,22 @@ impl<'w> JsonDoc<'w> {
             numbers += k.velocity.len() + k.speed_deg_per_s.len();
         }
         let mut bytes = Vec::with_capacity(1024 + 32 * numbers);
-        JsonDoc::serialise(c, &mut bytes)?;
-        Ok(bytes)
+        let (written, left_out) = SeriesCache::while_leaving_out(|| JsonDoc::serialise(c, &mut bytes));
+        written?;
+        // Where each kept text goes: its placeholder, found in order.
+        let needle = [PLACEHOLDER.as_bytes(), b",\n"].concat();
+        let at: Vec<usize> = memchr::memmem::find_iter(&bytes, &needle).collect();
+        if at.len() != left_out.len() {
+            // Not expected: then the channel is written whole.
+            let mut bytes = Vec::new();
+            JsonDoc::serialise(c, &mut bytes)?;
+            return Ok(SerialisedChannel {
+                bytes,
+                shared: Vec::new(),
+            });
+        }
+        let shared = at.into_iter().zip(left_out).collect();
+        Ok(SerialisedChannel { bytes, shared })
     }
 
     fn channel(&mut self, c: &ChannelReport) -> Result<()> {
@@ -385,10 +399,17 @@ impl<'w> JsonDoc<'w> {
         Ok(())
     }
 
-    /// A channel already serialised by [`JsonDoc::serialise`].
-    fn serialised_channel(&mut self, bytes: &[u8]) -> Result<()> {
+    /// A channel already serialised by [`JsonDoc::serialise_to_vec`], with
+    /// the kept texts it left out written in their places.
+    fn serialised_channel(&mut self, c: &SerialisedChannel) -> Result<()> {
         self.next()?;
-        Ok(self.out.write_all(bytes)?)
+        let mut from = 0;
+        for (at, text) in &c.shared {
+            self.out.write_all(&c.bytes[from..*at])?;
+            self.out.write_all(text.get().as_bytes())?;
+            from = at + PLACEHOLDER.len();
+        }
+        Ok(self.out.write_all(&c.bytes[from..])?)
     }
 
     fn finish(self, reduction: &Option<Vec<ReducedChannel>>) -> Result<()> {
@@ -419,7 +440,9 @@ pub fn write_json(file: &str, asset: &Asset, options: &ReportOptions, out: &mut 
     model.ensure_ok()?;
     // Nothing is written before the first channel or the end.
     let mut doc = JsonDoc::new(file, &head(options), out)?;
-    let window = 4 * rayon::current_num_threads();
+    // Channels are made on every thread, at most two per thread ahead of
+    // the one being written, and written in order as they come.
+    let threads = rayon::current_num_threads();
     for (a, anim) in model.animations().iter().enumerate() {
         let channels: Vec<&ChannelInfo> = rotation_channels(anim).collect();
         if model.frames(a).is_some_and(|f| f.times.len() > PARALLEL_FRAMES) {
@@ -430,22 +453,20 @@ pub fn write_json(file: &str, asset: &Asset, options: &ReportOptions, out: &mut 
             }
             continue;
         }
-        for batch in channels.chunks(window) {
-            let serialised: Vec<Result<Option<Vec<u8>>>> = batch
-                .par_iter()
-                .map(|info| {
-                    let Some(c) = channel_report(&model, a, info, options)? else {
-                        return Ok(None);
-                    };
-                    JsonDoc::serialise_to_vec(&c).map(Some)
-                })
-                .collect();
-            for bytes in serialised {
+        let make = |i: usize| -> Result<Option<SerialisedChannel>> {
+            let Some(c) = channel_report(&model, a, channels[i], options)? else {
+                return Ok(None);
+            };
+            JsonDoc::serialise_to_vec(&c).map(Some)
+        };
+        crate::ordered::in_order(channels.len(), threads, 2 * threads, make, |next| {
+            while let Some(bytes) = next() {
                 if let Some(bytes) = bytes? {
                     doc.serialised_channel(&bytes)?;
                 }
             }
-        }
+            Ok::<(), crate::error::Error>(())
+        })?;
     }
     doc.finish(&reduction(&model)?)
 }
@@ -471,6 +492,13 @@ const CHANNEL_DEPTH: usize = 2;
 /// of megabytes.
 const SHARED_SERIES_MAX: usize = 1 << 16;
 
+/// A channel serialised into memory, without the kept texts of the lists it
+/// shares with other channels: each goes where its [`PLACEHOLDER`] starts.
+struct SerialisedChannel {
+    bytes: Vec<u8>,
+    shared: Vec<(usize, Shared)>,
+}
+
 /// The JSON text of float lists a thread has written as a channel's field
 /// ([`shared_series`]), the latest few; active only while
 /// [`JsonDoc::serialise`] writes a channel, whose fields are at a known
@@ -478,8 +506,21 @@ const SHARED_SERIES_MAX: usize = 1 << 16;
 struct SeriesCache {
     active: bool,
     /// Each list and its text, most recent last.
-    texts: Vec<(Vec<f64>, Box<serde_json::value::RawValue>)>,
+    texts: Vec<(Vec<f64>, Shared)>,
+    /// While [`SeriesCache::while_leaving_out`] runs: the texts left out
+    /// of the channel, in order, each written as [`PLACEHOLDER`].
+    left_out: Option<Vec<Shared>>,
 }
+
+/// The JSON text of a list, kept by [`SeriesCache`] and shared by the
+/// serialised channels that leave it out ([`SerialisedChannel`]).
+type Shared = std::sync::Arc<serde_json::value::RawValue>;
+
+/// What a serialised channel has where it leaves out a kept list: a JSON
+/// number no list or number of the report is written as, and, since the
+/// lists are never a channel's last field, always followed by `,` and a
+/// newline, which no JSON string holds unescaped.
+const PLACEHOLDER: &str = "-0.0e-99999";
 
 impl SeriesCache {
     /// Distinct lists kept: an animation's frame times and a few inputs.
@@ -487,7 +528,7 @@ impl SeriesCache {
 
     thread_local! {
         static CACHE: std::cell::RefCell<SeriesCache> = const {
-            std::cell::RefCell::new(SeriesCache { active: false, texts: Vec::new() })
+            std::cell::RefCell::new(SeriesCache { active: false, texts: Vec::new(), left_out: None })
         };
     }
 
@@ -502,6 +543,24 @@ impl SeriesCache {
         SeriesCache::CACHE.with(|c| c.borrow_mut().active = true);
         let _deactivate = Deactivate;
         f()
+    }
+
+    /// Runs `f` with the cache active on this thread and every kept text
+    /// left out of what it writes ([`PLACEHOLDER`] in its place); returns
+    /// the texts left out, in order.
+    fn while_leaving_out<T>(f: impl FnOnce() -> T) -> (T, Vec<Shared>) {
+        struct Stop;
+        impl Drop for Stop {
+            fn drop(&mut self) {
+                SeriesCache::CACHE.with(|c| c.borrow_mut().left_out = None);
+            }
+        }
+        SeriesCache::CACHE.with(|c| c.borrow_mut().left_out = Some(Vec::new()));
+        let stop = Stop;
+        let value = SeriesCache::while_active(f);
+        let left_out = SeriesCache::CACHE.with(|c| c.borrow_mut().left_out.take().unwrap_or_default());
+        drop(stop);
+        (value, left_out)
     }
 
     /// Serialises `values`, a field of a channel, as the text kept for an
@@ -538,7 +597,8 @@ impl SeriesCache {
                         .serialize(&mut nested)
                         .ok()
                         .and_then(|()| String::from_utf8(bytes).ok())
-                        .and_then(|text| serde_json::value::RawValue::from_string(text).ok());
+                        .and_then(|text| serde_json::value::RawValue::from_string(text).ok())
+                        .map(Shared::from);
                     let Some(text) = text else {
                         return Err(serializer);
                     };
@@ -548,7 +608,12 @@ impl SeriesCache {
                     cache.texts.push((values.to_vec(), text));
                 }
             }
-            let (_, text) = cache.texts.last().expect("just kept");
+            let text = cache.texts.last().expect("just kept").1.clone();
+            if let Some(left_out) = &mut cache.left_out {
+                left_out.push(text);
+                let placeholder = serde_json::value::RawValue::from_string(PLACEHOLDER.to_string());
+                return Ok(placeholder.expect("a JSON number").serialize(serializer));
+            }
             Ok(text.serialize(serializer))
         })
     }
@@ -721,9 +786,7 @@ impl ChannelContext<'_> {
     /// The report of the channel, whose frames are `frames`.
     fn report(&self, frames: Frames, space: Space, compare: bool) -> Result<ChannelReport> {
         let (info, track) = (self.info, self.track);
-        let keys: Vec<DQuat> = (0..track.times().len())
-            .map(|i| DQuat::from_slice(track.value(i)))
-            .collect();
+        let keys = track.rotation_keys();
         let KeyStats {
             sign_flips,
             max_step_deg,

@@ -478,6 +478,21 @@ impl Track {
         &self.values[(3 * i + 2) * w..(3 * i + 3) * w]
     }
 
+    /// Every key value of a rotation track as a quaternion: borrowed where
+    /// the values lie one after another (STEP and LINEAR), copied from
+    /// between a CUBICSPLINE track's tangents.
+    pub fn rotation_keys(&self) -> std::borrow::Cow<'_, [DQuat]> {
+        if self.width == 4
+            && self.interpolation != Interpolation::CubicSpline
+            && let Ok(keys) = bytemuck::try_cast_slice(&self.values)
+        {
+            return std::borrow::Cow::Borrowed(keys);
+        }
+        (0..self.times.len())
+            .map(|i| DQuat::from_slice(self.value(i)))
+            .collect()
+    }
+
     /// Rotation key `i`, of unit length (normalised by [`Track::new`]).
     #[inline]
     fn rotation(&self, i: usize) -> DQuat {
