@@ -468,6 +468,7 @@ pub fn write_json(file: &str, asset: &Asset, options: &ReportOptions, out: &mut 
             Ok::<(), crate::error::Error>(())
         })?;
     }
+    SeriesCache::forget();
     doc.finish(&reduction(&model)?)
 }
 
@@ -478,6 +479,7 @@ pub fn to_json(file: &str, report: &Report) -> String {
     for c in &report.channels {
         doc.channel(c).expect("plain data serializes into memory");
     }
+    SeriesCache::forget();
     doc.finish(&report.reduction)
         .expect("plain data serializes into memory");
     String::from_utf8(out).expect("JSON is UTF-8")
@@ -499,14 +501,13 @@ struct SerialisedChannel {
     shared: Vec<(usize, Shared)>,
 }
 
-/// The JSON text of float lists a thread has written as a channel's field
-/// ([`shared_series`]), the latest few; active only while
-/// [`JsonDoc::serialise`] writes a channel, whose fields are at a known
-/// depth.
+/// The JSON text of float lists written as a channel's field
+/// ([`shared_series`]), the latest few, kept for every thread
+/// ([`SeriesCache::TEXTS`]); active on a thread only while
+/// [`JsonDoc::serialise`] writes a channel there, whose fields are at a
+/// known depth.
 struct SeriesCache {
     active: bool,
-    /// Each list and its text, most recent last.
-    texts: Vec<(Vec<f64>, Shared)>,
     /// While [`SeriesCache::while_leaving_out`] runs: the texts left out
     /// of the channel, in order, each written as [`PLACEHOLDER`].
     left_out: Option<Vec<Shared>>,
@@ -528,8 +529,34 @@ impl SeriesCache {
 
     thread_local! {
         static CACHE: std::cell::RefCell<SeriesCache> = const {
-            std::cell::RefCell::new(SeriesCache { active: false, texts: Vec::new(), left_out: None })
+            std::cell::RefCell::new(SeriesCache { active: false, left_out: None })
         };
+    }
+
+    /// Each list and its text, most recent last: one copy for all threads.
+    fn texts() -> std::sync::MutexGuard<'static, Vec<(Vec<f64>, Shared)>> {
+        static TEXTS: std::sync::Mutex<Vec<(Vec<f64>, Shared)>> = std::sync::Mutex::new(Vec::new());
+        // Nothing panics while the lock is held: the list stays whole.
+        TEXTS.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    /// Lets go of every kept text, once a document is written.
+    fn forget() {
+        SeriesCache::texts().clear();
+    }
+
+    /// The text kept for a list equal to `values` (bit for bit), made most
+    /// recent.
+    fn kept(values: &[f64]) -> Option<Shared> {
+        let mut texts = SeriesCache::texts();
+        let same = |kept: &[f64]| {
+            kept.len() == values.len() && kept.iter().zip(values).all(|(a, b)| a.to_bits() == b.to_bits())
+        };
+        let i = texts.iter().position(|(kept, _)| same(kept))?;
+        let entry = texts.remove(i);
+        let text = entry.1.clone();
+        texts.push(entry);
+        Some(text)
     }
 
     /// Runs `f` with the cache active on this thread.
@@ -574,48 +601,43 @@ impl SeriesCache {
         if values.len() > SHARED_SERIES_MAX {
             return Err(serializer);
         }
-        SeriesCache::CACHE.with(|c| {
-            let mut cache = c.borrow_mut();
-            if !cache.active {
+        if !SeriesCache::CACHE.with(|c| c.borrow().active) {
+            return Err(serializer);
+        }
+        let text = match SeriesCache::kept(values) {
+            Some(text) => text,
+            None => {
+                // Formatted exactly as the channel's serializer would at the
+                // depth of its fields, outside the lock.
+                let mut bytes = Vec::with_capacity(24 * values.len() + 16);
+                let mut nested =
+                    serde_json::Serializer::with_formatter(&mut bytes, Nested::at_depth(CHANNEL_DEPTH + 1));
+                let text = values
+                    .serialize(&mut nested)
+                    .ok()
+                    .and_then(|()| String::from_utf8(bytes).ok())
+                    .and_then(|text| serde_json::value::RawValue::from_string(text).ok())
+                    .map(Shared::from);
+                let Some(text) = text else {
+                    return Err(serializer);
+                };
+                let mut texts = SeriesCache::texts();
+                if texts.len() == SeriesCache::ENTRIES {
+                    texts.remove(0);
+                }
+                texts.push((values.to_vec(), text.clone()));
+                text
+            }
+        };
+        let leaving_out = SeriesCache::CACHE.with(|c| c.borrow().left_out.is_some());
+        if leaving_out {
+            let Ok(placeholder) = serde_json::value::RawValue::from_string(PLACEHOLDER.to_string()) else {
                 return Err(serializer);
-            }
-            let same = |kept: &[f64]| {
-                kept.len() == values.len() && kept.iter().zip(values).all(|(a, b)| a.to_bits() == b.to_bits())
             };
-            match cache.texts.iter().position(|(kept, _)| same(kept)) {
-                Some(i) => {
-                    let entry = cache.texts.remove(i);
-                    cache.texts.push(entry);
-                }
-                None => {
-                    // Formatted exactly as the channel's serializer would at
-                    // the depth of its fields.
-                    let mut bytes = Vec::with_capacity(24 * values.len() + 16);
-                    let mut nested =
-                        serde_json::Serializer::with_formatter(&mut bytes, Nested::at_depth(CHANNEL_DEPTH + 1));
-                    let text = values
-                        .serialize(&mut nested)
-                        .ok()
-                        .and_then(|()| String::from_utf8(bytes).ok())
-                        .and_then(|text| serde_json::value::RawValue::from_string(text).ok())
-                        .map(Shared::from);
-                    let Some(text) = text else {
-                        return Err(serializer);
-                    };
-                    if cache.texts.len() == SeriesCache::ENTRIES {
-                        cache.texts.remove(0);
-                    }
-                    cache.texts.push((values.to_vec(), text));
-                }
-            }
-            let text = cache.texts.last().expect("just kept").1.clone();
-            if let Some(left_out) = &mut cache.left_out {
-                left_out.push(text);
-                let placeholder = serde_json::value::RawValue::from_string(PLACEHOLDER.to_string());
-                return Ok(placeholder.expect("a JSON number").serialize(serializer));
-            }
-            Ok(text.serialize(serializer))
-        })
+            SeriesCache::CACHE.with(|c| c.borrow_mut().left_out.get_or_insert_with(Vec::new).push(text));
+            return Ok(placeholder.serialize(serializer));
+        }
+        Ok(text.serialize(serializer))
     }
 }
 
