@@ -105,7 +105,7 @@ pub fn resample_model<'a>(model: &Model<'a>) -> Result<Resampled<'a>> {
     let mut bytes = Vec::with_capacity(made.len());
     for (l, dense) in later.iter().zip(made) {
         let dense = dense?;
-        l.add_to(&mut out.summaries_mut()[l.summary], &dense);
+        add_evaluated(&mut out.summaries_mut()[l.summary], &dense);
         bytes.push(Some(dense.bytes));
     }
     out.fill(|key| {
@@ -143,7 +143,7 @@ pub fn write_resampled(model: &Model, path: &std::path::Path) -> Result<Vec<Anim
                     Some(file) => e.in_file(file),
                     None => e,
                 })?;
-                l.add_to(&mut summaries[l.summary], &dense);
+                add_evaluated(&mut summaries[l.summary], &dense);
                 Ok(dense.bytes)
             };
             out.write_with(path, &mut made)
@@ -172,13 +172,13 @@ impl LaterSampler {
         match model.output_keys(self.animation, self.sampler) {
             Some(Ok((_, dense))) => Ok(dense),
             Some(Err(e)) => Err(e),
-            None => Err(later_missing(self.sampler)),
+            // A sampler is planned only when it is resampled with a grid.
+            None => Err(crate::error::ErrorKind::Io(std::io::Error::other(format!(
+                "internal error: sampler {} of animation {} has no dense frames",
+                self.sampler, self.animation
+            )))
+            .into()),
         }
-    }
-
-    /// Adds what evaluating it reported to its animation's summary.
-    fn add_to(&self, summary: &mut AnimationSummary, dense: &DenseFloat32) {
-        add_evaluated(summary, dense);
     }
 }
 
