@@ -185,7 +185,7 @@ const HALF_TURN_RATIO: f64 = 0.99;
 /// Each step's angle is [`angle_between`], `4·atan2(|a − b'|, |a + b'|)`;
 /// it grows with the ratio `|a − b'|/|a + b'|`, so `atan2` is evaluated
 /// only for the steps whose ratio is within 1e−9 (relative) of the
-/// largest, or at least [`HALF_TURN_RATIO`]: a step further below cannot
+/// largest, or at least 0.99 (`HALF_TURN_RATIO`): a step further below cannot
 /// have the largest angle, not even by rounding (atan2 and the ratio are
 /// each within a few ulps). The results are the angles of every step
 /// computed and compared one by one, bit for bit.

@@ -306,7 +306,7 @@ fn error_of(property: Property, r: &[f64], d: &[f64], remainder: f64) -> f64 {
     from_raw(property, raw_error(property, r, d, remainder))
 }
 
-/// [`error_of`] in a unit that grows with it and is cheaper to compute:
+/// `error_of` in a unit that grows with it and is cheaper to compute:
 /// for rotations the chord of the 3-sphere, for the rest the error itself.
 fn raw_error(property: Property, r: &[f64], d: &[f64], remainder: f64) -> f64 {
     let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();

@@ -503,7 +503,7 @@ struct SerialisedChannel {
 
 /// The JSON text of float lists written as a channel's field
 /// ([`shared_series`]), the latest few, kept for every thread
-/// ([`SeriesCache::TEXTS`]); active on a thread only while
+/// ([`SeriesCache::texts`]); active on a thread only while
 /// [`JsonDoc::serialise`] writes a channel there, whose fields are at a
 /// known depth.
 struct SeriesCache {

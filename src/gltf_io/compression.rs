@@ -69,7 +69,7 @@ pub struct Compressed {
 }
 
 impl Compressed {
-    /// The compression of bufferViews[`index`] (`view`), if it has one;
+    /// The compression of `bufferViews[index]` (`view`), if it has one;
     /// fails when the extension object is malformed or does not fit the
     /// view's own `byteLength`.
     pub fn of_view(view: &Value, path: &JsonPath) -> Result<Option<Compressed>> {

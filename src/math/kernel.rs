@@ -141,7 +141,7 @@ impl Kernel {
     }
 }
 
-/// Below this φ the kernel evaluates sinh directly ([`sinh`]); above it
+/// Below this φ the kernel evaluates sinh directly ([`sinh_of_expm1`]); above it
 /// `E(E + 2)` could overflow and the overflow-free form takes over.
 const SINH_LIMIT: f64 = 300.0;
 
