@@ -723,7 +723,7 @@ impl Track {
             return (Plan::OnDemand, report);
         }
         let n = self.times.len();
-        let keys: Vec<DQuat> = (0..n).map(|i| self.rotation(i)).collect();
+        let keys = self.rotation_keys();
         let (axis, prepared) = match options.axis {
             AxisChoice::Fixed(axis) => (axis, minkowski::AxisKeys::new(&keys, axis)),
             AxisChoice::Auto => best_axis(&keys, options.hemisphere),
