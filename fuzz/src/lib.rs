@@ -109,6 +109,20 @@ pub fn exercise(asset: &Asset) {
         }
         if let Ok(out) = resampled {
             let glb = out.to_glb(Path::new(".")).expect("a resampled asset writes as GLB");
+            // Written while evaluated, as the command line writes it: the
+            // same bytes and summaries.
+            let dir = std::env::temp_dir();
+            let path = dir.join(scratch_name());
+            let summaries = keyslerp::write_resampled(&model, &path);
+            let written = std::fs::read(&path);
+            let _ = std::fs::remove_file(&path);
+            let summaries = summaries.expect("what resample_model makes, write_resampled writes");
+            assert_eq!(summaries, out.summaries(), "write_resampled sums other summaries");
+            let in_dir = out.to_glb(&dir).expect("a resampled asset writes as GLB");
+            assert!(
+                written.expect("written") == in_dir,
+                "write_resampled writes other bytes"
+            );
             let again = Asset::from_slice(&glb, None).expect("the output reads back");
             if options.space == Space::Euclidean {
                 let problems = Model::new(&again, &options).problems().to_vec();
@@ -116,6 +130,14 @@ pub fn exercise(asset: &Asset) {
             }
         }
     }
+}
+
+/// A file name in the temporary folder for one output, unique in this
+/// process.
+fn scratch_name() -> String {
+    static NEXT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    format!("keyslerp-fuzz-{}-{n}.glb", std::process::id())
 }
 
 /// An asset taken apart, to be mutated.
