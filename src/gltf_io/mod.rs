@@ -133,11 +133,15 @@ pub fn write_resampled(model: &Model, path: &std::path::Path) -> Result<Vec<Anim
         order.len(),
         threads,
         2 * threads,
-        |i| later[order[i]].evaluate(model),
+        |i| (order[i], later[order[i]].evaluate(model)),
         |next| {
             let mut made = |key: usize| {
                 let l = &later[key];
-                let dense = next().ok_or_else(|| later_missing(key))?;
+                // The file asks for the pieces in the order they were made.
+                let dense = match next() {
+                    Some((made, dense)) if made == key => dense,
+                    _ => return Err(later_missing(key)),
+                };
                 // An error of the evaluation is the input's, not the output's.
                 let dense = dense.map_err(|e| match &source {
                     Some(file) => e.in_file(file),
