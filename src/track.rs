@@ -480,10 +480,13 @@ impl Track {
 
     /// Every key value of a rotation track as a quaternion: borrowed where
     /// the values lie one after another (STEP and LINEAR), copied from
-    /// between a CUBICSPLINE track's tangents.
+    /// between a CUBICSPLINE track's tangents. Empty for a track whose
+    /// values are not 4 wide (no rotation).
     pub fn rotation_keys(&self) -> std::borrow::Cow<'_, [DQuat]> {
-        if self.width == 4
-            && self.interpolation != Interpolation::CubicSpline
+        if self.width != 4 {
+            return std::borrow::Cow::Borrowed(&[]);
+        }
+        if self.interpolation != Interpolation::CubicSpline
             && let Ok(keys) = bytemuck::try_cast_slice(&self.values)
         {
             return std::borrow::Cow::Borrowed(keys);
@@ -1080,6 +1083,32 @@ mod tests {
             &[0.0, 0.0, 0.0, 2.0],
         );
         assert_eq!(tr.value(0), &[0.0, 0.0, 0.0, 1.0]);
+    }
+
+    #[test]
+    fn rotation_keys_are_the_key_values() {
+        let (a, b) = (about(glam::DVec3::Z, 30.0), about(glam::DVec3::X, 80.0));
+        let linear = rotation_track(&[a, b]);
+        let keys = linear.rotation_keys();
+        assert!(matches!(keys, std::borrow::Cow::Borrowed(_)));
+        assert_eq!(&*keys, &[linear.rotation(0), linear.rotation(1)]);
+        // Between a cubic track's tangents: copied.
+        let mut values = Vec::new();
+        for q in [a, b] {
+            values.extend([0.5; 4]);
+            values.extend(q.to_array());
+            values.extend([-0.5; 4]);
+        }
+        let cubic = track(Property::Rotation, Interpolation::CubicSpline, 4, &[0.0, 1.0], &values);
+        assert_eq!(&*cubic.rotation_keys(), &[cubic.rotation(0), cubic.rotation(1)]);
+        let translation = track(
+            Property::Translation,
+            Interpolation::Linear,
+            3,
+            &[0.0],
+            &[1.0, 2.0, 3.0],
+        );
+        assert!(translation.rotation_keys().is_empty());
     }
 
     #[test]
