@@ -727,15 +727,18 @@ impl Track {
         }
         let n = self.times.len();
         let keys = self.rotation_keys();
-        let (axis, prepared) = match options.axis {
-            AxisChoice::Fixed(axis) => (axis, minkowski::AxisKeys::new(&keys, axis)),
+        let (axis, prepared, near_null_keys) = match options.axis {
+            AxisChoice::Fixed(axis) => {
+                let near_null = keys
+                    .iter()
+                    .filter(|&&k| minkowski::split_norm(k, axis).abs() < NEAR_NULL_WARNING)
+                    .count();
+                (axis, minkowski::AxisKeys::new(&keys, axis), near_null)
+            }
             AxisChoice::Auto => best_axis(&keys, options.hemisphere),
         };
         report.axis = Some(axis);
-        report.near_null_keys = keys
-            .iter()
-            .filter(|&&k| minkowski::split_norm(k, axis).abs() < NEAR_NULL_WARNING)
-            .count();
+        report.near_null_keys = near_null_keys;
         let mut segments = Vec::with_capacity(n.saturating_sub(1));
         for (i, w) in keys.windows(2).enumerate() {
             match prepared.info(i, options.hemisphere) {
@@ -794,7 +797,7 @@ impl Track {
 
 /// The timelike axis for a track: most segments with a Minkowski path, then
 /// the largest minimum |N| over the keys, then x before y before z.
-fn best_axis(keys: &[DQuat], hemisphere: Hemisphere) -> (Axis, minkowski::AxisKeys) {
+fn best_axis(keys: &[DQuat], hemisphere: Hemisphere) -> (Axis, minkowski::AxisKeys, usize) {
     /// Whether score `a` of axis `x` wins over score `b` of axis `y`: more
     /// segments with a path, then the larger smallest |N|, then the axis
     /// first in x, y, z order.
@@ -807,15 +810,25 @@ fn best_axis(keys: &[DQuat], hemisphere: Hemisphere) -> (Axis, minkowski::AxisKe
     // which costs no pair: axes are tried from the highest such bound, and
     // one whose bound cannot win is not scored at all.
     type Bound = (Axis, (usize, f64), Vec<Result<f64, MathError>>);
+    // Every axis's checked N and smallest |N| in one pass over the keys.
+    let mut norms: [Vec<Result<f64, MathError>>; 3] = std::array::from_fn(|_| Vec::with_capacity(keys.len()));
+    let mut min_n = [f64::INFINITY; 3];
+    let mut near_null = [0; 3];
+    for (&k, &h) in keys.iter().zip(&normalized) {
+        for (a, n) in minkowski::checked_split_norms(h).into_iter().enumerate() {
+            norms[a].push(n);
+        }
+        for (a, n) in minkowski::split_norms(k).into_iter().enumerate() {
+            min_n[a] = min_n[a].min(n.abs());
+            near_null[a] += usize::from(n.abs() < NEAR_NULL_WARNING);
+        }
+    }
     let mut bounds: Vec<Bound> = Axis::ALL
-        .iter()
-        .map(|&axis| {
-            let norms = minkowski::checked_norms(&normalized, axis);
+        .into_iter()
+        .zip(norms)
+        .zip(min_n)
+        .map(|((axis, norms), min_n)| {
             let on_one_sheet = minkowski::segments_on_one_sheet(&norms);
-            let min_n = keys
-                .iter()
-                .map(|&k| minkowski::split_norm(k, axis).abs())
-                .fold(f64::INFINITY, f64::min);
             (axis, (on_one_sheet.min(segments), min_n), norms)
         })
         .collect();
@@ -844,7 +857,12 @@ fn best_axis(keys: &[DQuat], hemisphere: Hemisphere) -> (Axis, minkowski::AxisKe
         }
     }
     let (axis, _, norms) = best.expect("three axes, the first always scored");
-    (axis, minkowski::AxisKeys::with_norms(&normalized, &norms, axis))
+    let near_null = near_null[Axis::ALL.iter().position(|&a| a == axis).unwrap_or_default()];
+    (
+        axis,
+        minkowski::AxisKeys::with_norms(&normalized, &norms, axis),
+        near_null,
+    )
 }
 
 fn no_path_message(

@@ -146,6 +146,37 @@ pub fn normalized(keys: &[DQuat]) -> Vec<Result<DQuat, MathError>> {
     keys.iter().map(|&h| normalize(h)).collect()
 }
 
+/// [`split_norm`] for the axes x, y and z at once, bit for bit: each is the
+/// same sum of the same squares in the same order, and the squares are
+/// computed once.
+pub fn split_norms(h: DQuat) -> [f64; 3] {
+    let (w, x, y, z) = (h.w * h.w, h.x * h.x, h.y * h.y, h.z * h.z);
+    // N = a0² + a1² − a2² − a3² of (w, x, y, z), (w, y, z, x), (w, z, x, y).
+    [w + x - y - z, w + y - z - x, w + z - x - y]
+}
+
+/// The checked N ([`checked_norms`]) of one normalised key for the axes
+/// x, y and z at once, bit for bit (the same sums in the same order).
+pub fn checked_split_norms(h: Result<DQuat, MathError>) -> [Result<f64, MathError>; 3] {
+    let h = match h {
+        Ok(h) => h,
+        Err(e) => return [Err(e); 3],
+    };
+    let finite = h.is_finite();
+    let (w, x, y, z) = (h.w * h.w, h.x * h.x, h.y * h.y, h.z * h.z);
+    let norms = [w + x - y - z, w + y - z - x, w + z - x - y];
+    // The Euclidean length of (w, x, y, z), (w, y, z, x), (w, z, x, y).
+    let sums = [w + x + y + z, w + y + z + x, w + z + x + y];
+    std::array::from_fn(|a| {
+        let (n, e2) = (norms[a], sums[a].sqrt().powi(2));
+        if !finite || e2 == 0.0 || n.abs() <= crate::math::split::TOL_NULL * e2 {
+            Err(MathError::LightlikeKey { norm: n })
+        } else {
+            Ok(n)
+        }
+    })
+}
+
 /// N of each normalised key ([`normalized`]) for `axis`, checked as
 /// [`AxisKeys`] checks it.
 pub fn checked_norms(keys: &[Result<DQuat, MathError>], axis: Axis) -> Vec<Result<f64, MathError>> {
@@ -408,6 +439,37 @@ mod tests {
                     let normalized = normalized(&keys);
                     let paths = keys.windows(2).filter(|w| check_path(w[0], w[1], axis, hemisphere).is_ok()).count();
                     prop_assert_eq!(count_paths(&normalized, &checked_norms(&normalized, axis), axis, hemisphere), paths);
+                }
+            }
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn norms_for_all_axes_are_each_axis_norm_bit_for_bit(
+            (x, y, z, w) in (-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0),
+            special in 0usize..8,
+        ) {
+            let mut h = DQuat::from_xyzw(x, y, z, w);
+            match special {
+                // On the light cone for x (w² + x² = y² + z²), zero, not finite.
+                1 => h = DQuat::from_xyzw(x, x, x, x),
+                2 => h = DQuat::from_xyzw(0.0, 0.0, 0.0, 0.0),
+                3 => h.y = f64::NAN,
+                4 => h.z = f64::INFINITY,
+                _ => {}
+            }
+            let all = split_norms(h);
+            let checked = checked_split_norms(normalize(h));
+            for (a, axis) in Axis::ALL.into_iter().enumerate() {
+                prop_assert_eq!(all[a].to_bits(), split_norm(h, axis).to_bits());
+                let one = checked_norms(&[normalize(h)], axis)[0];
+                match (checked[a], one) {
+                    (Ok(p), Ok(q)) => prop_assert_eq!(p.to_bits(), q.to_bits()),
+                    (Err(MathError::LightlikeKey { norm: p }), Err(MathError::LightlikeKey { norm: q })) => {
+                        prop_assert!(p.to_bits() == q.to_bits() || (p.is_nan() && q.is_nan()));
+                    }
+                    (p, q) => prop_assert_eq!(p, q),
                 }
             }
         }
