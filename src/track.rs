@@ -796,7 +796,9 @@ impl Track {
 }
 
 /// The timelike axis for a track: most segments with a Minkowski path, then
-/// the largest minimum |N| over the keys, then x before y before z.
+/// the largest minimum |N| over the keys, then x before y before z; with
+/// its prepared keys and how many keys lie near its light cone
+/// (|N| < [`NEAR_NULL_WARNING`]).
 fn best_axis(keys: &[DQuat], hemisphere: Hemisphere) -> (Axis, minkowski::AxisKeys, usize) {
     /// Whether score `a` of axis `x` wins over score `b` of axis `y`: more
     /// segments with a path, then the larger smallest |N|, then the axis
@@ -810,7 +812,8 @@ fn best_axis(keys: &[DQuat], hemisphere: Hemisphere) -> (Axis, minkowski::AxisKe
     // which costs no pair: axes are tried from the highest such bound, and
     // one whose bound cannot win is not scored at all.
     type Bound = (Axis, (usize, f64), Vec<Result<f64, MathError>>);
-    // Every axis's checked N and smallest |N| in one pass over the keys.
+    // Every axis's checked N, smallest |N| and keys near the light cone, in
+    // one pass over the keys.
     let mut norms: [Vec<Result<f64, MathError>>; 3] = std::array::from_fn(|_| Vec::with_capacity(keys.len()));
     let mut min_n = [f64::INFINITY; 3];
     let mut near_null = [0; 3];
