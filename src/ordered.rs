@@ -61,8 +61,11 @@ impl<T> Shared<T> {
         }
     }
 
-    /// Item `i`, once made; `None` when a worker panicked.
-    fn take(&self, i: usize) -> Option<T> {
+    /// Item `i`, once made; `None` when a worker panicked. While item `i`
+    /// is not made yet, the caller makes the next item no worker has taken
+    /// (within the window) rather than wait: `i` itself, or one after it,
+    /// which it keeps for later.
+    fn take(&self, i: usize, count: usize, window: usize, make: &impl Fn(usize) -> T) -> Option<T> {
         let mut state = self.lock();
         loop {
             if let Some(value) = state.ready.remove(&i) {
@@ -73,8 +76,32 @@ impl<T> Shared<T> {
             if state.panicked {
                 return None;
             }
+            if state.next < count && state.next < state.taken + window {
+                let j = state.next;
+                state.next += 1;
+                drop(state);
+                let value = make(j);
+                state = self.lock();
+                if j == i {
+                    state.taken = i + 1;
+                    self.room.notify_all();
+                    return Some(value);
+                }
+                state.ready.insert(j, value);
+                continue;
+            }
             state = self.ready.wait(state).unwrap_or_else(|p| p.into_inner());
         }
+    }
+}
+
+/// Stops the work when the taker is done or unwinds, so that no worker
+/// waits for room that will never come.
+struct StopGuard<'a, T>(&'a Shared<T>);
+
+impl<T> Drop for StopGuard<'_, T> {
+    fn drop(&mut self) {
+        self.0.stop(false);
     }
 }
 
@@ -93,7 +120,10 @@ impl<T> Drop for PanicGuard<'_, T> {
 /// Makes `make(i)` for `i` in `0..count` on `threads` threads while `body`
 /// runs on the calling thread, handing `body` a function that returns the
 /// results in order of `i`: the next one, as soon as it is made (`None`
-/// after the last).
+/// after the last). The calling thread is one of the `threads`: while the
+/// next result is not made yet, it makes the next item no one has taken,
+/// beside `threads − 1` workers (with one thread, every item is made in
+/// order on the calling thread and nothing waits).
 ///
 /// Workers take items in order and never more than `window` past the last
 /// one returned, so at most `window` results are held at once, whatever
@@ -121,20 +151,19 @@ pub(crate) fn in_order<T: Send, R>(
         room: Condvar::new(),
     };
     std::thread::scope(|scope| {
-        for _ in 0..threads.clamp(1, count.max(1)) {
+        for _ in 1..threads.clamp(1, count.max(1)) {
             scope.spawn(|| shared.work(count, window, &make));
         }
+        let _stop = StopGuard(&shared);
         let mut next = 0;
         let mut take = || {
             if next >= count {
                 return None;
             }
             next += 1;
-            shared.take(next - 1)
+            shared.take(next - 1, count, window, &make)
         };
-        let result = body(&mut take);
-        shared.stop(false);
-        result
+        body(&mut take)
     })
 }
 
@@ -217,6 +246,22 @@ mod tests {
             );
         });
         assert!(caught.is_err());
+    }
+
+    #[test]
+    fn with_one_thread_the_caller_makes_everything_in_order() {
+        let caller = std::thread::current().id();
+        let made = in_order(
+            20,
+            1,
+            4,
+            |i| (i, std::thread::current().id()),
+            |next| std::iter::from_fn(next).collect::<Vec<_>>(),
+        );
+        assert_eq!(made.len(), 20);
+        for (k, (i, thread)) in made.into_iter().enumerate() {
+            assert_eq!((i, thread), (k, caller));
+        }
     }
 
     #[test]

@@ -124,9 +124,16 @@ pub fn resample_model<'a>(model: &Model<'a>) -> Result<Resampled<'a>> {
 /// Fails with the model's first problem before anything is written; on an
 /// error nothing is left at `path`.
 pub fn write_resampled(model: &Model, path: &std::path::Path) -> Result<Vec<AnimationSummary>> {
+    write_resampled_on(model, path, rayon::current_num_threads())
+}
+
+/// [`write_resampled`] evaluating on `threads` threads (at least one), for
+/// a caller that writes several outputs at once and shares the cores among
+/// them.
+pub fn write_resampled_on(model: &Model, path: &std::path::Path, threads: usize) -> Result<Vec<AnimationSummary>> {
+    let threads = threads.max(1);
     let (mut out, later) = plan_output(model)?;
     let order = out.later_keys();
-    let threads = rayon::current_num_threads();
     let mut summaries = out.summaries_mut().to_vec();
     let source = model.asset().source().map(std::path::Path::to_path_buf);
     crate::ordered::in_order(

@@ -105,14 +105,17 @@ pub fn resample(args: &ResampleArgs, options: &ResampleOptions, roots: &ReadRoot
     });
     let mut results = Results::new(args, single);
     let bar = Progress::new(jobs.len(), !single);
+    let workers = workers(args.jobs, jobs.len());
+    // The threads that evaluate are shared among the files in hand.
+    let threads = (rayon::current_num_threads() / workers).max(1);
     run(
         jobs.len(),
-        workers(args.jobs, jobs.len()),
+        workers,
         args.fail_fast,
         |i| {
             bar.started(&jobs[i].input);
             let start = Instant::now();
-            let result = resample_one(&jobs[i], options, roots, !single);
+            let result = resample_one(&jobs[i], options, roots, !single, threads);
             let failed = result.is_err();
             let outcome = Outcome {
                 result,
@@ -251,7 +254,13 @@ impl Progress {
 /// Reads, resamples and writes one job's output (creating its folder in a
 /// batch). The resampled document is kept for the report; its buffers are
 /// dropped.
-fn resample_one(job: &Job, options: &ResampleOptions, roots: &ReadRoots, batch: bool) -> Result<Written, String> {
+fn resample_one(
+    job: &Job,
+    options: &ResampleOptions,
+    roots: &ReadRoots,
+    batch: bool,
+    threads: usize,
+) -> Result<Written, String> {
     let asset = Asset::open_within(&job.input, roots).map_err(with_hint)?;
     let model = keyslerp::Model::new(&asset, options);
     model.ensure_ok().map_err(|e| with_hint(e.in_file(&job.input)))?;
@@ -262,7 +271,7 @@ fn resample_one(job: &Job, options: &ResampleOptions, roots: &ReadRoots, batch: 
         std::fs::create_dir_all(dir).map_err(|e| format!("{}: cannot create folder: {e}", dir.display()))?;
     }
     // Evaluated while written: only the samplers in hand are held.
-    let summaries = keyslerp::write_resampled(&model, &job.output).map_err(|e| e.to_string())?;
+    let summaries = keyslerp::gltf_io::write_resampled_on(&model, &job.output, threads).map_err(|e| e.to_string())?;
     let mut sources = vec![job.input.clone()];
     sources.extend(asset.buffer_files().iter().cloned());
     Ok(Written {
