@@ -129,8 +129,9 @@ impl<T> Drop for PanicGuard<'_, T> {
 /// one returned, so at most `window` results are held at once, whatever
 /// each costs, and no batch waits for its slowest item. Items not taken
 /// when `body` returns are not made (those in hand are finished and
-/// dropped). A panic in `make` is resumed once `body` returns; `body` sees
-/// `None` in its place.
+/// dropped). A panic in `make` on a worker is resumed once `body` returns
+/// (`body` sees `None` in its place); one on the calling thread unwinds
+/// through `body`, after the workers have stopped.
 pub(crate) fn in_order<T: Send, R>(
     count: usize,
     threads: usize,
