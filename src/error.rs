@@ -82,6 +82,15 @@ impl Error {
         Error::new(ErrorKind::Invalid(message.into())).at(pointer)
     }
 
+    /// An error that only a bug in keyslerp can cause (an output laid out
+    /// one way and filled another), reported as a failure to write rather
+    /// than a panic.
+    pub(crate) fn internal(message: impl std::fmt::Display) -> Error {
+        Error::new(ErrorKind::Io(std::io::Error::other(format!(
+            "internal error: {message}"
+        ))))
+    }
+
     /// Sets the JSON path if none is set yet.
     pub fn at(mut self, pointer: impl Into<JsonPath>) -> Error {
         if self.pointer.is_none() {

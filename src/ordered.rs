@@ -19,6 +19,17 @@ struct State<T> {
     panicked: bool,
 }
 
+impl<T> State<T> {
+    /// Takes the next item for the caller, when there is one within the
+    /// window.
+    fn claim(&mut self, count: usize, window: usize) -> Option<usize> {
+        (self.next < count && self.next < self.taken + window).then(|| {
+            self.next += 1;
+            self.next - 1
+        })
+    }
+}
+
 struct Shared<T> {
     state: Mutex<State<T>>,
     /// Signalled when an item is ready or a worker panicked.
@@ -46,14 +57,15 @@ impl<T> Shared<T> {
         loop {
             let i = {
                 let mut state = self.lock();
-                while !state.stop && state.next < count && state.next >= state.taken + window {
+                loop {
+                    if state.stop || state.next >= count {
+                        return;
+                    }
+                    if let Some(i) = state.claim(count, window) {
+                        break i;
+                    }
                     state = self.room.wait(state).unwrap_or_else(|p| p.into_inner());
                 }
-                if state.stop || state.next >= count {
-                    return;
-                }
-                state.next += 1;
-                state.next - 1
             };
             let value = make(i);
             self.lock().ready.insert(i, value);
@@ -76,9 +88,7 @@ impl<T> Shared<T> {
             if state.panicked {
                 return None;
             }
-            if state.next < count && state.next < state.taken + window {
-                let j = state.next;
-                state.next += 1;
+            if let Some(j) = state.claim(count, window) {
                 drop(state);
                 let value = make(j);
                 state = self.lock();

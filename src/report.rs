@@ -460,9 +460,9 @@ pub fn write_json(file: &str, asset: &Asset, options: &ReportOptions, out: &mut 
             JsonDoc::serialise_to_vec(&c).map(Some)
         };
         crate::ordered::in_order(channels.len(), threads, 2 * threads, make, |next| {
-            while let Some(bytes) = next() {
-                if let Some(bytes) = bytes? {
-                    doc.serialised_channel(&bytes)?;
+            while let Some(channel) = next() {
+                if let Some(channel) = channel? {
+                    doc.serialised_channel(&channel)?;
                 }
             }
             Ok::<(), crate::error::Error>(())

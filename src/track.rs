@@ -811,7 +811,9 @@ fn best_axis(keys: &[DQuat], hemisphere: Hemisphere) -> (Axis, minkowski::AxisKe
     // Each axis's score is at most (segments on one sheet, smallest |N|),
     // which costs no pair: axes are tried from the highest such bound, and
     // one whose bound cannot win is not scored at all.
-    type Bound = (Axis, (usize, f64), Vec<Result<f64, MathError>>);
+    /// An axis, its bound, its keys' checked N and how many lie near its
+    /// light cone.
+    type Bound = (Axis, (usize, f64), Vec<Result<f64, MathError>>, usize);
     // Every axis's checked N, smallest |N| and keys near the light cone, in
     // one pass over the keys.
     let mut norms: [Vec<Result<f64, MathError>>; 3] = std::array::from_fn(|_| Vec::with_capacity(keys.len()));
@@ -830,12 +832,13 @@ fn best_axis(keys: &[DQuat], hemisphere: Hemisphere) -> (Axis, minkowski::AxisKe
         .into_iter()
         .zip(norms)
         .zip(min_n)
-        .map(|((axis, norms), min_n)| {
+        .zip(near_null)
+        .map(|(((axis, norms), min_n), near_null)| {
             let on_one_sheet = minkowski::segments_on_one_sheet(&norms);
-            (axis, (on_one_sheet.min(segments), min_n), norms)
+            (axis, (on_one_sheet.min(segments), min_n), norms, near_null)
         })
         .collect();
-    bounds.sort_by(|&(x, a, _), &(y, b, _)| {
+    bounds.sort_by(|&(x, a, ..), &(y, b, ..)| {
         if wins((a, x), (b, y)) {
             std::cmp::Ordering::Less
         } else if wins((b, y), (a, x)) {
@@ -845,8 +848,8 @@ fn best_axis(keys: &[DQuat], hemisphere: Hemisphere) -> (Axis, minkowski::AxisKe
         }
     });
     let mut best: Option<Bound> = None;
-    for (axis, bound, norms) in bounds {
-        if let Some((b_axis, b_score, _)) = &best
+    for (axis, bound, norms, near_null) in bounds {
+        if let Some((b_axis, b_score, ..)) = &best
             && !wins((bound, axis), (*b_score, *b_axis))
         {
             continue;
@@ -854,13 +857,12 @@ fn best_axis(keys: &[DQuat], hemisphere: Hemisphere) -> (Axis, minkowski::AxisKe
         let score = (minkowski::count_paths(&normalized, &norms, axis, hemisphere), bound.1);
         if best
             .as_ref()
-            .is_none_or(|(b_axis, b_score, _)| wins((score, axis), (*b_score, *b_axis)))
+            .is_none_or(|(b_axis, b_score, ..)| wins((score, axis), (*b_score, *b_axis)))
         {
-            best = Some((axis, score, norms));
+            best = Some((axis, score, norms, near_null));
         }
     }
-    let (axis, _, norms) = best.expect("three axes, the first always scored");
-    let near_null = near_null[Axis::ALL.iter().position(|&a| a == axis).unwrap_or_default()];
+    let (axis, _, norms, near_null) = best.expect("three axes, the first always scored");
     (
         axis,
         minkowski::AxisKeys::with_norms(&normalized, &norms, axis),

@@ -53,49 +53,28 @@ fn every_command_writes_the_same_bytes_on_an_older_cpu() {
     let asset = asset.to_str().unwrap();
     let out = dir.path().join("out.glb");
     let mink = ["--space", "minkowski", "--on-invalid", "euclidean"];
-    let runs: Vec<(Vec<&str>, bool)> = vec![
-        (vec!["report", asset, "--format", "json"], false),
-        (
-            [&["report", asset, "--format", "json", "--compare"][..], &mink].concat(),
-            false,
-        ),
-        ([&["check", asset, "--max-deg-per-s", "100"][..], &mink].concat(), false),
-        (
-            vec![
-                "report",
-                asset,
-                "--format",
-                "json",
-                "--reduce",
-                "--key-times",
-                "frames",
-                "--players",
-                "slerp",
-                "--max-world-error",
-                "0.01",
-            ],
-            false,
-        ),
-        (vec!["resample", asset, "-q"], true),
-        ([&["resample", asset, "-q"][..], &mink].concat(), true),
-        (
-            vec![
-                "resample",
-                asset,
-                "-q",
-                "--reduce",
-                "--key-times",
-                "frames",
-                "--players",
-                "slerp",
-                "--max-world-error",
-                "0.01",
-            ],
-            true,
-        ),
+    let reduce = [
+        "--reduce",
+        "--key-times",
+        "frames",
+        "--players",
+        "slerp",
+        "--max-world-error",
+        "0.01",
     ];
-    for (args, writes) in runs {
-        let out = writes.then_some(out.as_path());
+    let report = ["report", asset, "--format", "json"];
+    let resample = ["resample", asset, "-q"];
+    let runs: Vec<Vec<&str>> = vec![
+        report.to_vec(),
+        [&report[..], &["--compare"], &mink].concat(),
+        [&["check", asset, "--max-deg-per-s", "100"][..], &mink].concat(),
+        [&report[..], &reduce].concat(),
+        resample.to_vec(),
+        [&resample[..], &mink].concat(),
+        [&resample[..], &reduce].concat(),
+    ];
+    for args in runs {
+        let out = (args[0] == "resample").then_some(out.as_path());
         let here = run(&args, out, None);
         let older = run(&args, out, Some(OLDER_CPU));
         assert!(!here.0.is_empty() || here.1.is_some(), "{args:?} wrote nothing");

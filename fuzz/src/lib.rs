@@ -108,21 +108,18 @@ pub fn exercise(asset: &Asset) {
             (r, p) => panic!("resample {:?} but report {:?}", r.as_ref().err(), p.as_ref().err()),
         }
         if let Ok(out) = resampled {
-            let glb = out.to_glb(Path::new(".")).expect("a resampled asset writes as GLB");
             // Written while evaluated, as the command line writes it: the
-            // same bytes and summaries.
+            // same bytes and summaries (image URIs resolve from the same
+            // folder).
             let dir = std::env::temp_dir();
+            let glb = out.to_glb(&dir).expect("a resampled asset writes as GLB");
             let path = dir.join(scratch_name());
             let summaries = keyslerp::write_resampled(&model, &path);
             let written = std::fs::read(&path);
             let _ = std::fs::remove_file(&path);
             let summaries = summaries.expect("what resample_model makes, write_resampled writes");
             assert_eq!(summaries, out.summaries(), "write_resampled sums other summaries");
-            let in_dir = out.to_glb(&dir).expect("a resampled asset writes as GLB");
-            assert!(
-                written.expect("written") == in_dir,
-                "write_resampled writes other bytes"
-            );
+            assert!(written.expect("written") == glb, "write_resampled writes other bytes");
             let again = Asset::from_slice(&glb, None).expect("the output reads back");
             if options.space == Space::Euclidean {
                 let problems = Model::new(&again, &options).problems().to_vec();

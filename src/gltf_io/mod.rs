@@ -132,9 +132,9 @@ pub fn write_resampled(model: &Model, path: &std::path::Path) -> Result<Vec<Anim
 /// them.
 pub fn write_resampled_on(model: &Model, path: &std::path::Path, threads: usize) -> Result<Vec<AnimationSummary>> {
     let threads = threads.max(1);
-    let (mut out, later) = plan_output(model)?;
+    let (out, later) = plan_output(model)?;
     let order = out.later_keys();
-    let mut summaries = out.summaries_mut().to_vec();
+    let mut summaries = out.summaries().to_vec();
     let source = model.asset().source().map(std::path::Path::to_path_buf);
     crate::ordered::in_order(
         order.len(),
@@ -164,10 +164,7 @@ pub fn write_resampled_on(model: &Model, path: &std::path::Path, threads: usize)
 }
 
 fn later_missing(key: usize) -> crate::error::Error {
-    crate::error::ErrorKind::Io(std::io::Error::other(format!(
-        "internal error: the dense frames of new accessor data {key} were not made"
-    )))
-    .into()
+    crate::error::Error::internal(format!("the dense frames of new accessor data {key} were not made"))
 }
 
 /// A sampler whose dense frames are made while the output is written.
@@ -184,11 +181,10 @@ impl LaterSampler {
             Some(Ok((_, dense))) => Ok(dense),
             Some(Err(e)) => Err(e),
             // A sampler is planned only when it is resampled with a grid.
-            None => Err(crate::error::ErrorKind::Io(std::io::Error::other(format!(
-                "internal error: sampler {} of animation {} has no dense frames",
+            None => Err(crate::error::Error::internal(format!(
+                "sampler {} of animation {} has no dense frames",
                 self.sampler, self.animation
-            )))
-            .into()),
+            ))),
         }
     }
 }

@@ -573,10 +573,9 @@ pub(crate) type Later<'l> = dyn FnMut(usize) -> Result<Vec<u8>> + 'l;
 
 /// For a [`Resampled`] whose every piece is made already.
 fn nothing_later(key: usize) -> Result<Vec<u8>> {
-    Err(ErrorKind::Io(std::io::Error::other(format!(
-        "internal error: the bytes of new accessor data {key} were never made"
+    Err(Error::internal(format!(
+        "the bytes of new accessor data {key} were never made"
     )))
-    .into())
 }
 
 /// `bytes`, when they are the `len` the layout gave them.
@@ -584,11 +583,10 @@ fn checked_length(bytes: Vec<u8>, len: usize) -> Result<Vec<u8>> {
     if bytes.len() == len {
         Ok(bytes)
     } else {
-        Err(ErrorKind::Io(std::io::Error::other(format!(
-            "internal error: new accessor data of {} bytes where the layout has {len}",
+        Err(Error::internal(format!(
+            "new accessor data of {} bytes where the layout has {len}",
             bytes.len()
         )))
-        .into())
     }
 }
 

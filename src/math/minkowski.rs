@@ -163,8 +163,8 @@ pub fn checked_split_norms(h: Result<DQuat, MathError>) -> [Result<f64, MathErro
         Err(e) => return [Err(e); 3],
     };
     let finite = h.is_finite();
+    let norms = split_norms(h);
     let (w, x, y, z) = (h.w * h.w, h.x * h.x, h.y * h.y, h.z * h.z);
-    let norms = [w + x - y - z, w + y - z - x, w + z - x - y];
     // The Euclidean length of (w, x, y, z), (w, y, z, x), (w, z, x, y).
     let sums = [w + x + y + z, w + y + z + x, w + z + x + y];
     std::array::from_fn(|a| {
