@@ -348,7 +348,7 @@ pub fn float32_frames(
                 let q = signs.next(q);
                 rounded.extend_from_slice(&[q[0] as f32, q[1] as f32, q[2] as f32, q[3] as f32]);
             });
-            if let Some(i) = rounded.iter().position(|v| !v.is_finite()) {
+            if let Some(i) = first_not_finite(&rounded) {
                 return Err(TrackError::OutOfRange { time: run[i / 4] });
             }
             put(&rounded);
@@ -363,7 +363,7 @@ pub fn float32_frames(
         }
         rounded.clear();
         rounded.extend(run_values.iter().map(|&v| v as f32));
-        if let Some(i) = rounded.iter().position(|v| !v.is_finite()) {
+        if let Some(i) = first_not_finite(&rounded) {
             return Err(TrackError::OutOfRange { time: run[i / width] });
         }
         put(&rounded);
@@ -371,10 +371,30 @@ pub fn float32_frames(
     Ok(signs.discontinuities)
 }
 
+/// The position of the first value that is not finite. The whole run is
+/// tested first without stopping (which vectorises), and searched only
+/// when it holds one.
+fn first_not_finite(values: &[f32]) -> Option<usize> {
+    if values.iter().fold(true, |all, v| all & v.is_finite()) {
+        return None;
+    }
+    values.iter().position(|v| !v.is_finite())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::track::make_sign_continuous;
+
+    #[test]
+    fn first_not_finite_finds_the_first() {
+        let mut run = vec![0.5f32; 37];
+        assert_eq!(first_not_finite(&run), None);
+        run[30] = f32::INFINITY;
+        run[12] = f32::NAN;
+        assert_eq!(first_not_finite(&run), Some(12));
+        assert_eq!(first_not_finite(&[]), None);
+    }
 
     #[test]
     fn float32_frames_are_the_dense_frames_in_runs() {

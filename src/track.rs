@@ -206,17 +206,6 @@ pub enum Plan {
     Prepared(Vec<Segment>),
 }
 
-impl Plan {
-    /// Segment `i` of `track`, prepared already or now.
-    #[inline]
-    fn segment(&self, track: &Track, i: usize) -> Segment {
-        match self {
-            Plan::Prepared(segments) => segments[i],
-            Plan::OnDemand => Segment::euclidean_unit(track.rotation(i), track.rotation(i + 1)),
-        }
-    }
-}
-
 /// What happened to the segments of a LINEAR rotation track.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct RotationReport {
@@ -601,31 +590,56 @@ impl Track {
     /// ([`Track::is_slerp`]), handing each rotation to `each` instead of
     /// appending it: the same values, with each segment prepared once for
     /// all the times inside it and nothing buffered.
-    pub fn slerp_from(&self, plan: &Plan, times: &[f64], cursor: &mut usize, mut each: impl FnMut([f64; 4])) {
+    pub fn slerp_from(&self, plan: &Plan, times: &[f64], cursor: &mut usize, each: impl FnMut([f64; 4])) {
         debug_assert!(self.is_slerp());
-        let keys = &self.times;
-        let last = keys.len() - 1;
-        let key = |i: usize| -> [f64; 4] { self.value(i).try_into().expect("rotations have 4 components") };
+        // A slerp track holds its keys alone, four scalars each.
+        let (keys, _) = self.values.as_chunks::<4>();
+        match plan {
+            Plan::Prepared(segments) => self.slerp_segments(keys, |i| segments[i], times, cursor, each),
+            Plan::OnDemand => self.slerp_segments(
+                keys,
+                |i| Segment::euclidean_unit(DQuat::from_array(keys[i]), DQuat::from_array(keys[i + 1])),
+                times,
+                cursor,
+                each,
+            ),
+        }
+    }
+
+    /// [`Track::slerp_from`] with segment `i` made by `segment`: one loop
+    /// for each kind of plan, so the Euclidean segments made on demand are
+    /// made inline.
+    #[inline(always)]
+    fn slerp_segments(
+        &self,
+        keys: &[[f64; 4]],
+        segment: impl Fn(usize) -> Segment,
+        times: &[f64],
+        cursor: &mut usize,
+        mut each: impl FnMut([f64; 4]),
+    ) {
+        let key_times = &self.times;
+        let last = key_times.len() - 1;
         let mut i = 0;
         while i < times.len() {
             let t = times[i];
-            if t <= keys[0] {
-                each(key(0));
+            if t <= key_times[0] {
+                each(keys[0]);
                 i += 1;
                 continue;
             }
-            if t >= keys[last] {
-                each(key(last));
+            if t >= key_times[last] {
+                each(keys[last]);
                 i += 1;
                 continue;
             }
-            while keys[*cursor + 1] <= t {
+            while key_times[*cursor + 1] <= t {
                 *cursor += 1;
             }
             let seg = *cursor;
-            let (t0, t1) = (keys[seg], keys[seg + 1]);
+            let (t0, t1) = (key_times[seg], key_times[seg + 1]);
             let dt = t1 - t0;
-            let segment = plan.segment(self, seg);
+            let segment = segment(seg);
             // Every time from here up to the segment's end lies inside it
             // (times do not decrease), so the cursor stays at `seg`.
             for &t in times[i..].iter().take_while(|&&t| t < t1) {

@@ -99,11 +99,8 @@ impl Kernel {
     /// `b(t; c)`; exactly 0 at t = 0 and 1 at t = 1.
     #[inline]
     pub fn coefficient(&self, t: f64) -> f64 {
-        if t == 0.0 {
-            return 0.0;
-        }
-        if t == 1.0 {
-            return 1.0;
+        if let Some(end) = at_end(t) {
+            return end;
         }
         match self.form {
             Form::Series { z } => t * series(t, z),
@@ -116,9 +113,27 @@ impl Kernel {
     }
 
     /// Both weights `(a(t), b(t)) = (b(1 − t; c), b(t; c))`.
-    #[inline]
+    #[inline(always)]
     pub fn weights(&self, t: f64) -> (f64, f64) {
         let s = 1.0 - t;
+        // Inside the arc, away from its exact ends, an elliptic kernel's two
+        // sines are computed side by side (two lanes of one vector register
+        // where the target has them): the same operations per weight as
+        // `coefficient`, so the same results.
+        if let Form::Elliptic { theta, inv_sin } = self.form
+            && t > 0.0
+            && t < 1.0
+            && s < 1.0
+        {
+            let [a, b] = sin_0_pi_pair([s * theta, t * theta]);
+            return (a * inv_sin, b * inv_sin);
+        }
+        self.weights_general(t, s)
+    }
+
+    /// [`Kernel::weights`] in every other case.
+    #[inline(never)]
+    fn weights_general(&self, t: f64, s: f64) -> (f64, f64) {
         match self.form {
             // Both series, with no branch on t. (Exact at the ends: the
             // k = 1 factor 1 − t² vanishes at t = 1.)
@@ -138,6 +153,19 @@ impl Kernel {
             }
             _ => (self.coefficient(s), self.coefficient(t)),
         }
+    }
+}
+
+/// The exact coefficient at either end of the arc: `b(0; c) = 0`,
+/// `b(1; c) = 1`.
+#[inline]
+fn at_end(t: f64) -> Option<f64> {
+    if t == 0.0 {
+        Some(0.0)
+    } else if t == 1.0 {
+        Some(1.0)
+    } else {
+        None
     }
 }
 
@@ -202,6 +230,13 @@ fn series(t: f64, z: f64) -> f64 {
 /// `sin x` (the tests compare it with the library's `sin`).
 #[inline]
 fn sin_0_pi(x: f64) -> f64 {
+    sin_0_pi_pair([x, x])[0]
+}
+
+/// [`sin_0_pi`] of two arguments at once, lane by lane: the same
+/// operations, so the same results.
+#[inline]
+fn sin_0_pi_pair(x: [f64; 2]) -> [f64; 2] {
     const C: [f64; 10] = [
         -1.0 / 6.0,
         1.0 / 120.0,
@@ -214,14 +249,19 @@ fn sin_0_pi(x: f64) -> f64 {
         -1.0 / 121_645_100_408_832_000.0,
         1.0 / 51_090_942_171_709_440_000.0,
     ];
-    let x = if x > std::f64::consts::FRAC_PI_2 {
-        std::f64::consts::PI - x
-    } else {
-        x
-    };
-    let x2 = x * x;
-    let p = C.iter().rev().fold(0.0, |acc, &c| acc * x2 + c);
-    x + x * x2 * p
+    let x = x.map(|x| {
+        if x > std::f64::consts::FRAC_PI_2 {
+            std::f64::consts::PI - x
+        } else {
+            x
+        }
+    });
+    let x2 = [x[0] * x[0], x[1] * x[1]];
+    let mut p = [0.0; 2];
+    for &c in C.iter().rev() {
+        p = [p[0] * x2[0] + c, p[1] * x2[1] + c];
+    }
+    [x[0] + x[0] * x2[0] * p[0], x[1] + x[1] * x2[1] * p[1]]
 }
 
 /// The slerp coefficient `b(t; c)`.
@@ -312,6 +352,29 @@ mod tests {
             assert!((got - want).abs() <= 4e-16, "x = {x:e}: {got:e} vs {want:e}");
         }
         assert_eq!(sin_0_pi(0.0), 0.0);
+    }
+
+    #[test]
+    fn elliptic_weights_are_the_coefficients_bit_for_bit() {
+        // The two sines side by side are the coefficients' own operations,
+        // also where 1 − t rounds to 1 and next to both ends.
+        let tiny = [1e-300, 1e-20, 2f64.powi(-54), 2f64.powi(-53), 1e-9];
+        let inside = (1..256).map(|i| i as f64 / 256.0);
+        let near_one = [1.0 - 2f64.powi(-53), 1.0 - 1e-12];
+        for c in [0.99, 0.5, 0.0, -0.5, -0.999] {
+            let k = Kernel::new(c);
+            assert!(matches!(k.form, Form::Elliptic { .. }));
+            for t in tiny.into_iter().chain(inside.clone()).chain(near_one) {
+                let (a, b) = k.weights(t);
+                assert_eq!(a.to_bits(), k.coefficient(1.0 - t).to_bits(), "c={c} t={t:e}");
+                assert_eq!(b.to_bits(), k.coefficient(t).to_bits(), "c={c} t={t:e}");
+            }
+            for t in [0.0, 1.0, -0.5, 1.5] {
+                let (a, b) = k.weights(t);
+                assert_eq!((a, b), (k.coefficient(1.0 - t), k.coefficient(t)), "c={c} t={t}");
+            }
+            assert!(k.weights(f64::NAN).1.is_nan());
+        }
     }
 
     #[test]
