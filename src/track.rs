@@ -395,6 +395,15 @@ impl Track {
         }
         // Every check is a pass without early exit (which vectorises); the
         // offending key is searched for only when one fails.
+        let fine = |len2: f64| (1e-300..f64::INFINITY).contains(&len2);
+        if property == Property::Rotation && per_key == 4 {
+            // Rotation keys alone: a squared length in [1e-300, ∞) also
+            // means all four components are finite, so one pass checks both.
+            let (keys, _) = values.as_chunks::<4>();
+            if keys.iter().fold(true, |ok, &q| ok & fine(DQuat::from_array(q).length_squared())) {
+                return Ok(());
+            }
+        }
         if !values.iter().fold(true, |ok, v| ok & v.is_finite()) {
             let i = values.iter().position(|v| !v.is_finite()).unwrap_or_default();
             return Err(TrackError::NonFiniteValue { key: i / per_key });
@@ -404,7 +413,6 @@ impl Track {
             // not finite is no rotation. A squared length in [1e-300, ∞) is
             // clearly fine; only others need the square root.
             let length_squared = |chunk: &[f64]| DQuat::from_slice(&chunk[offset..offset + 4]).length_squared();
-            let fine = |len2: f64| (1e-300..f64::INFINITY).contains(&len2);
             let rotation = |len2: f64| {
                 let len = len2.sqrt();
                 len.is_finite() && len >= f64::MIN_POSITIVE
@@ -1055,6 +1063,28 @@ mod tests {
             vec![1.0, f64::INFINITY],
         );
         assert_eq!(e, Err(TrackError::NonFiniteValue { key: 1 }));
+    }
+
+    #[test]
+    fn rotation_keys_are_checked_in_one_pass_with_the_same_errors() {
+        // The first non-finite component is reported before any zero key,
+        // wherever each lies; a squared length below 1e−300 (subnormal) is
+        // a rotation when its square root is normal, and none when its
+        // square underflows or overflows.
+        let check = |keys: &[[f64; 4]]| {
+            let times: Vec<f64> = (0..keys.len()).map(|i| i as f64).collect();
+            Track::check(Property::Rotation, Interpolation::Linear, 4, &times, keys.as_flattened())
+        };
+        let unit = [0.0, 0.0, 0.0, 1.0];
+        assert_eq!(check(&[unit, unit, unit]), Ok(()));
+        assert_eq!(check(&[unit, [0.0; 4], [0.0, f64::INFINITY, 0.0, 1.0]]), Err(TrackError::NonFiniteValue { key: 2 }));
+        assert_eq!(check(&[unit, [f64::NAN, 0.0, 0.0, 1.0], [0.0; 4]]), Err(TrackError::NonFiniteValue { key: 1 }));
+        assert_eq!(check(&[unit, [0.0; 4]]), Err(TrackError::ZeroRotation { key: 1 }));
+        assert_eq!(check(&[[1e-160, 0.0, 0.0, 0.0], unit]), Ok(()));
+        // Squares that underflow to zero.
+        assert_eq!(check(&[unit, [1e-170, 0.0, 0.0, 0.0]]), Err(TrackError::ZeroRotation { key: 1 }));
+        assert_eq!(check(&[unit, [1e200, 0.0, 0.0, 0.0]]), Err(TrackError::ZeroRotation { key: 1 }));
+        assert_eq!(check(&[unit, [f64::MIN_POSITIVE / 4.0, 0.0, 0.0, 0.0]]), Err(TrackError::ZeroRotation { key: 1 }));
     }
 
     #[test]
