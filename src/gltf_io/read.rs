@@ -136,7 +136,7 @@ impl Asset {
     /// of them, or the asset is refused before anything is read from it.
     pub fn open_within(path: impl AsRef<Path>, roots: &ReadRoots) -> Result<Asset> {
         let path = path.as_ref();
-        let bytes = std::fs::read(path).map_err(|e| Error::new(ErrorKind::Io(e)).in_file(path))?;
+        let bytes = read_file(path).map_err(|e| Error::new(ErrorKind::Io(e)).in_file(path))?;
         let base = path
             .parent()
             .map(|p| if p.as_os_str().is_empty() { Path::new(".") } else { p });
@@ -715,6 +715,46 @@ impl ComponentType {
 /// relative to `base_dir`, an absolute path or a `file:` URI) inside one of
 /// `roots`, of which at most `byte_length` bytes are read (devices, pipes
 /// and folders are refused).
+/// Files at least this large are read in parallel pieces ([`read_file`]).
+const PARALLEL_READ: u64 = 8 << 20;
+
+/// The whole file, as `std::fs::read` reads it. A large file is read in
+/// pieces on up to four threads at once: most of the time of reading a
+/// file that is in the page cache goes to copying it and to faulting in the
+/// fresh pages that receive it, and both then happen on every core.
+fn read_file(path: &Path) -> std::io::Result<Vec<u8>> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileExt;
+        let file = std::fs::File::open(path)?;
+        let len = file.metadata()?.len();
+        let threads = std::thread::available_parallelism().map_or(1, |n| n.get().min(4));
+        if len >= PARALLEL_READ && threads > 1 && usize::try_from(len).is_ok() {
+            let mut bytes = vec![0u8; len as usize];
+            let piece = bytes.len().div_ceil(threads);
+            std::thread::scope(|scope| {
+                let reads: Vec<_> = bytes
+                    .chunks_mut(piece)
+                    .enumerate()
+                    .map(|(i, chunk)| {
+                        let file = &file;
+                        scope.spawn(move || file.read_exact_at(chunk, (i * piece) as u64))
+                    })
+                    .collect();
+                reads
+                    .into_iter()
+                    .try_for_each(|r| r.join().unwrap_or_else(|_| Err(std::io::Error::other("a read failed"))))
+            })?;
+            // A file that grew meanwhile is read again, whole.
+            if file.read_at(&mut [0], len)? != 0 {
+                return std::fs::read(path);
+            }
+            return Ok(bytes);
+        }
+    }
+    std::fs::read(path)
+}
+
 fn load_uri(
     uri: &str,
     base_dir: Option<&Path>,
@@ -919,4 +959,26 @@ pub(crate) fn req_u64(obj: &Value, key: &str, path: &JsonPath) -> Result<u64> {
 
 pub(crate) fn opt_index(obj: &Value, key: &str, path: &JsonPath) -> Result<Option<usize>> {
     Ok(opt_u64(obj, key, path)?.map(|v| usize::try_from(v).unwrap_or(usize::MAX)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn large_files_read_in_pieces_are_the_file() {
+        let dir = tempfile::tempdir().unwrap();
+        // Just over the threshold, a length no piece divides, and every
+        // byte telling where it lies; a small file, and a missing one.
+        let len = PARALLEL_READ as usize + 4093;
+        let bytes: Vec<u8> = (0..len).map(|i| (i % 251) as u8 ^ (i >> 16) as u8).collect();
+        let big = dir.path().join("big.glb");
+        std::fs::write(&big, &bytes).unwrap();
+        assert!(read_file(&big).unwrap() == bytes);
+        let small = dir.path().join("small.glb");
+        std::fs::write(&small, &bytes[..1000]).unwrap();
+        assert_eq!(read_file(&small).unwrap(), &bytes[..1000]);
+        let missing = read_file(&dir.path().join("missing.glb")).unwrap_err();
+        assert_eq!(missing.kind(), std::io::ErrorKind::NotFound);
+    }
 }
