@@ -400,7 +400,10 @@ impl Track {
             // Rotation keys alone: a squared length in [1e-300, ∞) also
             // means all four components are finite, so one pass checks both.
             let (keys, _) = values.as_chunks::<4>();
-            if keys.iter().fold(true, |ok, &q| ok & fine(DQuat::from_array(q).length_squared())) {
+            if keys
+                .iter()
+                .fold(true, |ok, &q| ok & fine(DQuat::from_array(q).length_squared()))
+            {
                 return Ok(());
             }
         }
@@ -1073,18 +1076,39 @@ mod tests {
         // square underflows or overflows.
         let check = |keys: &[[f64; 4]]| {
             let times: Vec<f64> = (0..keys.len()).map(|i| i as f64).collect();
-            Track::check(Property::Rotation, Interpolation::Linear, 4, &times, keys.as_flattened())
+            Track::check(
+                Property::Rotation,
+                Interpolation::Linear,
+                4,
+                &times,
+                keys.as_flattened(),
+            )
         };
         let unit = [0.0, 0.0, 0.0, 1.0];
         assert_eq!(check(&[unit, unit, unit]), Ok(()));
-        assert_eq!(check(&[unit, [0.0; 4], [0.0, f64::INFINITY, 0.0, 1.0]]), Err(TrackError::NonFiniteValue { key: 2 }));
-        assert_eq!(check(&[unit, [f64::NAN, 0.0, 0.0, 1.0], [0.0; 4]]), Err(TrackError::NonFiniteValue { key: 1 }));
+        assert_eq!(
+            check(&[unit, [0.0; 4], [0.0, f64::INFINITY, 0.0, 1.0]]),
+            Err(TrackError::NonFiniteValue { key: 2 })
+        );
+        assert_eq!(
+            check(&[unit, [f64::NAN, 0.0, 0.0, 1.0], [0.0; 4]]),
+            Err(TrackError::NonFiniteValue { key: 1 })
+        );
         assert_eq!(check(&[unit, [0.0; 4]]), Err(TrackError::ZeroRotation { key: 1 }));
         assert_eq!(check(&[[1e-160, 0.0, 0.0, 0.0], unit]), Ok(()));
         // Squares that underflow to zero.
-        assert_eq!(check(&[unit, [1e-170, 0.0, 0.0, 0.0]]), Err(TrackError::ZeroRotation { key: 1 }));
-        assert_eq!(check(&[unit, [1e200, 0.0, 0.0, 0.0]]), Err(TrackError::ZeroRotation { key: 1 }));
-        assert_eq!(check(&[unit, [f64::MIN_POSITIVE / 4.0, 0.0, 0.0, 0.0]]), Err(TrackError::ZeroRotation { key: 1 }));
+        assert_eq!(
+            check(&[unit, [1e-170, 0.0, 0.0, 0.0]]),
+            Err(TrackError::ZeroRotation { key: 1 })
+        );
+        assert_eq!(
+            check(&[unit, [1e200, 0.0, 0.0, 0.0]]),
+            Err(TrackError::ZeroRotation { key: 1 })
+        );
+        assert_eq!(
+            check(&[unit, [f64::MIN_POSITIVE / 4.0, 0.0, 0.0, 0.0]]),
+            Err(TrackError::ZeroRotation { key: 1 })
+        );
     }
 
     #[test]
