@@ -120,8 +120,10 @@ pub struct ChannelReport {
     #[serde(serialize_with = "shared_series")]
     pub times: Vec<f64>,
     /// The paper's V at every frame.
+    #[serde(serialize_with = "own_series")]
     pub velocity: Vec<f64>,
     /// Angular speed at every frame, degrees per second.
+    #[serde(serialize_with = "own_series")]
     pub speed_deg_per_s: Vec<f64>,
     /// min / mean / max of `velocity`.
     pub velocity_stats: Stats,
@@ -365,7 +367,8 @@ impl<'w> JsonDoc<'w> {
     fn serialise_to_vec(c: &ChannelReport) -> Result<SerialisedChannel> {
         // The kept lists are left out (up to SHARED_SERIES_MAX numbers).
         let kept = |n: usize| if n > SHARED_SERIES_MAX { n } else { 0 };
-        let mut numbers = kept(c.key_times.len()) + kept(c.times.len()) + c.velocity.len() + c.speed_deg_per_s.len();
+        // So are the velocities and speeds ([`own_series`]).
+        let mut numbers = kept(c.key_times.len()) + kept(c.times.len());
         if let Some(m) = &c.minkowski {
             numbers += m.key_norms.len() + m.segment_end_speed_ratio.len();
         }
@@ -406,7 +409,7 @@ impl<'w> JsonDoc<'w> {
         let mut from = 0;
         for (at, text) in &c.shared {
             self.out.write_all(&c.bytes[from..*at])?;
-            self.out.write_all(text.get().as_bytes())?;
+            self.out.write_all(text.bytes())?;
             from = at + PLACEHOLDER.len();
         }
         Ok(self.out.write_all(&c.bytes[from..])?)
@@ -495,10 +498,28 @@ const CHANNEL_DEPTH: usize = 2;
 const SHARED_SERIES_MAX: usize = 1 << 16;
 
 /// A channel serialised into memory, without the kept texts of the lists it
-/// shares with other channels: each goes where its [`PLACEHOLDER`] starts.
+/// shares with other channels and the texts of its own longest lists: each
+/// goes where its [`PLACEHOLDER`] starts.
 struct SerialisedChannel {
     bytes: Vec<u8>,
-    shared: Vec<(usize, Shared)>,
+    shared: Vec<(usize, LeftOut)>,
+}
+
+/// The text of a list left out of a serialised channel.
+enum LeftOut {
+    /// Kept and shared with other channels ([`shared_series`]).
+    Kept(Shared),
+    /// The channel's own, formatted apart ([`own_series`]).
+    Own(Vec<u8>),
+}
+
+impl LeftOut {
+    fn bytes(&self) -> &[u8] {
+        match self {
+            LeftOut::Kept(text) => text.get().as_bytes(),
+            LeftOut::Own(text) => text,
+        }
+    }
 }
 
 /// The JSON text of float lists written as a channel's field
@@ -510,7 +531,7 @@ struct SeriesCache {
     active: bool,
     /// While [`SeriesCache::while_leaving_out`] runs: the texts left out
     /// of the channel, in order, each written as [`PLACEHOLDER`].
-    left_out: Option<Vec<Shared>>,
+    left_out: Option<Vec<LeftOut>>,
 }
 
 /// The JSON text of a list, kept by [`SeriesCache`] and shared by the
@@ -575,7 +596,7 @@ impl SeriesCache {
     /// Runs `f` with the cache active on this thread and every kept text
     /// left out of what it writes ([`PLACEHOLDER`] in its place); returns
     /// the texts left out, in order.
-    fn while_leaving_out<T>(f: impl FnOnce() -> T) -> (T, Vec<Shared>) {
+    fn while_leaving_out<T>(f: impl FnOnce() -> T) -> (T, Vec<LeftOut>) {
         struct Stop;
         impl Drop for Stop {
             fn drop(&mut self) {
@@ -629,16 +650,72 @@ impl SeriesCache {
                 text
             }
         };
-        let leaving_out = SeriesCache::CACHE.with(|c| c.borrow().left_out.is_some());
-        if leaving_out {
-            let Ok(placeholder) = serde_json::value::RawValue::from_string(PLACEHOLDER.to_string()) else {
-                return Err(serializer);
-            };
-            SeriesCache::CACHE.with(|c| c.borrow_mut().left_out.get_or_insert_with(Vec::new).push(text));
-            return Ok(placeholder.serialize(serializer));
+        if SeriesCache::leaving_out() {
+            return SeriesCache::leave_out(LeftOut::Kept(text), serializer);
         }
         Ok(text.serialize(serializer))
     }
+
+    /// Whether texts are being left out ([`SeriesCache::while_leaving_out`]).
+    fn leaving_out() -> bool {
+        SeriesCache::CACHE.with(|c| c.borrow().left_out.is_some())
+    }
+
+    /// Leaves `text` out: records it and writes [`PLACEHOLDER`] in its
+    /// place. Hands `serializer` back if the placeholder cannot be made.
+    fn leave_out<S: serde::Serializer>(
+        text: LeftOut,
+        serializer: S,
+    ) -> std::result::Result<std::result::Result<S::Ok, S::Error>, S> {
+        let Ok(placeholder) = serde_json::value::RawValue::from_string(PLACEHOLDER.to_string()) else {
+            return Err(serializer);
+        };
+        SeriesCache::CACHE.with(|c| c.borrow_mut().left_out.get_or_insert_with(Vec::new).push(text));
+        Ok(placeholder.serialize(serializer))
+    }
+}
+
+/// Serialises a channel's velocities or speeds, a number per frame: while
+/// [`JsonDoc::serialise_to_vec`] writes the channel, formatted by
+/// [`list_text`] and left out, to be written in their place; otherwise as
+/// any list. (serde_json's machinery for each element of a list costs about
+/// as much as formatting the number.)
+fn own_series<S: serde::Serializer>(values: &[f64], serializer: S) -> std::result::Result<S::Ok, S::Error> {
+    if !SeriesCache::leaving_out() {
+        return values.serialize(serializer);
+    }
+    match SeriesCache::leave_out(LeftOut::Own(list_text(values)), serializer) {
+        Ok(written) => written,
+        Err(serializer) => values.serialize(serializer),
+    }
+}
+
+/// The bytes a list of numbers, a channel's field, is written as by the
+/// channel's serializer ([`Nested::at_depth`]`(CHANNEL_DEPTH)`): serde_json's
+/// pretty layout, each number as serde_json writes it (zmij's shortest form
+/// that reads back the same, `null` where not finite) on its own line.
+fn list_text(values: &[f64]) -> Vec<u8> {
+    /// A number's line break and indentation, four levels in; its last
+    /// two spaces and the comma go before the closing bracket.
+    const LINE: &[u8; 10] = b",\n        ";
+    const _: () = assert!(LINE.len() == 2 + 2 * (CHANNEL_DEPTH + 2));
+    if values.is_empty() {
+        return b"[]".to_vec();
+    }
+    let mut out = Vec::with_capacity(values.len() * (LINE.len() + 24) + LINE.len());
+    let mut buffer = zmij::Buffer::new();
+    out.push(b'[');
+    for (i, &v) in values.iter().enumerate() {
+        out.extend_from_slice(if i == 0 { &LINE[1..] } else { LINE });
+        if v.is_finite() {
+            out.extend_from_slice(buffer.format_finite(v).as_bytes());
+        } else {
+            out.extend_from_slice(b"null");
+        }
+    }
+    out.extend_from_slice(&LINE[1..LINE.len() - 2]);
+    out.push(b']');
+    out
 }
 
 /// Serialises a channel's key times or frame times: while
@@ -986,6 +1063,51 @@ mod tests {
             value.serialize(&mut serializer).unwrap();
             let want = pretty.replace('\n', &format!("\n{}", "  ".repeat(depth)));
             assert_eq!(String::from_utf8(out).unwrap(), want, "depth {depth}");
+        }
+    }
+
+    #[test]
+    fn a_list_formatted_apart_is_what_the_channel_serializer_writes() {
+        // Every kind of number serde_json writes differently: integers,
+        // exponents either way, −0, subnormals, the extremes, non-finite.
+        let numbers = [
+            0.0,
+            -0.0,
+            1.0,
+            -2.5,
+            0.1,
+            1.0 / 3.0,
+            1e21,
+            1e-7,
+            123456789.0,
+            5e-324,
+            f64::MAX,
+            f64::MIN_POSITIVE,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ];
+        let mut lists: Vec<Vec<f64>> = vec![vec![], vec![7.0], numbers.to_vec()];
+        lists.push(
+            (0..500)
+                .map(|i| libm::sin(i as f64 * 0.618_033_988_749_895) * 10f64.powi(i % 40 - 20))
+                .collect(),
+        );
+        for values in lists {
+            // As a channel's field: `{"f": [...]}` at the channel's depth.
+            let mut out = Vec::new();
+            let mut serializer = serde_json::Serializer::with_formatter(&mut out, Nested::at_depth(CHANNEL_DEPTH));
+            std::collections::BTreeMap::from([("f", &values)])
+                .serialize(&mut serializer)
+                .unwrap();
+            let field = format!("{{\n{}\"f\": ", "  ".repeat(CHANNEL_DEPTH + 1));
+            let closing = format!("\n{}}}", "  ".repeat(CHANNEL_DEPTH));
+            let want = String::from_utf8(out).unwrap();
+            let want = want
+                .strip_prefix(&field)
+                .and_then(|w| w.strip_suffix(&closing))
+                .unwrap();
+            assert_eq!(String::from_utf8(list_text(&values)).unwrap(), want, "{values:?}");
         }
     }
 }
