@@ -62,9 +62,10 @@ impl Site<'_> {
 /// than an array or object where one is expected holds none.
 pub(crate) fn sites(root: &Map<String, Value>, target: Target) -> Vec<Site<'_>> {
     let mut out: Vec<(JsonPath, &Value)> = Vec::new();
-    fn push<'a>(out: &mut Vec<(JsonPath, &'a Value)>, path: JsonPath, value: Option<&'a Value>) {
+    // The path is made only for a reference that is there.
+    fn push<'a>(out: &mut Vec<(JsonPath, &'a Value)>, path: impl FnOnce() -> JsonPath, value: Option<&'a Value>) {
         if let Some(value) = value {
-            out.push((path, value));
+            out.push((path(), value));
         }
     }
     match target {
@@ -73,12 +74,12 @@ pub(crate) fn sites(root: &Map<String, Value>, target: Target) -> Vec<Site<'_>> 
                 for (p, prim) in items(mesh.get("primitives")) {
                     let path = JsonPath::item("meshes", m).field("primitives").index(p);
                     for (k, v) in members(prim.get("attributes")) {
-                        push(&mut out, path.field("attributes").field(k), Some(v));
+                        push(&mut out, || path.field("attributes").field(k), Some(v));
                     }
-                    push(&mut out, path.field("indices"), prim.get("indices"));
+                    push(&mut out, || path.field("indices"), prim.get("indices"));
                     for (t, target) in items(prim.get("targets")) {
                         for (k, v) in members(Some(target)) {
-                            push(&mut out, path.field("targets").index(t).field(k), Some(v));
+                            push(&mut out, || path.field("targets").index(t).field(k), Some(v));
                         }
                     }
                 }
@@ -86,36 +87,39 @@ pub(crate) fn sites(root: &Map<String, Value>, target: Target) -> Vec<Site<'_>> 
             for (i, skin) in items(root.get("skins")) {
                 push(
                     &mut out,
-                    JsonPath::item("skins", i).field("inverseBindMatrices"),
+                    || JsonPath::item("skins", i).field("inverseBindMatrices"),
                     skin.get("inverseBindMatrices"),
                 );
             }
             for (a, anim) in items(root.get("animations")) {
                 for (s, sampler) in items(anim.get("samplers")) {
                     let path = JsonPath::item("animations", a).field("samplers").index(s);
-                    push(&mut out, path.field("input"), sampler.get("input"));
-                    push(&mut out, path.field("output"), sampler.get("output"));
+                    push(&mut out, || path.field("input"), sampler.get("input"));
+                    push(&mut out, || path.field("output"), sampler.get("output"));
                 }
             }
             for (n, node) in items(root.get("nodes")) {
+                let Some(attributes) = node.pointer("/extensions/EXT_mesh_gpu_instancing/attributes") else {
+                    continue;
+                };
                 let path = JsonPath::item("nodes", n)
                     .field("extensions")
                     .field("EXT_mesh_gpu_instancing")
                     .field("attributes");
-                for (k, v) in members(node.pointer("/extensions/EXT_mesh_gpu_instancing/attributes")) {
-                    push(&mut out, path.field(k), Some(v));
+                for (k, v) in members(Some(attributes)) {
+                    push(&mut out, || path.field(k), Some(v));
                 }
             }
         }
         Target::BufferView => {
             for (i, acc) in items(root.get("accessors")) {
                 let path = JsonPath::item("accessors", i);
-                push(&mut out, path.field("bufferView"), acc.get("bufferView"));
+                push(&mut out, || path.field("bufferView"), acc.get("bufferView"));
                 if let Some(sparse) = acc.get("sparse") {
                     for part in ["indices", "values"] {
                         push(
                             &mut out,
-                            path.field("sparse").field(part).field("bufferView"),
+                            || path.field("sparse").field(part).field("bufferView"),
                             sparse.get(part).and_then(|p| p.get("bufferView")),
                         );
                     }
@@ -124,7 +128,7 @@ pub(crate) fn sites(root: &Map<String, Value>, target: Target) -> Vec<Site<'_>> 
             for (i, image) in items(root.get("images")) {
                 push(
                     &mut out,
-                    JsonPath::item("images", i).field("bufferView"),
+                    || JsonPath::item("images", i).field("bufferView"),
                     image.get("bufferView"),
                 );
             }
@@ -132,12 +136,14 @@ pub(crate) fn sites(root: &Map<String, Value>, target: Target) -> Vec<Site<'_>> 
                 for (p, prim) in items(mesh.get("primitives")) {
                     push(
                         &mut out,
-                        JsonPath::item("meshes", m)
-                            .field("primitives")
-                            .index(p)
-                            .field("extensions")
-                            .field("KHR_draco_mesh_compression")
-                            .field("bufferView"),
+                        || {
+                            JsonPath::item("meshes", m)
+                                .field("primitives")
+                                .index(p)
+                                .field("extensions")
+                                .field("KHR_draco_mesh_compression")
+                                .field("bufferView")
+                        },
                         prim.pointer("/extensions/KHR_draco_mesh_compression/bufferView"),
                     );
                 }
