@@ -384,11 +384,23 @@ impl Track {
         values: &[f64],
     ) -> Result<(), TrackError> {
         validate_times(times)?;
+        Track::check_values(property, interpolation, width, times.len(), values)
+    }
+
+    /// [`Track::check`] for `keys` key times that [`validate_times`] has
+    /// accepted: the checks of the values.
+    pub fn check_values(
+        property: Property,
+        interpolation: Interpolation,
+        width: usize,
+        keys: usize,
+        values: &[f64],
+    ) -> Result<(), TrackError> {
         let (per_key, offset) = Track::layout(interpolation, width);
-        let expected = times.len() * per_key;
+        let expected = keys * per_key;
         if width == 0 || values.len() != expected {
             return Err(TrackError::CountMismatch {
-                keys: times.len(),
+                keys,
                 values: values.len(),
                 expected,
             });

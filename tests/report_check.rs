@@ -620,3 +620,30 @@ fn report_json_is_the_pretty_layout_of_its_own_values() {
         }
     }
 }
+
+#[path = "../examples/make_large.rs"]
+mod make_large;
+
+#[test]
+fn samplers_sharing_bad_key_times_are_each_reported() {
+    // Three samplers share one input accessor, validated once: each is
+    // still refused, at its own input.
+    let dir = tempfile::tempdir().unwrap();
+    let mut glb = make_large::large_glb(3, 6);
+    let json_len = u32::from_le_bytes(glb[12..16].try_into().unwrap()) as usize;
+    let bin = 12 + 8 + json_len + 8;
+    // Key 3's time (1/8 s) put before key 2's (1/12 s).
+    glb[bin + 12..bin + 16].copy_from_slice(&0.05f32.to_le_bytes());
+    let file = dir.path().join("shared-times.glb");
+    std::fs::write(&file, &glb).unwrap();
+    let (code, out) = check(&[file.to_str().unwrap()]);
+    assert_eq!(code, 1, "{out}");
+    for s in 0..3 {
+        let at = format!("animations[0].samplers[{s}].input");
+        assert!(
+            out.lines()
+                .any(|l| l.contains("error non-increasing-time") && l.contains(&at)),
+            "{at}: {out}"
+        );
+    }
+}

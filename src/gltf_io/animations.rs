@@ -420,7 +420,8 @@ struct SamplerReader<'a> {
 /// them.
 struct Reads<'b> {
     budget: &'b mut DecodeBudget,
-    times: HashMap<usize, AccessorData>,
+    /// Key times by accessor, and whether they are valid key times.
+    times: HashMap<usize, (AccessorData, Result<(), TrackError>)>,
 }
 
 impl SamplerReader<'_> {
@@ -484,15 +485,17 @@ impl SamplerReader<'_> {
         };
         let (input, output) = (index("input")?, index("output")?);
         let ipath = spath.field("input");
-        // Samplers often share their key times: decoded once per pass.
+        // Samplers often share their key times: decoded and validated once
+        // per pass.
         if !reads.times.contains_key(&input) {
             let times = self
                 .asset
                 .read_accessor_within(input, &ipath, reads.budget)
                 .map_err(accessor)?;
-            reads.times.insert(input, times);
+            let valid = validate_times(&times.values);
+            reads.times.insert(input, (times, valid));
         }
-        let times = &reads.times[&input];
+        let (times, valid) = &reads.times[&input];
         if times.component_type != ComponentType::F32 || times.components != 1 {
             return Err(accessor(Error::invalid(
                 &ipath,
@@ -501,7 +504,7 @@ impl SamplerReader<'_> {
         }
         let times = times.values.as_slice();
         let key_time = |k: usize| times.get(k).copied().filter(|t| t.is_finite());
-        let times_problem = validate_times(times).err().map(|e| {
+        let times_problem = valid.clone().err().map(|e| {
             let time = match e {
                 TrackError::NonFiniteTime { index } => key_time(index.saturating_sub(1)),
                 TrackError::NotIncreasing { time, .. } => Some(time),
@@ -531,7 +534,7 @@ impl SamplerReader<'_> {
             path: spath.clone(),
         };
         // Validated now; read again when evaluated.
-        if let Err(e) = Track::check(property, data.interpolation, width, times, &values) {
+        if let Err(e) = Track::check_values(property, data.interpolation, width, times.len(), &values) {
             let time = match e {
                 TrackError::NonFiniteValue { key } | TrackError::ZeroRotation { key } => key_time(key),
                 _ => None,
