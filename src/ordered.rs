@@ -4,6 +4,25 @@
 use std::collections::BTreeMap;
 use std::sync::{Condvar, Mutex, MutexGuard};
 
+/// The threads to evaluate on: those of the rayon pool this runs in, or,
+/// outside one, as many as rayon's global pool would have
+/// (`RAYON_NUM_THREADS` when it is a positive number, else the machine's
+/// parallelism), without starting that pool: work that runs on
+/// [`in_order`]'s own threads should not also start threads that spin
+/// while looking for work.
+pub fn available_threads() -> usize {
+    if rayon::current_thread_index().is_some() {
+        return rayon::current_num_threads();
+    }
+    let configured = std::env::var("RAYON_NUM_THREADS")
+        .ok()
+        .and_then(|n| n.parse::<usize>().ok());
+    match configured {
+        Some(n) if n > 0 => n,
+        _ => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    }
+}
+
 /// What the workers and the taker share.
 struct State<T> {
     /// The next item a worker takes.
@@ -181,6 +200,13 @@ pub(crate) fn in_order<T: Send, R>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn available_threads_are_the_pools_inside_one() {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(3).build().unwrap();
+        assert_eq!(pool.install(available_threads), 3);
+        assert!(available_threads() >= 1);
+    }
     use std::sync::atomic::{AtomicUsize, Ordering};
 
     #[test]

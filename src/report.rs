@@ -445,7 +445,7 @@ pub fn write_json(file: &str, asset: &Asset, options: &ReportOptions, out: &mut 
     let mut doc = JsonDoc::new(file, &head(options), out)?;
     // Channels are made on every thread, at most two per thread ahead of
     // the one being written, and written in order as they come.
-    let threads = rayon::current_num_threads();
+    let threads = crate::ordered::available_threads();
     for (a, anim) in model.animations().iter().enumerate() {
         let channels: Vec<&ChannelInfo> = rotation_channels(anim).collect();
         if model.frames(a).is_some_and(|f| f.times.len() > PARALLEL_FRAMES) {

@@ -124,7 +124,7 @@ pub fn resample_model<'a>(model: &Model<'a>) -> Result<Resampled<'a>> {
 /// Fails with the model's first problem before anything is written; on an
 /// error nothing is left at `path`.
 pub fn write_resampled(model: &Model, path: &std::path::Path) -> Result<Vec<AnimationSummary>> {
-    write_resampled_on(model, path, rayon::current_num_threads())
+    write_resampled_on(model, path, crate::ordered::available_threads())
 }
 
 /// [`write_resampled`] evaluating on `threads` threads (at least one), for

@@ -107,7 +107,7 @@ pub fn resample(args: &ResampleArgs, options: &ResampleOptions, roots: &ReadRoot
     let bar = Progress::new(jobs.len(), !single);
     let workers = workers(args.jobs, jobs.len());
     // The threads that evaluate are shared among the files in hand.
-    let threads = (rayon::current_num_threads() / workers).max(1);
+    let threads = (keyslerp::available_threads() / workers).max(1);
     run(
         jobs.len(),
         workers,
