@@ -103,7 +103,7 @@ impl Segment {
 
     /// The point at parameter `t ∈ [0, 1]`, unit length. Exact keys at
     /// `t = 0` and `t = 1`; `t` outside [0, 1] is clamped.
-    #[inline]
+    #[inline(always)]
     pub fn eval(&self, t: f64) -> DQuat {
         if t <= 0.0 {
             return self.p;
