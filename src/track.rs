@@ -270,6 +270,12 @@ pub enum TrackError {
         /// Number of scalar values expected.
         expected: usize,
     },
+    /// A rotation track whose values do not have 4 scalars each.
+    #[error("rotation values have 4 components, not {width}")]
+    RotationWidth {
+        /// Scalars per value.
+        width: usize,
+    },
     /// A value is NaN or infinite.
     #[error("output value of key {key} is not finite")]
     NonFiniteValue {
@@ -396,6 +402,9 @@ impl Track {
         keys: usize,
         values: &[f64],
     ) -> Result<(), TrackError> {
+        if property == Property::Rotation && width != 4 {
+            return Err(TrackError::RotationWidth { width });
+        }
         let (per_key, offset) = Track::layout(interpolation, width);
         let expected = keys * per_key;
         if width == 0 || values.len() != expected {
@@ -441,6 +450,41 @@ impl Track {
             }
         }
         Ok(())
+    }
+
+    /// [`Track::check_values`] for values stored as little-endian float32,
+    /// 4 bytes per scalar: the result of checking them decoded (which is
+    /// exact), without decoding them unless a check fails.
+    pub fn check_float32_values(
+        property: Property,
+        interpolation: Interpolation,
+        width: usize,
+        keys: usize,
+        values: &[[u8; 4]],
+    ) -> Result<(), TrackError> {
+        let (per_key, _) = Track::layout(interpolation, width);
+        let value = |b: &[u8; 4]| f32::from_le_bytes(*b) as f64;
+        let width_ok = width != 0 && (property != Property::Rotation || width == 4);
+        if width_ok && values.len() == keys * per_key {
+            // As check_values: one pass, without early exit.
+            let fine = if property != Property::Rotation {
+                values.iter().fold(true, |ok, b| ok & value(b).is_finite())
+            } else if per_key == 4 {
+                let fine = |len2: f64| (1e-300..f64::INFINITY).contains(&len2);
+                let (quats, _) = values.as_chunks::<4>();
+                quats.iter().fold(true, |ok, q| {
+                    let q = DQuat::from_xyzw(value(&q[0]), value(&q[1]), value(&q[2]), value(&q[3]));
+                    ok & fine(q.length_squared())
+                })
+            } else {
+                false
+            };
+            if fine {
+                return Ok(());
+            }
+        }
+        let decoded: Vec<f64> = values.iter().map(value).collect();
+        Track::check_values(property, interpolation, width, keys, &decoded)
     }
 
     /// Scalars per key and the offset of the value among them.
@@ -1070,6 +1114,8 @@ mod tests {
         assert!(matches!(e, Err(TrackError::CountMismatch { expected: 9, .. })));
         let e = Track::new(Property::Rotation, Interpolation::Linear, 4, vec![0.0], vec![0.0; 4]);
         assert_eq!(e, Err(TrackError::ZeroRotation { key: 0 }));
+        let e = Track::new(Property::Rotation, Interpolation::Linear, 3, vec![0.0], vec![1.0; 3]);
+        assert_eq!(e, Err(TrackError::RotationWidth { width: 3 }));
         let e = Track::new(
             Property::Scale,
             Interpolation::Linear,
@@ -1354,6 +1400,46 @@ mod tests {
             }
         }
         best.unwrap().0
+    }
+
+    /// A float32 as stored: mostly ordinary, many zero (so that some keys
+    /// are all zero), some huge, tiny, NaN or infinite.
+    fn stored_float32() -> impl Strategy<Value = f32> {
+        prop_oneof![
+            6 => -1.0f32..1.0,
+            5 => Just(0.0f32),
+            1 => prop_oneof![Just(f32::NAN), Just(f32::INFINITY), Just(f32::NEG_INFINITY)],
+            1 => prop_oneof![Just(f32::MAX), Just(1e-30f32), Just(f32::MIN_POSITIVE), Just(1e-45f32)],
+        ]
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(2000))]
+
+        #[test]
+        fn float32_values_are_checked_as_their_decoded_values(
+            values in prop::collection::vec(stored_float32(), 0..40),
+            property in prop_oneof![Just(Property::Rotation), Just(Property::Translation), Just(Property::Weights)],
+            interpolation in prop_oneof![Just(Interpolation::Linear), Just(Interpolation::Step), Just(Interpolation::CubicSpline)],
+            width in 0usize..5,
+            keys in 0usize..12,
+        ) {
+            let bytes: Vec<[u8; 4]> = values.iter().map(|v| v.to_le_bytes()).collect();
+            let decoded: Vec<f64> = values.iter().map(|&v| v as f64).collect();
+            prop_assert_eq!(
+                Track::check_float32_values(property, interpolation, width, keys, &bytes),
+                Track::check_values(property, interpolation, width, keys, &decoded)
+            );
+            // And with the key count that matches, where the values are checked.
+            let per_key = if interpolation == Interpolation::CubicSpline { 3 * width } else { width };
+            if per_key > 0 && values.len() % per_key == 0 {
+                let keys = values.len() / per_key;
+                prop_assert_eq!(
+                    Track::check_float32_values(property, interpolation, width, keys, &bytes),
+                    Track::check_values(property, interpolation, width, keys, &decoded)
+                );
+            }
+        }
     }
 
     proptest! {

@@ -418,6 +418,13 @@ struct SamplerReader<'a> {
 /// The accessor reads of one pass over an asset: its decode budget, and
 /// the key times decoded so far, by accessor, since samplers often share
 /// them.
+/// A sampler's output values, read to be checked: decoded, or the bytes of
+/// tightly packed float32 data, which is checked without decoding it.
+enum OutputValues<'a> {
+    Decoded(Vec<f64>),
+    Float32(&'a [[u8; 4]]),
+}
+
 struct Reads<'b> {
     budget: &'b mut DecodeBudget,
     /// Key times by accessor, and whether they are valid key times.
@@ -534,7 +541,15 @@ impl SamplerReader<'_> {
             path: spath.clone(),
         };
         // Validated now; read again when evaluated.
-        if let Err(e) = Track::check_values(property, data.interpolation, width, times.len(), &values) {
+        let checked = match values {
+            OutputValues::Decoded(values) => {
+                Track::check_values(property, data.interpolation, width, times.len(), &values)
+            }
+            OutputValues::Float32(values) => {
+                Track::check_float32_values(property, data.interpolation, width, times.len(), values)
+            }
+        };
+        if let Err(e) = checked {
             let time = match e {
                 TrackError::NonFiniteValue { key } | TrackError::ZeroRotation { key } => key_time(key),
                 _ => None,
@@ -557,9 +572,9 @@ impl SamplerReader<'_> {
         interp: Interpolation,
         keys: usize,
         budget: &mut DecodeBudget,
-    ) -> Result<(Vec<f64>, usize), Error> {
+    ) -> Result<(OutputValues<'_>, usize), Error> {
         let opath = self.path.field("output");
-        let data = self.asset.read_accessor_within(output, &opath, budget)?;
+        let (data, float32) = self.asset.view_accessor_within(output, &opath, budget)?;
         let (want_type, want) = match property {
             Property::Translation | Property::Scale => ("VEC3", 3),
             Property::Rotation => ("VEC4", 4),
@@ -629,7 +644,11 @@ impl SamplerReader<'_> {
                 want
             }
         };
-        Ok((data.values, width))
+        let values = match float32 {
+            Some(bytes) => OutputValues::Float32(bytes),
+            None => OutputValues::Decoded(data.values),
+        };
+        Ok((values, width))
     }
 
     /// For weights: the number of values per key must match the morph

@@ -327,6 +327,29 @@ impl Asset {
         user: &JsonPath,
         budget: &mut DecodeBudget,
     ) -> Result<AccessorData> {
+        Ok(self.accessor_within(index, user, budget, false)?.0)
+    }
+
+    /// [`Asset::read_accessor_within`], but tightly packed float data with
+    /// no sparse part is not decoded: its little-endian bytes are given
+    /// instead, 4 per scalar, and the values are empty. The same checks and
+    /// the same charge to `budget`.
+    pub(crate) fn view_accessor_within(
+        &self,
+        index: usize,
+        user: &JsonPath,
+        budget: &mut DecodeBudget,
+    ) -> Result<(AccessorData, Option<&[[u8; 4]]>)> {
+        self.accessor_within(index, user, budget, true)
+    }
+
+    fn accessor_within(
+        &self,
+        index: usize,
+        user: &JsonPath,
+        budget: &mut DecodeBudget,
+        view_floats: bool,
+    ) -> Result<(AccessorData, Option<&[[u8; 4]]>)> {
         let accessors = array(&self.root, "accessors")?;
         let path = JsonPath::item("accessors", index);
         let acc = accessors.get(index).ok_or_else(|| {
@@ -342,10 +365,18 @@ impl Asset {
                 ..e
             }
         };
-        self.decode_accessor(acc, &path, budget).map_err(ctx)
+        self.decode_accessor(acc, &path, budget, view_floats).map_err(ctx)
     }
 
-    fn decode_accessor(&self, acc: &Value, path: &JsonPath, budget: &mut DecodeBudget) -> Result<AccessorData> {
+    /// The accessor's data, checked; with `view_floats`, tightly packed
+    /// float data with no sparse part is given as its bytes, not decoded.
+    fn decode_accessor(
+        &self,
+        acc: &Value,
+        path: &JsonPath,
+        budget: &mut DecodeBudget,
+        view_floats: bool,
+    ) -> Result<(AccessorData, Option<&[[u8; 4]]>)> {
         let component = ComponentType::from_code(req_u64(acc, "componentType", path)?)
             .ok_or_else(|| Error::invalid(path.field("componentType"), "is not a glTF component type"))?;
         let type_name = acc
@@ -389,6 +420,7 @@ impl Asset {
                 format!("{count} elements with no bufferView exceeds the limit of {MAX_UNBACKED_ELEMENTS}"),
             ));
         }
+        let mut floats = None;
         let mut values = match view {
             Some(view) => {
                 let offset = opt_u64(acc, "byteOffset", path)?.unwrap_or(0);
@@ -416,13 +448,19 @@ impl Asset {
                     ));
                 }
                 budget.charge(count * components as u64, path)?;
-                let mut out = Vec::with_capacity(count as usize * components);
+                let mut out = Vec::new();
                 if component == ComponentType::F32 && stride == elem_size {
                     // Tightly packed floats, the common case.
                     let data = &bytes[offset as usize..(offset + count * elem_size) as usize];
-                    let (floats, _) = data.as_chunks::<4>();
-                    out.extend(floats.iter().map(|&b| f32::from_le_bytes(b) as f64));
+                    let (packed, _) = data.as_chunks::<4>();
+                    if view_floats && acc.get("sparse").is_none() {
+                        floats = Some(packed);
+                    } else {
+                        out.reserve_exact(packed.len());
+                        out.extend(packed.iter().map(|&b| f32::from_le_bytes(b) as f64));
+                    }
                 } else {
+                    out.reserve_exact(count as usize * components);
                     for e in 0..count as usize {
                         let start = offset as usize + e * stride as usize;
                         for c in 0..components {
@@ -447,13 +485,14 @@ impl Asset {
             };
             self.apply_sparse(sparse, &path.field("sparse"), element, &mut values)?;
         }
-        Ok(AccessorData {
+        let data = AccessorData {
             count: count as usize,
             components,
             component_type: component,
             normalized,
             values,
-        })
+        };
+        Ok((data, floats))
     }
 
     fn apply_sparse(&self, sparse: &Value, path: &JsonPath, element: Element, values: &mut [f64]) -> Result<()> {

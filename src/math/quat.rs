@@ -79,7 +79,7 @@ impl Segment {
 
     /// [`Segment::euclidean`] for keys already of unit length (up to
     /// rounding), which are used as they are: no normalisation, no failure.
-    #[inline]
+    #[inline(always)]
     pub fn euclidean_unit(p: DQuat, q: DQuat) -> Segment {
         let q = align_sign(p, q);
         // Rounding can push the dot product of unit vectors past 1.
