@@ -201,13 +201,14 @@ pub(crate) fn in_order<T: Send, R>(
 mod tests {
     use super::*;
 
+    use std::sync::atomic::{AtomicUsize, Ordering};
+
     #[test]
     fn available_threads_are_the_pools_inside_one() {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(3).build().unwrap();
         assert_eq!(pool.install(available_threads), 3);
         assert!(available_threads() >= 1);
     }
-    use std::sync::atomic::{AtomicUsize, Ordering};
 
     #[test]
     fn results_come_in_order_with_at_most_a_window_made_ahead() {
