@@ -7,9 +7,9 @@ use std::sync::{Condvar, Mutex, MutexGuard};
 /// The threads to evaluate on: those of the rayon pool this runs in, or,
 /// outside one, as many as rayon's global pool would have
 /// (`RAYON_NUM_THREADS` when it is a positive number, else the machine's
-/// parallelism), without starting that pool: work that runs on
-/// [`in_order`]'s own threads should not also start threads that spin
-/// while looking for work.
+/// parallelism), without starting that pool: work that runs on threads
+/// of its own should not also start threads that spin while looking for
+/// work.
 pub fn available_threads() -> usize {
     if rayon::current_thread_index().is_some() {
         return rayon::current_num_threads();
@@ -200,7 +200,6 @@ pub(crate) fn in_order<T: Send, R>(
 #[cfg(test)]
 mod tests {
     use super::*;
-
     use std::sync::atomic::{AtomicUsize, Ordering};
 
     #[test]

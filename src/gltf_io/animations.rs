@@ -415,9 +415,6 @@ struct SamplerReader<'a> {
     n_accessors: usize,
 }
 
-/// The accessor reads of one pass over an asset: its decode budget, and
-/// the key times decoded so far, by accessor, since samplers often share
-/// them.
 /// A sampler's output values, read to be checked: decoded, or the bytes of
 /// tightly packed float32 data, which is checked without decoding it.
 enum OutputValues<'a> {
@@ -425,6 +422,9 @@ enum OutputValues<'a> {
     Float32(&'a [[u8; 4]]),
 }
 
+/// The accessor reads of one pass over an asset: its decode budget, and
+/// the key times decoded so far and whether they are valid, by accessor,
+/// since samplers often share them.
 struct Reads<'b> {
     budget: &'b mut DecodeBudget,
     /// Key times by accessor, and whether they are valid key times.

@@ -750,10 +750,6 @@ impl ComponentType {
     }
 }
 
-/// Loads a buffer URI: a base64 `data:` URI, or a regular file (a path
-/// relative to `base_dir`, an absolute path or a `file:` URI) inside one of
-/// `roots`, of which at most `byte_length` bytes are read (devices, pipes
-/// and folders are refused).
 /// Files at least this large are read in parallel pieces ([`read_file`]).
 const PARALLEL_READ: u64 = 8 << 20;
 
@@ -794,6 +790,10 @@ fn read_file(path: &Path) -> std::io::Result<Vec<u8>> {
     std::fs::read(path)
 }
 
+/// Loads a buffer URI: a base64 `data:` URI, or a regular file (a path
+/// relative to `base_dir`, an absolute path or a `file:` URI) inside one of
+/// `roots`, of which at most `byte_length` bytes are read (devices, pipes
+/// and folders are refused).
 fn load_uri(
     uri: &str,
     base_dir: Option<&Path>,
