@@ -677,10 +677,6 @@ fn insert_after(root: &mut Map<String, Value>, after: &str, key: &str, value: Va
     root.shift_insert(at, key.into(), value);
 }
 
-fn each_mut(v: Option<&mut Value>) -> impl Iterator<Item = &mut Value> {
-    v.and_then(Value::as_array_mut).into_iter().flatten()
-}
-
 /// Extensions that refer to no accessor or buffer view by index, or whose
 /// references this module rewrites. With any other extension in
 /// `extensionsUsed`, accessors and buffer views are never renumbered.
@@ -766,13 +762,16 @@ impl Resampled<'_> {
 
     /// The document with relative image URIs rewritten so they resolve from
     /// `out_dir`, and buffer 0 pointing at `bin_uri` (or at the GLB chunk).
-    fn document_for(&self, out_dir: &Path, bin_uri: Option<&str>) -> Result<Map<String, Value>> {
-        let mut root = self.root.clone();
+    fn document_for(&self, out_dir: &Path, bin_uri: Option<&str>) -> Result<std::borrow::Cow<'_, Map<String, Value>>> {
+        // The new URI of each relative image URI that resolves elsewhere
+        // from `out_dir`.
+        let mut moved = Vec::new();
         if let Some(base) = &self.base_dir {
             let from = absolute(base)?;
             let to = absolute(out_dir)?;
             if from != to {
-                for image in each_mut(root.get_mut("images")) {
+                let images = self.root.get("images").and_then(Value::as_array).into_iter().flatten();
+                for (i, image) in images.enumerate() {
                     let Some(uri) = image.get("uri").and_then(Value::as_str) else {
                         continue;
                     };
@@ -780,9 +779,19 @@ impl Resampled<'_> {
                         continue;
                     };
                     let rel = pathdiff::diff_paths(&file, &to).unwrap_or(file);
-                    let new = encode_uri_path(&rel);
-                    image["uri"] = json!(new);
+                    moved.push((i, encode_uri_path(&rel)));
                 }
+            }
+        }
+        // Nothing to change: the document as it is (a .glb next to its
+        // input, or one without relative images).
+        if moved.is_empty() && bin_uri.is_none() {
+            return Ok(std::borrow::Cow::Borrowed(&self.root));
+        }
+        let mut root = self.root.clone();
+        if let Some(Value::Array(images)) = root.get_mut("images") {
+            for (i, new) in moved {
+                images[i]["uri"] = json!(new);
             }
         }
         if let (Some(uri), Some(Value::Array(buffers))) = (bin_uri, root.get_mut("buffers")) {
@@ -791,7 +800,7 @@ impl Resampled<'_> {
             buffer.insert("uri".into(), json!(uri));
             buffer.insert("byteLength".into(), len);
         }
-        Ok(root)
+        Ok(std::borrow::Cow::Owned(root))
     }
 
     /// The asset as a binary glTF. Relative image URIs resolve from `out_dir`.
