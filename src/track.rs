@@ -402,31 +402,11 @@ impl Track {
         keys: usize,
         values: &[f64],
     ) -> Result<(), TrackError> {
-        if property == Property::Rotation && width != 4 {
-            return Err(TrackError::RotationWidth { width });
-        }
-        let (per_key, offset) = Track::layout(interpolation, width);
-        let expected = keys * per_key;
-        if width == 0 || values.len() != expected {
-            return Err(TrackError::CountMismatch {
-                keys,
-                values: values.len(),
-                expected,
-            });
-        }
+        let (per_key, offset) = Track::check_shape(property, interpolation, width, keys, values.len())?;
         // Every check is a pass without early exit (which vectorises); the
         // offending key is searched for only when one fails.
-        let fine = |len2: f64| (1e-300..f64::INFINITY).contains(&len2);
-        if property == Property::Rotation && per_key == 4 {
-            // Rotation keys alone: a squared length in [1e-300, ∞) also
-            // means all four components are finite, so one pass checks both.
-            let (keys, _) = values.as_chunks::<4>();
-            if keys
-                .iter()
-                .fold(true, |ok, &q| ok & fine(DQuat::from_array(q).length_squared()))
-            {
-                return Ok(());
-            }
+        if values_pass(property, per_key, values, |&v| v) {
+            return Ok(());
         }
         if !values.iter().fold(true, |ok, v| ok & v.is_finite()) {
             let i = values.iter().position(|v| !v.is_finite()).unwrap_or_default();
@@ -442,8 +422,13 @@ impl Track {
                 len.is_finite() && len >= f64::MIN_POSITIVE
             };
             let keys = values.chunks_exact(per_key);
-            if !keys.clone().fold(true, |ok, chunk| ok & fine(length_squared(chunk))) {
-                let bad = keys.map(length_squared).position(|len2| !fine(len2) && !rotation(len2));
+            if !keys
+                .clone()
+                .fold(true, |ok, chunk| ok & clearly_rotation(length_squared(chunk)))
+            {
+                let bad = keys
+                    .map(length_squared)
+                    .position(|len2| !clearly_rotation(len2) && !rotation(len2));
                 if let Some(key) = bad {
                     return Err(TrackError::ZeroRotation { key });
                 }
@@ -462,29 +447,38 @@ impl Track {
         keys: usize,
         values: &[[u8; 4]],
     ) -> Result<(), TrackError> {
-        let (per_key, _) = Track::layout(interpolation, width);
         let value = |b: &[u8; 4]| f32::from_le_bytes(*b) as f64;
-        let width_ok = width != 0 && (property != Property::Rotation || width == 4);
-        if width_ok && values.len() == keys * per_key {
-            // As check_values: one pass, without early exit.
-            let fine = if property != Property::Rotation {
-                values.iter().fold(true, |ok, b| ok & value(b).is_finite())
-            } else if per_key == 4 {
-                let fine = |len2: f64| (1e-300..f64::INFINITY).contains(&len2);
-                let (quats, _) = values.as_chunks::<4>();
-                quats.iter().fold(true, |ok, q| {
-                    let q = DQuat::from_xyzw(value(&q[0]), value(&q[1]), value(&q[2]), value(&q[3]));
-                    ok & fine(q.length_squared())
-                })
-            } else {
-                false
-            };
-            if fine {
-                return Ok(());
-            }
+        if let Ok((per_key, _)) = Track::check_shape(property, interpolation, width, keys, values.len())
+            && values_pass(property, per_key, values, value)
+        {
+            return Ok(());
         }
         let decoded: Vec<f64> = values.iter().map(value).collect();
         Track::check_values(property, interpolation, width, keys, &decoded)
+    }
+
+    /// The scalars per key and the value's offset among them, when `scalars`
+    /// values of this `width` fit `keys` keys (and a rotation has 4).
+    fn check_shape(
+        property: Property,
+        interpolation: Interpolation,
+        width: usize,
+        keys: usize,
+        scalars: usize,
+    ) -> Result<(usize, usize), TrackError> {
+        if property == Property::Rotation && width != 4 {
+            return Err(TrackError::RotationWidth { width });
+        }
+        let (per_key, offset) = Track::layout(interpolation, width);
+        let expected = keys * per_key;
+        if width == 0 || scalars != expected {
+            return Err(TrackError::CountMismatch {
+                keys,
+                values: scalars,
+                expected,
+            });
+        }
+        Ok((per_key, offset))
     }
 
     /// Scalars per key and the offset of the value among them.
@@ -999,6 +993,31 @@ pub fn rotation_key_lengths(interpolation: Interpolation, values: &[f64]) -> Vec
         .chunks_exact(per_key)
         .map(|k| DQuat::from_slice(&k[offset..offset + 4]).length())
         .collect()
+}
+
+/// A squared length in [1e−300, ∞): clearly a rotation's, which needs no
+/// square root to tell (and all four components are finite).
+fn clearly_rotation(len2: f64) -> bool {
+    (1e-300..f64::INFINITY).contains(&len2)
+}
+
+/// Whether `values` (of `per_key` scalars per key, each read by `value`)
+/// pass every check of [`Track::check_values`] in one pass without early
+/// exit: finite, and for rotation keys alone (`per_key` 4) clearly of
+/// rotations. `false` when one may fail, and for cubic rotations, which
+/// the passes that name the key check.
+fn values_pass<T>(property: Property, per_key: usize, values: &[T], value: impl Fn(&T) -> f64) -> bool {
+    if property != Property::Rotation {
+        return values.iter().fold(true, |ok, v| ok & value(v).is_finite());
+    }
+    if per_key != 4 {
+        return false;
+    }
+    let (keys, _) = values.as_chunks::<4>();
+    keys.iter().fold(true, |ok, q| {
+        let q = DQuat::from_xyzw(value(&q[0]), value(&q[1]), value(&q[2]), value(&q[3]));
+        ok & clearly_rotation(q.length_squared())
+    })
 }
 
 /// Checks that key times are non-empty, finite and strictly increasing.
