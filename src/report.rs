@@ -896,10 +896,14 @@ impl ChannelContext<'_> {
         let minkowski = match (space, rotation.axis) {
             (Space::Minkowski(_), Some(axis)) if track.interpolation() == Interpolation::Linear => {
                 let norms = key_norms(&keys, axis);
-                let ratio = (0..keys.len().saturating_sub(1))
-                    .map(|i| {
-                        (!rotation.invalid_segments.iter().any(|s| s.segment == i)).then(|| norms[i] / norms[i + 1])
-                    })
+                let mut invalid = vec![false; keys.len().saturating_sub(1)];
+                for s in &rotation.invalid_segments {
+                    invalid[s.segment] = true;
+                }
+                let ratio = invalid
+                    .iter()
+                    .enumerate()
+                    .map(|(i, &invalid)| (!invalid).then(|| norms[i] / norms[i + 1]))
                     .collect();
                 Some(MinkowskiChannel {
                     axis: axis.name(),

@@ -201,9 +201,11 @@ pub enum Plan {
     /// inside it, so nothing is held per segment.
     #[default]
     OnDemand,
-    /// One prepared segment per pair of consecutive keys (Minkowski space,
-    /// where every segment is checked before any frame is made).
-    Prepared(Vec<Segment>),
+    /// Every segment between consecutive keys checked and planned
+    /// (Minkowski space, where every segment is checked before any frame is
+    /// made); each segment's kernel is prepared when a sampled time first
+    /// falls inside it, and a segment with no path is Euclidean slerp.
+    Prepared(minkowski::PreparedSegments),
 }
 
 /// What happened to the segments of a LINEAR rotation track.
@@ -656,7 +658,17 @@ impl Track {
         // A slerp track holds its keys alone, four scalars each.
         let (keys, _) = self.values.as_chunks::<4>();
         match plan {
-            Plan::Prepared(segments) => self.slerp_segments(keys, |i| segments[i], times, cursor, each),
+            Plan::Prepared(prepared) => self.slerp_segments(
+                keys,
+                |i| {
+                    prepared.segment(i).unwrap_or_else(|| {
+                        Segment::euclidean_unit(DQuat::from_array(keys[i]), DQuat::from_array(keys[i + 1]))
+                    })
+                },
+                times,
+                cursor,
+                each,
+            ),
             Plan::OnDemand => self.slerp_segments(
                 keys,
                 |i| Segment::euclidean_unit(DQuat::from_array(keys[i]), DQuat::from_array(keys[i + 1])),
@@ -800,44 +812,37 @@ impl Track {
         if !self.is_slerp() {
             return (Plan::OnDemand, report);
         }
-        let n = self.times.len();
         let keys = self.rotation_keys();
-        let (axis, prepared, near_null_keys) = match options.axis {
+        let split = minkowski::SplitKeys::new(&keys);
+        let (segments, near_null_keys) = match options.axis {
             AxisChoice::Fixed(axis) => {
                 let near_null = keys
                     .iter()
                     .filter(|&&k| minkowski::split_norm(k, axis).abs() < NEAR_NULL_WARNING)
                     .count();
-                (axis, minkowski::AxisKeys::new(&keys, axis), near_null)
+                (split.segments(axis, options.hemisphere), near_null)
             }
-            AxisChoice::Auto => best_axis(&keys, options.hemisphere),
+            AxisChoice::Auto => best_axis(&keys, &split, options.hemisphere),
         };
+        let axis = segments.axis();
         report.axis = Some(axis);
         report.near_null_keys = near_null_keys;
-        let mut segments = Vec::with_capacity(n.saturating_sub(1));
-        for (i, w) in keys.windows(2).enumerate() {
-            match prepared.info(i, options.hemisphere) {
-                Ok(info) => {
-                    report.obtuse_segments +=
-                        usize::from(options.hemisphere == Hemisphere::Euclidean && info.segment.c < 0.0);
-                    report.long_way_segments += usize::from(info.long_way);
-                    segments.push(info.segment);
-                }
-                Err(reason) => {
-                    report.euclidean_fallbacks += usize::from(options.on_invalid == OnInvalid::Euclidean);
-                    report.invalid_segments.push(InvalidSegment {
-                        segment: i,
-                        t0: self.times[i],
-                        t1: self.times[i + 1],
-                        reason,
-                        axis,
-                        hemisphere: options.hemisphere,
-                    });
-                    segments.push(Segment::euclidean_unit(w[0], w[1]));
-                }
-            }
-        }
-        (Plan::Prepared(segments), report)
+        report.obtuse_segments = segments.obtuse();
+        report.long_way_segments = segments.long_way();
+        report.invalid_segments = Vec::with_capacity(segments.without_path());
+        report
+            .invalid_segments
+            .extend(segments.failures(&split).map(|(i, reason)| InvalidSegment {
+                segment: i,
+                t0: self.times[i],
+                t1: self.times[i + 1],
+                reason,
+                axis,
+                hemisphere: options.hemisphere,
+            }));
+        report.euclidean_fallbacks =
+            usize::from(options.on_invalid == OnInvalid::Euclidean) * report.invalid_segments.len();
+        (Plan::Prepared(split.prepare(segments)), report)
     }
 
     /// The error that refuses segment `seg` of this track under
@@ -870,50 +875,40 @@ impl Track {
     }
 }
 
-/// The timelike axis for a track: most segments with a Minkowski path, then
-/// the largest minimum |N| over the keys, then x before y before z; with
-/// its prepared keys and how many keys lie near its light cone
-/// (|N| < [`NEAR_NULL_WARNING`]).
-fn best_axis(keys: &[DQuat], hemisphere: Hemisphere) -> (Axis, minkowski::AxisKeys, usize) {
+/// The timelike axis for a track (`keys`, prepared as `split`): most
+/// segments with a Minkowski path, then the largest minimum |N| over the
+/// keys, then x before y before z; with its planned segments and how many
+/// keys lie near its light cone (|N| < [`NEAR_NULL_WARNING`]).
+fn best_axis(keys: &[DQuat], split: &minkowski::SplitKeys, hemisphere: Hemisphere) -> (minkowski::AxisSegments, usize) {
     /// Whether score `a` of axis `x` wins over score `b` of axis `y`: more
     /// segments with a path, then the larger smallest |N|, then the axis
     /// first in x, y, z order.
     fn wins((a, x): ((usize, f64), Axis), (b, y): ((usize, f64), Axis)) -> bool {
         a.0 > b.0 || (a.0 == b.0 && (a.1 > b.1 || (a.1 == b.1 && x < y)))
     }
-    let normalized = minkowski::normalized(keys);
     let segments = keys.len().saturating_sub(1);
-    // Each axis's score is at most (segments on one sheet, smallest |N|),
-    // which costs no pair: axes are tried from the highest such bound, and
-    // one whose bound cannot win is not scored at all.
-    /// An axis, its bound, its keys' checked N and how many lie near its
-    /// light cone.
-    type Bound = (Axis, (usize, f64), Vec<Result<f64, MathError>>, usize);
-    // Every axis's checked N, smallest |N| and keys near the light cone, in
-    // one pass over the keys.
-    let mut norms: [Vec<Result<f64, MathError>>; 3] = std::array::from_fn(|_| Vec::with_capacity(keys.len()));
+    // Each axis's smallest |N| and keys near the light cone, in one pass.
     let mut min_n = [f64::INFINITY; 3];
     let mut near_null = [0; 3];
-    for (&k, &h) in keys.iter().zip(&normalized) {
-        for (a, n) in minkowski::checked_split_norms(h).into_iter().enumerate() {
-            norms[a].push(n);
-        }
+    for &k in keys {
         for (a, n) in minkowski::split_norms(k).into_iter().enumerate() {
             min_n[a] = min_n[a].min(n.abs());
             near_null[a] += usize::from(n.abs() < NEAR_NULL_WARNING);
         }
     }
-    let mut bounds: Vec<Bound> = Axis::ALL
+    // Each axis's score is at most (segments on one sheet, smallest |N|),
+    // which costs no pair: axes are tried from the highest such bound, and
+    // one whose bound cannot win is not planned at all.
+    let mut bounds: Vec<(Axis, (usize, f64), usize)> = Axis::ALL
         .into_iter()
-        .zip(norms)
         .zip(min_n)
         .zip(near_null)
-        .map(|(((axis, norms), min_n), near_null)| {
-            let on_one_sheet = minkowski::segments_on_one_sheet(&norms);
-            (axis, (on_one_sheet.min(segments), min_n), norms, near_null)
+        .map(|((axis, min_n), near_null)| {
+            let on_one_sheet = split.segments_on_one_sheet(axis);
+            (axis, (on_one_sheet.min(segments), min_n), near_null)
         })
         .collect();
-    bounds.sort_by(|&(x, a, ..), &(y, b, ..)| {
+    bounds.sort_by(|&(x, a, _), &(y, b, _)| {
         if wins((a, x), (b, y)) {
             std::cmp::Ordering::Less
         } else if wins((b, y), (a, x)) {
@@ -922,27 +917,24 @@ fn best_axis(keys: &[DQuat], hemisphere: Hemisphere) -> (Axis, minkowski::AxisKe
             std::cmp::Ordering::Equal
         }
     });
-    let mut best: Option<Bound> = None;
-    for (axis, bound, norms, near_null) in bounds {
-        if let Some((b_axis, b_score, ..)) = &best
-            && !wins((bound, axis), (*b_score, *b_axis))
+    let mut best: Option<((usize, f64), minkowski::AxisSegments, usize)> = None;
+    for (axis, bound, near_null) in bounds {
+        if let Some((b_score, b_segments, _)) = &best
+            && !wins((bound, axis), (*b_score, b_segments.axis()))
         {
             continue;
         }
-        let score = (minkowski::count_paths(&normalized, &norms, axis, hemisphere), bound.1);
+        let planned = split.segments(axis, hemisphere);
+        let score = (planned.paths(), bound.1);
         if best
             .as_ref()
-            .is_none_or(|(b_axis, b_score, ..)| wins((score, axis), (*b_score, *b_axis)))
+            .is_none_or(|(b_score, b_segments, _)| wins((score, axis), (*b_score, b_segments.axis())))
         {
-            best = Some((axis, score, norms, near_null));
+            best = Some((score, planned, near_null));
         }
     }
-    let (axis, _, norms, near_null) = best.expect("three axes, the first always scored");
-    (
-        axis,
-        minkowski::AxisKeys::with_norms(&normalized, &norms, axis),
-        near_null,
-    )
+    let (_, segments, near_null) = best.expect("three axes, the first always planned");
+    (segments, near_null)
 }
 
 fn no_path_message(
@@ -1363,10 +1355,10 @@ mod tests {
             .rotation_segments(minkowski(AxisChoice::Fixed(Axis::X), OnInvalid::Euclidean))
             .unwrap();
         assert_eq!(report.euclidean_fallbacks, 1);
-        let Plan::Prepared(segments) = plan else {
+        let Plan::Prepared(prepared) = plan else {
             panic!("Minkowski segments are prepared")
         };
-        assert_eq!(segments[1], Segment::euclidean(keys[1], keys[2]).unwrap());
+        assert!(prepared.segment(0).is_some() && prepared.segment(1).is_none());
         // Sampling through the fallback is Euclidean slerp there.
         let mut out = Vec::new();
         tr.sample_into(
@@ -1484,7 +1476,8 @@ mod tests {
             let hemisphere = if lorentz { Hemisphere::Lorentz } else { Hemisphere::Euclidean };
             let track = rotation_track(&keys);
             let keys: Vec<DQuat> = (0..keys.len()).map(|i| track.rotation(i)).collect();
-            prop_assert_eq!(best_axis(&keys, hemisphere).0, axis_by_scoring_all(&keys, hemisphere));
+            let split = minkowski::SplitKeys::new(&keys);
+            prop_assert_eq!(best_axis(&keys, &split, hemisphere).0.axis(), axis_by_scoring_all(&keys, hemisphere));
         }
     }
 

@@ -21,7 +21,7 @@
 use glam::DQuat;
 
 use super::quat::{Segment, align_sign, normalize};
-use super::split::{SplitHemisphere, SplitQuat, TOL_ANTI, checked_norm, rescale_pair};
+use super::split::{SplitHemisphere, SplitQuat, TOL_ANTI, rescale_pair};
 use super::{MathError, kernel};
 
 /// The rotation axis that plays the timelike role.
@@ -138,12 +138,23 @@ pub fn check_path(h0: DQuat, h1: DQuat, axis: Axis, hemisphere: Hemisphere) -> R
 
 /// [`Segment::minkowski`] with the segment's norms and hemisphere outcome.
 pub fn minkowski_info(h0: DQuat, h1: DQuat, axis: Axis, hemisphere: Hemisphere) -> Result<MinkowskiInfo, MathError> {
-    AxisKeys::new(&[h0, h1], axis).info(0, hemisphere)
-}
-
-/// Each key normalised in the Euclidean norm, as segments use them.
-pub fn normalized(keys: &[DQuat]) -> Vec<Result<DQuat, MathError>> {
-    keys.iter().map(|&h| normalize(h)).collect()
+    let keys = SplitKeys::new(&[h0, h1]);
+    let segments = keys.segments(axis, hemisphere);
+    if let Some((_, e)) = segments.failures(&keys).next() {
+        return Err(e);
+    }
+    let (n0, n1) = (keys.norm(0, axis)?, keys.norm(1, axis)?);
+    let long_way = segments.long_way() == 1;
+    let segment = keys
+        .prepare(segments)
+        .segment(0)
+        .expect("a segment without a failure has a path");
+    Ok(MinkowskiInfo {
+        segment,
+        n0,
+        n1,
+        long_way,
+    })
 }
 
 /// [`split_norm`] for the axes x, y and z at once, bit for bit: each is the
@@ -155,220 +166,372 @@ pub fn split_norms(h: DQuat) -> [f64; 3] {
     [w + x - y - z, w + y - z - x, w + z - x - y]
 }
 
-/// The checked N ([`checked_norms`]) of one normalised key for the axes
-/// x, y and z at once, bit for bit (the same sums in the same order).
+/// The checked N of one key normalised in the Euclidean norm (`h`, or why
+/// it could not be) for the axes x, y and z at once: for each axis exactly
+/// what checking the key's split form for that axis gives (the same sums
+/// in the same order), [`MathError::LightlikeKey`] when `|N|/|h|² ≤ 1e−6`
+/// or the key is not finite.
 pub fn checked_split_norms(h: Result<DQuat, MathError>) -> [Result<f64, MathError>; 3] {
-    let h = match h {
-        Ok(h) => h,
-        Err(e) => return [Err(e); 3],
-    };
-    let finite = h.is_finite();
-    let norms = split_norms(h);
-    let (w, x, y, z) = (h.w * h.w, h.x * h.x, h.y * h.y, h.z * h.z);
-    // The Euclidean length of (w, x, y, z), (w, y, z, x), (w, z, x, y).
-    let sums = [w + x + y + z, w + y + z + x, w + z + x + y];
-    std::array::from_fn(|a| {
-        let (n, e2) = (norms[a], sums[a].sqrt().powi(2));
-        if !finite || e2 == 0.0 || n.abs() <= crate::math::split::TOL_NULL * e2 {
-            Err(MathError::LightlikeKey { norm: n })
+    let norms = KeyNorms::of(h);
+    std::array::from_fn(|a| norms.checked(a))
+}
+
+impl Axis {
+    /// The axis's place in x, y, z order.
+    fn index(self) -> usize {
+        self as usize
+    }
+}
+
+/// One key's checked N for the axes x, y and z, held without `Result`s:
+/// `n` is N also where its check failed, which `valid` records.
+#[derive(Debug, Clone, Copy)]
+struct KeyNorms {
+    n: [f64; 3],
+    valid: [bool; 3],
+    /// Whether the key could be normalised (otherwise nothing is valid).
+    rotation: bool,
+}
+
+impl KeyNorms {
+    /// The norms of a normalised key ([`checked_split_norms`]).
+    #[inline]
+    fn of(h: Result<DQuat, MathError>) -> KeyNorms {
+        let Ok(h) = h else {
+            return KeyNorms {
+                n: [f64::NAN; 3],
+                valid: [false; 3],
+                rotation: false,
+            };
+        };
+        let finite = h.is_finite();
+        let n = split_norms(h);
+        let (w, x, y, z) = (h.w * h.w, h.x * h.x, h.y * h.y, h.z * h.z);
+        // The squared Euclidean length of the split forms (w, x, y, z),
+        // (w, y, z, x), (w, z, x, y), as `checked_norm` computes it.
+        let sums = [w + x + y + z, w + y + z + x, w + z + x + y];
+        let valid = std::array::from_fn(|a| {
+            let tol = crate::math::split::TOL_NULL * sums[a];
+            let m = n[a].abs();
+            // The check compares |N| with TOL_NULL·(√s)², for the sum s of
+            // squares: (√s)² is s within 3 ulps, the products within 2 more.
+            // A margin a million times that decides every |N| clear of the
+            // bound without the square root; the rest take the exact test.
+            if finite && (1e-300..=1e300).contains(&sums[a]) && m > tol * (1.0 + 1e-9) {
+                true
+            } else if finite && (1e-300..=1e300).contains(&sums[a]) && m < tol * (1.0 - 1e-9) {
+                false
+            } else {
+                let e2 = sums[a].sqrt().powi(2);
+                !(!finite || e2 == 0.0 || m <= crate::math::split::TOL_NULL * e2)
+            }
+        });
+        KeyNorms {
+            n,
+            valid,
+            rotation: true,
+        }
+    }
+
+    /// Why a segment from a key of norms `k0` to one of `k1` has no path
+    /// when they do not both have an N for the axis of index `a`, as the
+    /// checks of the pair find it: first whether both keys are rotations,
+    /// then the first key's N, then the second's.
+    fn failure(k0: &KeyNorms, k1: &KeyNorms, a: usize) -> MathError {
+        if !(k0.rotation && k1.rotation) {
+            MathError::NotARotation
+        } else if !k0.valid[a] {
+            MathError::LightlikeKey { norm: k0.n[a] }
         } else {
-            Ok(n)
+            MathError::LightlikeKey { norm: k1.n[a] }
         }
-    })
+    }
+
+    /// The checked N for the axis of index `a`. A key that could not be
+    /// normalised is [`MathError::NotARotation`], the one error
+    /// normalising gives.
+    fn checked(&self, a: usize) -> Result<f64, MathError> {
+        if !self.rotation {
+            Err(MathError::NotARotation)
+        } else if self.valid[a] {
+            Ok(self.n[a])
+        } else {
+            Err(MathError::LightlikeKey { norm: self.n[a] })
+        }
+    }
 }
 
-/// N of each normalised key ([`normalized`]) for `axis`, checked as
-/// [`AxisKeys`] checks it.
-pub fn checked_norms(keys: &[Result<DQuat, MathError>], axis: Axis) -> Vec<Result<f64, MathError>> {
-    keys.iter()
-        .map(|h| h.and_then(|h| checked_norm(to_split(h, axis))))
-        .collect()
+/// A key's `1/√|N|`, 1 when N failed its check (`None`).
+#[inline]
+fn inv_sqrt_n(n: Option<f64>) -> f64 {
+    1.0 / n.unwrap_or(1.0).abs().sqrt()
 }
 
-/// The segments between keys of these norms ([`checked_norms`]) that pass
-/// the checks needing no pair: both keys have an N, and of one sign. No
-/// more segments than these have a path.
-pub fn segments_on_one_sheet(norms: &[Result<f64, MathError>]) -> usize {
-    norms
-        .windows(2)
-        .filter(|w| matches!((w[0], w[1]), (Ok(n0), Ok(n1)) if n0 * n1 >= 0.0))
-        .count()
+/// What the checks of one segment found ([`SplitKeys::segments`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+enum Outcome {
+    /// A path, with the second key as it is.
+    #[default]
+    Path,
+    /// A path, with the second key negated.
+    Negated,
+    /// No path: a key is not a rotation or lies on the light cone
+    /// ([`KeyNorms::failure`]).
+    Key,
+    /// No path: the keys' N have opposite signs.
+    MixedSign,
+    /// No path: `c ≤ −1 + TOL_ANTI`.
+    NoGeodesic,
 }
 
-/// The segments with a Minkowski path for `axis` ([`AxisKeys::check`] is
-/// `Ok`), counted in one pass over the keys without preparing segments:
-/// the same checks on the same values. `keys` are [`normalized`] and
-/// `norms` their [`checked_norms`] for `axis`.
+/// The checks of a segment between two keys, as `rescale_pair` makes them:
+/// whether both keys have an N (`valid`), their N and their split forms
+/// rescaled to |N| = 1 (`p`, `q`), given whether they lie in opposite
+/// hemispheres (`h0 · h1 < 0`). Returns the pair's `c` and the outcome.
 ///
-/// Under [`Hemisphere::Lorentz`] `c` is made non-negative, so a segment
-/// has a path exactly when it is on one sheet ([`segments_on_one_sheet`]).
-/// Under [`Hemisphere::Euclidean`], `c = σ B(p, ±q)` for the rescaled
-/// keys, with the second negated when `h0 · h1 < 0`; negating it negates
-/// `B` exactly, so `c` is computed from one bilinear product per segment.
-pub fn count_paths(
-    keys: &[Result<DQuat, MathError>],
-    norms: &[Result<f64, MathError>],
-    axis: Axis,
-    hemisphere: Hemisphere,
-) -> usize {
-    if hemisphere == Hemisphere::Lorentz {
-        return segments_on_one_sheet(norms);
-    }
-    let prepared = keys.iter().zip(norms).map(|(h, n)| match (h, n) {
-        (Ok(h), Ok(n)) => Some((*h, *n, rescaled(*h, Ok(*n), axis).1)),
-        _ => None,
-    });
-    let mut count = 0;
-    let mut previous: Option<(DQuat, f64, SplitQuat)> = None;
-    for key in prepared {
-        if let (Some((h0, n0, p)), Some((h1, n1, q))) = (previous, key) {
-            count += usize::from(cosine(h0.dot(h1) < 0.0, n0, p, n1, q, hemisphere).is_ok());
-        }
-        previous = key;
-    }
-    count
-}
-
-/// A key's `1/√|N|` (1 when N failed its check) and its split form for
-/// `axis` rescaled by it.
-#[inline]
-fn rescaled(h: DQuat, n: Result<f64, MathError>, axis: Axis) -> (f64, SplitQuat) {
-    let inv_sqrt_n = 1.0 / n.unwrap_or(1.0).abs().sqrt();
-    (inv_sqrt_n, to_split(h, axis) * inv_sqrt_n)
-}
-
-/// The checks of a segment between two prepared keys (their N and
-/// rescaled split forms `p`, `q`), as `rescale_pair` makes them, given
-/// whether the keys lie in opposite hemispheres (`h0 · h1 < 0`): the
-/// pair's `c` and whether the second was flipped in split space. The
-/// Euclidean hemisphere rule negates the second key, which negates its
-/// rescaled form and `B(p, q)` exactly.
-#[inline]
+/// Checked in the order of `rescale_pair`: the keys' N, their signs, then
+/// `c`. The Euclidean hemisphere rule negates the second key, which negates
+/// its rescaled form and `B(p, q)` exactly; the Lorentz rule negates it
+/// when `c < 0`. Everything is computed whatever the outcome (invalid keys
+/// give meaningless but harmless values), so that the outcome is chosen
+/// without branches: about as many segments as not fail on the
+/// benchmark's large steps.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
 fn cosine(
+    valid: bool,
     opposite: bool,
     n0: f64,
     p: SplitQuat,
     n1: f64,
     q: SplitQuat,
     hemisphere: Hemisphere,
-) -> Result<(f64, bool), MathError> {
-    if n0 * n1 < 0.0 {
-        return Err(MathError::MixedSign { n0, n1 });
-    }
+) -> (f64, Outcome) {
     let b = p.bilinear(q);
     let negated = opposite && hemisphere == Hemisphere::Euclidean;
-    let mut c = n0.signum() * if negated { -b } else { b };
-    let mut flipped = false;
-    if hemisphere == Hemisphere::Lorentz && c < 0.0 {
-        c = -c;
-        flipped = true;
-    }
-    if c <= -1.0 + TOL_ANTI {
-        return Err(MathError::NoGeodesic { c });
-    }
-    Ok((c, flipped))
+    let c = n0.signum() * if negated { -b } else { b };
+    let flipped = hemisphere == Hemisphere::Lorentz && c < 0.0;
+    let c = if flipped { -c } else { c };
+    let path = if negated != flipped { Outcome::Negated } else { Outcome::Path };
+    let outcome = if c <= -1.0 + TOL_ANTI { Outcome::NoGeodesic } else { path };
+    let outcome = if n0 * n1 < 0.0 { Outcome::MixedSign } else { outcome };
+    (c, if valid { outcome } else { Outcome::Key })
 }
 
-/// One key of [`AxisKeys`]: Euclidean-normalised, and in split space its N
-/// and the key rescaled to |N| = 1.
-#[derive(Debug, Clone, Copy)]
-struct AxisKey {
-    h: DQuat,
-    n: Result<f64, MathError>,
-    /// `1/√|N|` (1 when N failed its check).
-    inv_sqrt_n: f64,
-    scaled: SplitQuat,
-}
-
-/// The keys of a track prepared for Minkowski segments with one timelike
-/// axis: each key normalised, mapped to split space, its N checked and the
-/// key rescaled to |N| = 1, once. A segment then costs a dot product and a
-/// bilinear product, with exactly the results of [`minkowski_info`] on its
-/// two keys: the same operations on the same values (negating the second
-/// key's representative negates its split form, its rescaled form and the
-/// bilinear product exactly, and leaves N as it is).
+/// The keys of a track prepared for Minkowski segments on any timelike
+/// axis: each key normalised in the Euclidean norm, as segments use it,
+/// and its N for x, y and z checked, once and without building segments.
+///
+/// [`SplitKeys::segments`] then plans the segments for one axis with
+/// exactly the results of [`minkowski_info`] on each pair of keys: the
+/// same operations on the same values (negating the second key's
+/// representative negates its split form, its rescaled form and the
+/// bilinear product exactly, and leaves N as it is). The kernels are
+/// prepared only when a segment is asked for ([`PreparedSegments`]).
 #[derive(Debug, Clone)]
-pub struct AxisKeys {
-    keys: Vec<Result<AxisKey, MathError>>,
+pub struct SplitKeys {
+    /// The normalised keys (NaN where a key could not be normalised).
+    keys: Vec<DQuat>,
+    norms: Vec<KeyNorms>,
 }
 
-impl AxisKeys {
-    /// Prepares `keys` for timelike `axis`.
-    pub fn new(keys: &[DQuat], axis: Axis) -> AxisKeys {
-        AxisKeys::of_normalized(&normalized(keys), axis)
-    }
-
-    /// [`AxisKeys::new`] for keys already normalised by [`normalized`], so
-    /// that several axes share that work.
-    pub fn of_normalized(keys: &[Result<DQuat, MathError>], axis: Axis) -> AxisKeys {
-        AxisKeys::with_norms(keys, &checked_norms(keys, axis), axis)
-    }
-
-    /// [`AxisKeys::of_normalized`] with the keys' [`checked_norms`] for `axis`
-    /// already computed.
-    pub fn with_norms(keys: &[Result<DQuat, MathError>], norms: &[Result<f64, MathError>], axis: Axis) -> AxisKeys {
-        let keys = keys
+impl SplitKeys {
+    /// Normalises `keys` and checks their N for every axis.
+    pub fn new(keys: &[DQuat]) -> SplitKeys {
+        let normalized: Vec<DQuat> = keys.iter().map(|&k| normalize(k).unwrap_or(DQuat::NAN)).collect();
+        // A normalised key is finite: NaN marks the keys that could not be.
+        let norms = normalized
             .iter()
-            .zip(norms)
-            .map(|(h, &n)| {
-                let h = (*h)?;
-                let (inv_sqrt_n, scaled) = rescaled(h, n, axis);
-                Ok(AxisKey {
-                    h,
-                    n,
-                    inv_sqrt_n,
-                    scaled,
-                })
-            })
+            .map(|&h| KeyNorms::of(if h.x.is_nan() { Err(MathError::NotARotation) } else { Ok(h) }))
             .collect();
-        AxisKeys { keys }
+        SplitKeys {
+            keys: normalized,
+            norms,
+        }
     }
 
-    /// The checks of the segment from key `i` to key `i + 1`: its first key,
-    /// the representative of the second the hemisphere rule starts from, the
-    /// Euclidean representative, and the pair's `c`, whether the second was
-    /// flipped in split space, and both N.
-    #[allow(clippy::type_complexity)]
-    fn pair(&self, i: usize, hemisphere: Hemisphere) -> Result<(DQuat, DQuat, DQuat, f64, bool, f64, f64), MathError> {
-        let k0 = self.keys[i].as_ref().map_err(|e| *e)?;
-        let k1 = self.keys[i + 1].as_ref().map_err(|e| *e)?;
-        let opposite = k0.h.dot(k1.h) < 0.0;
-        let euclid = if opposite { -k1.h } else { k1.h };
-        // As rescale_pair on the split forms of k0 and the representative.
-        let (n0, n1) = (k0.n?, k1.n?);
-        let (c, flipped) = cosine(opposite, n0, k0.scaled, n1, k1.scaled, hemisphere)?;
-        let start = match hemisphere {
-            Hemisphere::Euclidean => euclid,
-            Hemisphere::Lorentz => k1.h,
-        };
-        Ok((k0.h, start, euclid, c, flipped, n0, n1))
+    /// The checked N of key `i` for `axis`: `Err` for a key that is not a
+    /// rotation or lies on the light cone (`|N| ≤ 1e−6`).
+    pub fn norm(&self, i: usize, axis: Axis) -> Result<f64, MathError> {
+        self.norms[i].checked(axis.index())
     }
 
-    /// `1/√|N|` of key `i`, which [`AxisKeys::pair`] found to have an N.
-    fn inv_sqrt_n(&self, i: usize) -> f64 {
-        self.keys[i].as_ref().map_or(1.0, |k| k.inv_sqrt_n)
+    /// The segments whose keys pass the checks that need no pair: both
+    /// have an N for `axis`, of one sign. No more segments than these have
+    /// a path.
+    pub fn segments_on_one_sheet(&self, axis: Axis) -> usize {
+        let a = axis.index();
+        self.norms
+            .windows(2)
+            .filter(|w| w[0].valid[a] && w[1].valid[a] && w[0].n[a] * w[1].n[a] >= 0.0)
+            .count()
     }
 
-    /// Whether the segment from key `i` to key `i + 1` has a Minkowski path
-    /// ([`check_path`]).
-    pub fn check(&self, i: usize, hemisphere: Hemisphere) -> Result<(), MathError> {
-        self.pair(i, hemisphere).map(|_| ())
+    /// Every segment between consecutive keys for timelike `axis`, checked
+    /// and planned in one pass: its `c` and which representative of its
+    /// second key it uses, or why it has no path (the error
+    /// [`minkowski_info`] gives for the pair).
+    pub fn segments(&self, axis: Axis, hemisphere: Hemisphere) -> AxisSegments {
+        // One loop for each axis and rule, with the axis's mapping to split
+        // space and the rule's branches fixed in it.
+        match (axis, hemisphere) {
+            (Axis::X, Hemisphere::Euclidean) => self.segments_with::<0, false>(),
+            (Axis::Y, Hemisphere::Euclidean) => self.segments_with::<1, false>(),
+            (Axis::Z, Hemisphere::Euclidean) => self.segments_with::<2, false>(),
+            (Axis::X, Hemisphere::Lorentz) => self.segments_with::<0, true>(),
+            (Axis::Y, Hemisphere::Lorentz) => self.segments_with::<1, true>(),
+            (Axis::Z, Hemisphere::Lorentz) => self.segments_with::<2, true>(),
+        }
     }
 
-    /// The segment from key `i` to key `i + 1` ([`minkowski_info`]).
-    pub fn info(&self, i: usize, hemisphere: Hemisphere) -> Result<MinkowskiInfo, MathError> {
-        let (h0, start, euclid, c, flipped, n0, n1) = self.pair(i, hemisphere)?;
-        // The kernel is prepared once, for the Euclidean form of the segment;
-        // the scales are the keys' 1/√|N|, computed once per key.
-        let q = if flipped { -start } else { start };
-        let (s0, s1) = (self.inv_sqrt_n(i), self.inv_sqrt_n(i + 1));
-        let segment = Segment::new(h0, q, c, s0, s1);
-        Ok(MinkowskiInfo {
-            segment,
-            n0,
-            n1,
-            long_way: q.dot(euclid) < 0.0,
+    /// [`SplitKeys::segments`] for the axis of index `A` and the Lorentz
+    /// rule if `LORENTZ`, else the Euclidean one.
+    fn segments_with<const A: usize, const LORENTZ: bool>(&self) -> AxisSegments {
+        let axis = Axis::ALL[A];
+        let hemisphere = if LORENTZ { Hemisphere::Lorentz } else { Hemisphere::Euclidean };
+        let inv_sqrt_n: Vec<f64> = self
+            .norms
+            .iter()
+            .map(|k| inv_sqrt_n(k.valid[A].then_some(k.n[A])))
+            .collect();
+        let (mut paths, mut long_way, mut obtuse) = (0, 0, 0);
+        let mut planned = Vec::with_capacity(inv_sqrt_n.len().saturating_sub(1));
+        // A loop, not a closure: the axis and the rule stay constants in it.
+        for ((h, k), s) in self.keys.windows(2).zip(self.norms.windows(2)).zip(inv_sqrt_n.windows(2)) {
+            let opposite = h[0].dot(h[1]) < 0.0;
+            let (p, q) = (to_split(h[0], axis) * s[0], to_split(h[1], axis) * s[1]);
+            let valid = k[0].valid[A] & k[1].valid[A];
+            let (c, outcome) = cosine(valid, opposite, k[0].n[A], p, k[1].n[A], q, hemisphere);
+            let path = matches!(outcome, Outcome::Path | Outcome::Negated);
+            paths += usize::from(path);
+            // The representative ±h1 against the Euclidean one.
+            long_way += usize::from(path & ((outcome == Outcome::Negated) != opposite));
+            obtuse += usize::from(path & (hemisphere == Hemisphere::Euclidean) & (c < 0.0));
+            planned.push(Planned { c, outcome });
+        }
+        AxisSegments {
+            axis,
+            inv_sqrt_n,
+            planned,
+            paths,
+            long_way,
+            obtuse,
+        }
+    }
+
+    /// The keys and the segments planned for one axis, ready to evaluate.
+    pub fn prepare(self, segments: AxisSegments) -> PreparedSegments {
+        PreparedSegments {
+            keys: self.keys,
+            inv_sqrt_n: segments.inv_sqrt_n,
+            planned: segments.planned,
+        }
+    }
+}
+
+/// One planned segment: its `c` and what its checks found.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct Planned {
+    c: f64,
+    outcome: Outcome,
+}
+
+/// The segments of a track planned for one timelike axis
+/// ([`SplitKeys::segments`]), with what happened to them.
+#[derive(Debug, Clone)]
+pub struct AxisSegments {
+    axis: Axis,
+    /// Each key's `1/√|N|` (1 when N failed its check).
+    inv_sqrt_n: Vec<f64>,
+    planned: Vec<Planned>,
+    paths: usize,
+    long_way: usize,
+    obtuse: usize,
+}
+
+impl AxisSegments {
+    /// The timelike axis.
+    pub fn axis(&self) -> Axis {
+        self.axis
+    }
+
+    /// How many segments have a path.
+    pub fn paths(&self) -> usize {
+        self.paths
+    }
+
+    /// How many segments have no path.
+    pub fn without_path(&self) -> usize {
+        self.planned.len() - self.paths
+    }
+
+    /// The segments with no path, in order, each with why: the error
+    /// [`minkowski_info`] gives for its keys, `keys` those planned.
+    pub fn failures<'a>(&'a self, keys: &'a SplitKeys) -> impl Iterator<Item = (usize, MathError)> + 'a {
+        let a = self.axis.index();
+        self.planned.iter().enumerate().filter_map(move |(i, planned)| {
+            let (k0, k1) = (&keys.norms[i], &keys.norms[i + 1]);
+            let error = match planned.outcome {
+                Outcome::Path | Outcome::Negated => return None,
+                Outcome::Key => KeyNorms::failure(k0, k1, a),
+                Outcome::MixedSign => MathError::MixedSign {
+                    n0: k0.n[a],
+                    n1: k1.n[a],
+                },
+                Outcome::NoGeodesic => MathError::NoGeodesic { c: planned.c },
+            };
+            Some((i, error))
         })
+    }
+
+    /// How many segments with a path follow a different arc than Euclidean
+    /// slerp would ([`MinkowskiInfo::long_way`]).
+    pub fn long_way(&self) -> usize {
+        self.long_way
+    }
+
+    /// How many segments with a path have `c < 0` under
+    /// [`Hemisphere::Euclidean`] (none under [`Hemisphere::Lorentz`], which
+    /// makes `c` non-negative).
+    pub fn obtuse(&self) -> usize {
+        self.obtuse
+    }
+}
+
+/// Minkowski segments ready to evaluate ([`SplitKeys::prepare`]): the
+/// normalised keys, their `1/√|N|` and each segment's `c` and
+/// representative, so that a segment costs only its kernel, prepared when
+/// it is asked for.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct PreparedSegments {
+    keys: Vec<DQuat>,
+    inv_sqrt_n: Vec<f64>,
+    planned: Vec<Planned>,
+}
+
+impl PreparedSegments {
+    /// The segment from key `i` to key `i + 1`, exactly the segment of
+    /// [`minkowski_info`] on the two keys; `None` when it has no path.
+    #[inline(always)]
+    pub fn segment(&self, i: usize) -> Option<Segment> {
+        let Planned { c, outcome } = self.planned[i];
+        let h1 = self.keys[i + 1];
+        let q = match outcome {
+            Outcome::Path => h1,
+            Outcome::Negated => -h1,
+            _ => return None,
+        };
+        Some(Segment::new(self.keys[i], q, c, self.inv_sqrt_n[i], self.inv_sqrt_n[i + 1]))
+    }
+
+    /// How many segments there are (one fewer than keys, or none).
+    pub fn len(&self) -> usize {
+        self.planned.len()
+    }
+
+    /// Whether there are no segments.
+    pub fn is_empty(&self) -> bool {
+        self.planned.is_empty()
     }
 }
 
@@ -403,7 +566,7 @@ pub fn time_at_arc_fraction(segment: &Segment, fraction: f64) -> f64 {
 #[allow(clippy::disallowed_methods)]
 mod tests {
     use super::*;
-    use crate::math::split::MinkowskiSegment;
+    use crate::math::split::{MinkowskiSegment, checked_norm};
     use glam::DVec3;
     use proptest::prelude::*;
 
@@ -428,17 +591,26 @@ mod tests {
             keys in proptest::collection::vec((-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0), 2..12),
         ) {
             let keys: Vec<DQuat> = keys.into_iter().map(|(x, y, z, w)| DQuat::from_xyzw(x, y, z, w)).collect();
+            let split = SplitKeys::new(&keys);
             for axis in Axis::ALL {
-                let prepared = AxisKeys::new(&keys, axis);
                 for hemisphere in [Hemisphere::Euclidean, Hemisphere::Lorentz] {
-                    for (i, w) in keys.windows(2).enumerate() {
-                        let want = info_of_pair(w[0], w[1], axis, hemisphere);
-                        prop_assert_eq!(prepared.info(i, hemisphere), want);
-                        prop_assert_eq!(prepared.check(i, hemisphere), check_path(w[0], w[1], axis, hemisphere));
-                    }
-                    let normalized = normalized(&keys);
+                    let want: Vec<_> = keys.windows(2).map(|w| info_of_pair(w[0], w[1], axis, hemisphere)).collect();
+                    let segments = split.segments(axis, hemisphere);
+                    let failures: Vec<(usize, MathError)> =
+                        want.iter().enumerate().filter_map(|(i, info)| info.err().map(|e| (i, e))).collect();
+                    prop_assert_eq!(segments.failures(&split).collect::<Vec<_>>(), failures);
                     let paths = keys.windows(2).filter(|w| check_path(w[0], w[1], axis, hemisphere).is_ok()).count();
-                    prop_assert_eq!(count_paths(&normalized, &checked_norms(&normalized, axis), axis, hemisphere), paths);
+                    prop_assert_eq!(segments.paths(), paths);
+                    let long_way = want.iter().filter(|info| matches!(info, Ok(info) if info.long_way)).count();
+                    prop_assert_eq!(segments.long_way(), long_way);
+                    let obtuse = want.iter().filter(|info| matches!(info, Ok(info) if info.segment.c < 0.0)).count();
+                    prop_assert_eq!(segments.obtuse(), if hemisphere == Hemisphere::Euclidean { obtuse } else { 0 });
+                    let prepared = split.clone().prepare(segments);
+                    prop_assert_eq!(prepared.len(), want.len());
+                    for (i, (w, info)) in keys.windows(2).zip(&want).enumerate() {
+                        prop_assert_eq!(prepared.segment(i), info.ok().map(|info| info.segment));
+                        prop_assert_eq!(minkowski_info(w[0], w[1], axis, hemisphere), *info);
+                    }
                 }
             }
         }
@@ -449,11 +621,22 @@ mod tests {
         fn norms_for_all_axes_are_each_axis_norm_bit_for_bit(
             (x, y, z, w) in (-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0),
             special in 0usize..8,
+            nudge in -40i32..=40,
         ) {
             let mut h = DQuat::from_xyzw(x, y, z, w);
             match special {
                 // On the light cone for x (w² + x² = y² + z²), zero, not finite.
                 1 => h = DQuat::from_xyzw(x, x, x, x),
+                // |N| for x at the light-cone tolerance, within a few parts in
+                // 10¹² (the margin of the test without square roots) to either
+                // side, of either sign.
+                5 | 6 => {
+                    let tol = crate::math::split::TOL_NULL * (1.0 + f64::from(nudge) * 5e-11);
+                    let tol = if special == 5 { tol } else { -tol };
+                    let (r1, r2) = (((1.0 + tol) / 2.0).sqrt(), ((1.0 - tol) / 2.0).sqrt());
+                    let (a, b) = (x * 3.0, y * 3.0);
+                    h = DQuat::from_xyzw(r1 * libm::sin(a), r2 * libm::cos(b), r2 * libm::sin(b), r1 * libm::cos(a));
+                }
                 2 => h = DQuat::from_xyzw(0.0, 0.0, 0.0, 0.0),
                 3 => h.y = f64::NAN,
                 4 => h.z = f64::INFINITY,
@@ -463,7 +646,7 @@ mod tests {
             let checked = checked_split_norms(normalize(h));
             for (a, axis) in Axis::ALL.into_iter().enumerate() {
                 prop_assert_eq!(all[a].to_bits(), split_norm(h, axis).to_bits());
-                let one = checked_norms(&[normalize(h)], axis)[0];
+                let one = normalize(h).and_then(|h| checked_norm(to_split(h, axis)));
                 match (checked[a], one) {
                     (Ok(p), Ok(q)) => prop_assert_eq!(p.to_bits(), q.to_bits()),
                     (Err(MathError::LightlikeKey { norm: p }), Err(MathError::LightlikeKey { norm: q })) => {
