@@ -919,12 +919,22 @@ fn best_axis(keys: &[DQuat], split: &minkowski::SplitKeys, hemisphere: Hemispher
     });
     let mut best: Option<((usize, f64), minkowski::AxisSegments, usize)> = None;
     for (axis, bound, near_null) in bounds {
-        if let Some((b_score, b_segments, _)) = &best
-            && !wins((bound, axis), (*b_score, b_segments.axis()))
-        {
-            continue;
-        }
-        let planned = split.segments(axis, hemisphere);
+        let planned = match &best {
+            None => split.segments(axis, hemisphere),
+            Some((b_score, b_segments, _)) => {
+                if !wins((bound, axis), (*b_score, b_segments.axis())) {
+                    continue;
+                }
+                // The smallest |N| is the score's second part, known
+                // already: the paths needed to win follow from it.
+                let ties_win = wins(((b_score.0, bound.1), axis), (*b_score, b_segments.axis()));
+                let needed = b_score.0 + usize::from(!ties_win);
+                match split.segments_with_paths(axis, hemisphere, needed) {
+                    Some(planned) => planned,
+                    None => continue,
+                }
+            }
+        };
         let score = (planned.paths(), bound.1);
         if best
             .as_ref()

@@ -333,6 +333,8 @@ pub struct SplitKeys {
     /// The normalised keys (NaN where a key could not be normalised).
     keys: Vec<DQuat>,
     norms: Vec<KeyNorms>,
+    /// [`SplitKeys::segments_on_one_sheet`] for x, y and z.
+    on_one_sheet: [usize; 3],
 }
 
 impl SplitKeys {
@@ -340,13 +342,22 @@ impl SplitKeys {
     pub fn new(keys: &[DQuat]) -> SplitKeys {
         let normalized: Vec<DQuat> = keys.iter().map(|&k| normalize(k).unwrap_or(DQuat::NAN)).collect();
         // A normalised key is finite: NaN marks the keys that could not be.
-        let norms = normalized
+        let norms: Vec<KeyNorms> = normalized
             .iter()
             .map(|&h| KeyNorms::of(if h.x.is_nan() { Err(MathError::NotARotation) } else { Ok(h) }))
             .collect();
+        // Segments whose keys have N of one sign, for every axis in one pass.
+        let mut on_one_sheet = [0; 3];
+        for w in norms.windows(2) {
+            let (k0, k1) = (&w[0], &w[1]);
+            for (a, count) in on_one_sheet.iter_mut().enumerate() {
+                *count += usize::from(k0.valid[a] & k1.valid[a] & (k0.n[a] * k1.n[a] >= 0.0));
+            }
+        }
         SplitKeys {
             keys: normalized,
             norms,
+            on_one_sheet,
         }
     }
 
@@ -360,11 +371,7 @@ impl SplitKeys {
     /// have an N for `axis`, of one sign. No more segments than these have
     /// a path.
     pub fn segments_on_one_sheet(&self, axis: Axis) -> usize {
-        let a = axis.index();
-        self.norms
-            .windows(2)
-            .filter(|w| w[0].valid[a] && w[1].valid[a] && w[0].n[a] * w[1].n[a] >= 0.0)
-            .count()
+        self.on_one_sheet[axis.index()]
     }
 
     /// Every segment between consecutive keys for timelike `axis`, checked
@@ -372,21 +379,38 @@ impl SplitKeys {
     /// second key it uses, or why it has no path (the error
     /// [`minkowski_info`] gives for the pair).
     pub fn segments(&self, axis: Axis, hemisphere: Hemisphere) -> AxisSegments {
+        self.plan(axis, hemisphere, usize::MAX)
+            .expect("planning without a bound runs to the end")
+    }
+
+    /// [`SplitKeys::segments`] if at least `paths` segments have a path;
+    /// `None` otherwise, found as soon as so many segments on one sheet
+    /// ([`SplitKeys::segments_on_one_sheet`]) have no path that fewer are
+    /// left: the rest of the keys need not be planned.
+    pub fn segments_with_paths(&self, axis: Axis, hemisphere: Hemisphere, paths: usize) -> Option<AxisSegments> {
+        let slack = self.segments_on_one_sheet(axis).checked_sub(paths)?;
+        self.plan(axis, hemisphere, slack)
+    }
+
+    /// The segments for `axis`, `None` once more than `slack` segments
+    /// whose keys have N of one sign have no path (only `c ≤ −1 + 1e−6`
+    /// fails those).
+    fn plan(&self, axis: Axis, hemisphere: Hemisphere, slack: usize) -> Option<AxisSegments> {
         // One loop for each axis and rule, with the axis's mapping to split
         // space and the rule's branches fixed in it.
         match (axis, hemisphere) {
-            (Axis::X, Hemisphere::Euclidean) => self.segments_with::<0, false>(),
-            (Axis::Y, Hemisphere::Euclidean) => self.segments_with::<1, false>(),
-            (Axis::Z, Hemisphere::Euclidean) => self.segments_with::<2, false>(),
-            (Axis::X, Hemisphere::Lorentz) => self.segments_with::<0, true>(),
-            (Axis::Y, Hemisphere::Lorentz) => self.segments_with::<1, true>(),
-            (Axis::Z, Hemisphere::Lorentz) => self.segments_with::<2, true>(),
+            (Axis::X, Hemisphere::Euclidean) => self.plan_with::<0, false>(slack),
+            (Axis::Y, Hemisphere::Euclidean) => self.plan_with::<1, false>(slack),
+            (Axis::Z, Hemisphere::Euclidean) => self.plan_with::<2, false>(slack),
+            (Axis::X, Hemisphere::Lorentz) => self.plan_with::<0, true>(slack),
+            (Axis::Y, Hemisphere::Lorentz) => self.plan_with::<1, true>(slack),
+            (Axis::Z, Hemisphere::Lorentz) => self.plan_with::<2, true>(slack),
         }
     }
 
-    /// [`SplitKeys::segments`] for the axis of index `A` and the Lorentz
-    /// rule if `LORENTZ`, else the Euclidean one.
-    fn segments_with<const A: usize, const LORENTZ: bool>(&self) -> AxisSegments {
+    /// [`SplitKeys::plan`] for the axis of index `A` and the Lorentz rule
+    /// if `LORENTZ`, else the Euclidean one.
+    fn plan_with<const A: usize, const LORENTZ: bool>(&self, slack: usize) -> Option<AxisSegments> {
         let axis = Axis::ALL[A];
         let hemisphere = if LORENTZ { Hemisphere::Lorentz } else { Hemisphere::Euclidean };
         let inv_sqrt_n: Vec<f64> = self
@@ -394,7 +418,7 @@ impl SplitKeys {
             .iter()
             .map(|k| inv_sqrt_n(k.valid[A].then_some(k.n[A])))
             .collect();
-        let (mut paths, mut long_way, mut obtuse) = (0, 0, 0);
+        let (mut paths, mut long_way, mut obtuse, mut no_geodesic) = (0, 0, 0, 0);
         let mut planned = Vec::with_capacity(inv_sqrt_n.len().saturating_sub(1));
         // A loop, not a closure: the axis and the rule stay constants in it.
         for ((h, k), s) in self.keys.windows(2).zip(self.norms.windows(2)).zip(inv_sqrt_n.windows(2)) {
@@ -407,16 +431,20 @@ impl SplitKeys {
             // The representative ±h1 against the Euclidean one.
             long_way += usize::from(path & ((outcome == Outcome::Negated) != opposite));
             obtuse += usize::from(path & (hemisphere == Hemisphere::Euclidean) & (c < 0.0));
+            no_geodesic += usize::from(outcome == Outcome::NoGeodesic);
+            if no_geodesic > slack {
+                return None;
+            }
             planned.push(Planned { c, outcome });
         }
-        AxisSegments {
+        Some(AxisSegments {
             axis,
             inv_sqrt_n,
             planned,
             paths,
             long_way,
             obtuse,
-        }
+        })
     }
 
     /// The keys and the segments planned for one axis, ready to evaluate.

@@ -14,9 +14,14 @@ use super::kernel;
 /// Normalises `q` in the Euclidean norm.
 ///
 /// Fails with [`MathError::NotARotation`] when the length is zero, subnormal
-/// or not finite.
+/// or not finite. A key whose length rounds to exactly 1 is returned as it
+/// is, which is what dividing by 1 gives.
+#[inline]
 pub fn normalize(q: DQuat) -> Result<DQuat, MathError> {
     let len = q.length();
+    if len == 1.0 {
+        return Ok(q);
+    }
     if !len.is_finite() || len < f64::MIN_POSITIVE {
         return Err(MathError::NotARotation);
     }
