@@ -312,8 +312,16 @@ fn cosine(
     let c = n0.signum() * if negated { -b } else { b };
     let flipped = hemisphere == Hemisphere::Lorentz && c < 0.0;
     let c = if flipped { -c } else { c };
-    let path = if negated != flipped { Outcome::Negated } else { Outcome::Path };
-    let outcome = if c <= -1.0 + TOL_ANTI { Outcome::NoGeodesic } else { path };
+    let path = if negated != flipped {
+        Outcome::Negated
+    } else {
+        Outcome::Path
+    };
+    let outcome = if c <= -1.0 + TOL_ANTI {
+        Outcome::NoGeodesic
+    } else {
+        path
+    };
     let outcome = if n0 * n1 < 0.0 { Outcome::MixedSign } else { outcome };
     (c, if valid { outcome } else { Outcome::Key })
 }
@@ -344,7 +352,13 @@ impl SplitKeys {
         // A normalised key is finite: NaN marks the keys that could not be.
         let norms: Vec<KeyNorms> = normalized
             .iter()
-            .map(|&h| KeyNorms::of(if h.x.is_nan() { Err(MathError::NotARotation) } else { Ok(h) }))
+            .map(|&h| {
+                KeyNorms::of(if h.x.is_nan() {
+                    Err(MathError::NotARotation)
+                } else {
+                    Ok(h)
+                })
+            })
             .collect();
         // Segments whose keys have N of one sign, for every axis in one pass.
         let mut on_one_sheet = [0; 3];
@@ -412,7 +426,11 @@ impl SplitKeys {
     /// if `LORENTZ`, else the Euclidean one.
     fn plan_with<const A: usize, const LORENTZ: bool>(&self, slack: usize) -> Option<AxisSegments> {
         let axis = Axis::ALL[A];
-        let hemisphere = if LORENTZ { Hemisphere::Lorentz } else { Hemisphere::Euclidean };
+        let hemisphere = if LORENTZ {
+            Hemisphere::Lorentz
+        } else {
+            Hemisphere::Euclidean
+        };
         let inv_sqrt_n: Vec<f64> = self
             .norms
             .iter()
@@ -421,7 +439,12 @@ impl SplitKeys {
         let (mut paths, mut long_way, mut obtuse, mut no_geodesic) = (0, 0, 0, 0);
         let mut planned = Vec::with_capacity(inv_sqrt_n.len().saturating_sub(1));
         // A loop, not a closure: the axis and the rule stay constants in it.
-        for ((h, k), s) in self.keys.windows(2).zip(self.norms.windows(2)).zip(inv_sqrt_n.windows(2)) {
+        for ((h, k), s) in self
+            .keys
+            .windows(2)
+            .zip(self.norms.windows(2))
+            .zip(inv_sqrt_n.windows(2))
+        {
             let opposite = h[0].dot(h[1]) < 0.0;
             let (p, q) = (to_split(h[0], axis) * s[0], to_split(h[1], axis) * s[1]);
             let valid = k[0].valid[A] & k[1].valid[A];
@@ -549,7 +572,13 @@ impl PreparedSegments {
             Outcome::Negated => -h1,
             _ => return None,
         };
-        Some(Segment::new(self.keys[i], q, c, self.inv_sqrt_n[i], self.inv_sqrt_n[i + 1]))
+        Some(Segment::new(
+            self.keys[i],
+            q,
+            c,
+            self.inv_sqrt_n[i],
+            self.inv_sqrt_n[i + 1],
+        ))
     }
 
     /// How many segments there are (one fewer than keys, or none).
