@@ -305,13 +305,16 @@ pub fn dense_float32(
     frames: &[f64],
 ) -> Result<DenseFloat32, TrackError> {
     let mut bytes = Vec::with_capacity(frames.len() * track.width() * 4);
-    let sign_flips = float32_frames(track, plan, frames, |run| {
-        if cfg!(target_endian = "little") {
-            bytes.extend_from_slice(bytemuck::cast_slice(run));
-        } else {
-            bytes.extend(run.iter().flat_map(|v| v.to_le_bytes()));
-        }
-    })?;
+    // The frames are rounded straight into the bytes the file stores.
+    let sign_flips = float32_runs(
+        track,
+        plan,
+        frames,
+        &mut IntoBytes {
+            bytes: &mut bytes,
+            start: 0,
+        },
+    )?;
     Ok(DenseFloat32 {
         bytes,
         report,
@@ -332,41 +335,108 @@ pub fn float32_frames(
     track: &Track,
     plan: &Plan,
     frames: &[f64],
-    mut put: impl FnMut(&[f32]),
+    put: impl FnMut(&[f32]),
 ) -> Result<usize, TrackError> {
+    let rounded = Vec::with_capacity(RUN.min(frames.len()) * track.width());
+    float32_runs(track, plan, frames, &mut ToCallback { rounded, put })
+}
+
+/// Where [`float32_runs`] puts the float32 scalars of each run.
+trait Float32Runs {
+    /// Appends scalars to the current run.
+    fn extend(&mut self, values: impl Iterator<Item = f32>);
+    /// Appends one rotation to the current run.
+    fn push_rotation(&mut self, q: [f32; 4]);
+    /// Ends the current run: `Err` with the position in the run of its
+    /// first value that is not finite, and then the run goes nowhere.
+    fn end_run(&mut self) -> Result<(), usize>;
+}
+
+/// Each run collected, then handed to a callback.
+struct ToCallback<F> {
+    rounded: Vec<f32>,
+    put: F,
+}
+
+impl<F: FnMut(&[f32])> Float32Runs for ToCallback<F> {
+    fn extend(&mut self, values: impl Iterator<Item = f32>) {
+        self.rounded.extend(values);
+    }
+
+    #[inline(always)]
+    fn push_rotation(&mut self, q: [f32; 4]) {
+        self.rounded.extend_from_slice(&q);
+    }
+
+    fn end_run(&mut self) -> Result<(), usize> {
+        let bad = first_not_finite(&self.rounded);
+        if bad.is_none() {
+            (self.put)(&self.rounded);
+        }
+        self.rounded.clear();
+        bad.map_or(Ok(()), Err)
+    }
+}
+
+/// Runs appended as the little-endian bytes the file stores.
+struct IntoBytes<'a> {
+    bytes: &'a mut Vec<u8>,
+    /// Where the current run starts.
+    start: usize,
+}
+
+impl Float32Runs for IntoBytes<'_> {
+    fn extend(&mut self, values: impl Iterator<Item = f32>) {
+        self.bytes.extend(values.flat_map(f32::to_le_bytes));
+    }
+
+    #[inline(always)]
+    fn push_rotation(&mut self, q: [f32; 4]) {
+        if cfg!(target_endian = "little") {
+            self.bytes.extend_from_slice(bytemuck::bytes_of(&q));
+        } else {
+            self.bytes.extend(q.into_iter().flat_map(f32::to_le_bytes));
+        }
+    }
+
+    fn end_run(&mut self) -> Result<(), usize> {
+        let (run, _) = self.bytes[self.start..].as_chunks::<4>();
+        self.start = self.bytes.len();
+        let value = |b: &[u8; 4]| f32::from_le_bytes(*b);
+        if run.iter().fold(true, |all, b| all & value(b).is_finite()) {
+            return Ok(());
+        }
+        Err(run.iter().position(|b| !value(b).is_finite()).unwrap_or(0))
+    }
+}
+
+/// [`float32_frames`] into `out`, a run at a time.
+fn float32_runs(track: &Track, plan: &Plan, frames: &[f64], out: &mut impl Float32Runs) -> Result<usize, TrackError> {
     let width = track.width();
-    let mut run_values = Vec::with_capacity(RUN.min(frames.len()) * width);
-    let mut rounded = Vec::with_capacity(run_values.capacity());
     let mut cursor = 0;
     let mut signs = SignContinuity::default();
     if track.is_slerp() {
         // One pass per run: each rotation is made, its sign continued and
         // rounded as soon as it is evaluated.
         for run in frames.chunks(RUN) {
-            rounded.clear();
             track.slerp_from(plan, run, &mut cursor, |q| {
                 let q = signs.next(q);
-                rounded.extend_from_slice(&[q[0] as f32, q[1] as f32, q[2] as f32, q[3] as f32]);
+                out.push_rotation([q[0] as f32, q[1] as f32, q[2] as f32, q[3] as f32]);
             });
-            if let Some(i) = first_not_finite(&rounded) {
-                return Err(TrackError::OutOfRange { time: run[i / 4] });
-            }
-            put(&rounded);
+            out.end_run().map_err(|i| TrackError::OutOfRange { time: run[i / 4] })?;
         }
         return Ok(signs.discontinuities);
     }
+    let mut run_values = Vec::with_capacity(RUN.min(frames.len()) * width);
     for run in frames.chunks(RUN) {
         run_values.clear();
         track.sample_segments_from(plan, run, &mut run_values, &mut cursor)?;
         if track.property() == Property::Rotation {
             signs.apply(&mut run_values);
         }
-        rounded.clear();
-        rounded.extend(run_values.iter().map(|&v| v as f32));
-        if let Some(i) = first_not_finite(&rounded) {
-            return Err(TrackError::OutOfRange { time: run[i / width] });
-        }
-        put(&rounded);
+        out.extend(run_values.iter().map(|&v| v as f32));
+        out.end_run()
+            .map_err(|i| TrackError::OutOfRange { time: run[i / width] })?;
     }
     Ok(signs.discontinuities)
 }
@@ -433,6 +503,38 @@ mod tests {
         assert_eq!((f32s.sign_flips, dense.sign_flips), (flips, flips));
         // Key 1 is stored as the far sign, and so is key 2 against it.
         assert_eq!(flips, 2);
+    }
+
+    #[test]
+    fn frames_past_float32_fail_at_the_first_in_every_sink() {
+        // A cubic translation from 0 to 0 whose first out-tangent carries it
+        // far past float32 in the middle; frames from t = −1, so that the
+        // first run stays at the first key and the second run overflows.
+        let mut values = vec![0.0; 18];
+        values[6] = 1e40;
+        let track = Track::new(
+            Property::Translation,
+            crate::track::Interpolation::CubicSpline,
+            3,
+            vec![0.0, 1.0],
+            values,
+        )
+        .unwrap();
+        let frames: Vec<f64> = (0..=3 * RUN)
+            .map(|k| -1.0 + 2.0 * k as f64 / (3 * RUN) as f64)
+            .collect();
+        let mut all = Vec::new();
+        track.sample_segments(&Plan::OnDemand, &frames, &mut all).unwrap();
+        let first = all.iter().position(|&v| !(v as f32).is_finite()).unwrap();
+        assert!(first / 3 > RUN, "the overflow starts in the second run");
+        let want = TrackError::OutOfRange {
+            time: frames[first / 3],
+        };
+        let dense = dense_float32(&track, &Plan::OnDemand, RotationReport::default(), &frames);
+        assert_eq!(dense.unwrap_err(), want);
+        let mut runs = 0;
+        let scanned = float32_frames(&track, &Plan::OnDemand, &frames, |_| runs += 1);
+        assert_eq!((scanned.unwrap_err(), runs), (want, 1));
     }
 
     #[test]
