@@ -127,7 +127,8 @@ impl ProfileScan {
     /// `put`.
     pub fn push(&mut self, t: f64, q: DQuat, put: &mut impl FnMut(f64, f64)) {
         if let Some((t0, q0)) = self.last {
-            let step = ((q - q0).length(), angle_between(q0, q).to_degrees() / (t - t0));
+            let (chord, angle) = crate::math::quat::chord_and_angle(q0, q);
+            let step = (chord, angle.to_degrees() / (t - t0));
             let (v, s) = match self.before {
                 Some((chord, rate)) => (0.5 * (chord + step.0), 0.5 * (rate + step.1)),
                 None => step,

@@ -46,6 +46,19 @@ pub fn angle_between(a: DQuat, b: DQuat) -> f64 {
     4.0 * libm::atan2((a - b).length(), (a + b).length())
 }
 
+/// The chord `|a − b|` of `b` as given, and [`angle_between`]`(a, b)`
+/// computed with it when `b` is already the representative closer to `a`
+/// (`a · b ≥ 0`), bit for bit the same: `a − b` is `−(b − a)` exactly.
+#[inline]
+pub fn chord_and_angle(a: DQuat, b: DQuat) -> (f64, f64) {
+    let chord = (a - b).length();
+    if a.dot(b) < 0.0 {
+        (chord, angle_between(a, b))
+    } else {
+        (chord, 4.0 * libm::atan2(chord, (a + b).length()))
+    }
+}
+
 /// One slerp segment between two keys: the keys plus the cosine of the pair.
 ///
 /// `eval(t)` is `normalize(s0·b(1 − t; c)·p + s1·b(t; c)·q)`. For Euclidean
@@ -271,6 +284,15 @@ mod tests {
     }
 
     proptest! {
+        #[test]
+        fn chord_and_angle_are_the_chord_and_angle_between_bit_for_bit(p in unit_quat(), q in unit_quat()) {
+            for q in [q, -q] {
+                let (chord, angle) = chord_and_angle(p, q);
+                prop_assert_eq!(chord.to_bits(), (q - p).length().to_bits());
+                prop_assert_eq!(angle.to_bits(), angle_between(p, q).to_bits());
+            }
+        }
+
         #[test]
         fn agrees_with_the_power_form(p in unit_quat(), q in unit_quat(), t in 0.0f64..=1.0) {
             prop_assume!(p.dot(q).abs() > 1e-3);
