@@ -368,9 +368,11 @@ impl Track {
             let (per_key, offset) = Track::layout(interpolation, width);
             for chunk in values.chunks_exact_mut(per_key) {
                 let v = &mut chunk[offset..offset + 4];
-                // As math::quat::normalize, which the check guarantees succeeds.
-                let q = DQuat::from_slice(v);
-                v.copy_from_slice(&(q / q.length()).to_array());
+                // As math::quat::normalize, which the check guarantees
+                // succeeds: each component divided by the length (written
+                // over the array, the divisions go two to an SSE2 register).
+                let len = DQuat::from_slice(v).length();
+                v.iter_mut().for_each(|c| *c /= len);
             }
         }
         Track {
@@ -829,17 +831,17 @@ impl Track {
         report.near_null_keys = near_null_keys;
         report.obtuse_segments = segments.obtuse();
         report.long_way_segments = segments.long_way();
-        report.invalid_segments = Vec::with_capacity(segments.without_path());
-        report
-            .invalid_segments
-            .extend(segments.failures(&split).map(|(i, reason)| InvalidSegment {
+        report.invalid_segments = segments
+            .failures(&split)
+            .map(|(i, reason)| InvalidSegment {
                 segment: i,
                 t0: self.times[i],
                 t1: self.times[i + 1],
                 reason,
                 axis,
                 hemisphere: options.hemisphere,
-            }));
+            })
+            .collect();
         report.euclidean_fallbacks =
             usize::from(options.on_invalid == OnInvalid::Euclidean) * report.invalid_segments.len();
         (Plan::Prepared(split.prepare(segments)), report)

@@ -437,13 +437,19 @@ impl SplitKeys {
             .map(|k| inv_sqrt_n(k.valid[A].then_some(k.n[A])))
             .collect();
         let (mut paths, mut long_way, mut obtuse, mut no_geodesic) = (0, 0, 0, 0);
-        let mut planned = Vec::with_capacity(inv_sqrt_n.len().saturating_sub(1));
+        let segments = inv_sqrt_n.len().saturating_sub(1);
+        let mut planned = Vec::with_capacity(segments);
+        // The segments without a path, listed without a branch: each
+        // segment's index is written at the end of the list, which grows
+        // only when the segment fails.
+        let mut failed = vec![0; segments];
         // A loop, not a closure: the axis and the rule stay constants in it.
-        for ((h, k), s) in self
+        for (i, ((h, k), s)) in self
             .keys
             .windows(2)
             .zip(self.norms.windows(2))
             .zip(inv_sqrt_n.windows(2))
+            .enumerate()
         {
             let opposite = h[0].dot(h[1]) < 0.0;
             let (p, q) = (to_split(h[0], axis) * s[0], to_split(h[1], axis) * s[1]);
@@ -459,11 +465,14 @@ impl SplitKeys {
                 return None;
             }
             planned.push(Planned { c, outcome });
+            failed[i - paths + usize::from(path)] = i;
         }
+        failed.truncate(segments - paths);
         Some(AxisSegments {
             axis,
             inv_sqrt_n,
             planned,
+            failed,
             paths,
             long_way,
             obtuse,
@@ -495,6 +504,8 @@ pub struct AxisSegments {
     /// Each key's `1/√|N|` (1 when N failed its check).
     inv_sqrt_n: Vec<f64>,
     planned: Vec<Planned>,
+    /// The segments without a path, in order.
+    failed: Vec<usize>,
     paths: usize,
     long_way: usize,
     obtuse: usize,
@@ -511,27 +522,23 @@ impl AxisSegments {
         self.paths
     }
 
-    /// How many segments have no path.
-    pub fn without_path(&self) -> usize {
-        self.planned.len() - self.paths
-    }
-
     /// The segments with no path, in order, each with why: the error
     /// [`minkowski_info`] gives for its keys, `keys` those planned.
     pub fn failures<'a>(&'a self, keys: &'a SplitKeys) -> impl Iterator<Item = (usize, MathError)> + 'a {
         let a = self.axis.index();
-        self.planned.iter().enumerate().filter_map(move |(i, planned)| {
+        self.failed.iter().map(move |&i| {
             let (k0, k1) = (&keys.norms[i], &keys.norms[i + 1]);
+            let planned = self.planned[i];
             let error = match planned.outcome {
-                Outcome::Path | Outcome::Negated => return None,
-                Outcome::Key => KeyNorms::failure(k0, k1, a),
+                // (`failed` lists no segment with a path.)
+                Outcome::Key | Outcome::Path | Outcome::Negated => KeyNorms::failure(k0, k1, a),
                 Outcome::MixedSign => MathError::MixedSign {
                     n0: k0.n[a],
                     n1: k1.n[a],
                 },
                 Outcome::NoGeodesic => MathError::NoGeodesic { c: planned.c },
             };
-            Some((i, error))
+            (i, error)
         })
     }
 

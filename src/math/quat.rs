@@ -25,7 +25,8 @@ pub fn normalize(q: DQuat) -> Result<DQuat, MathError> {
     if !len.is_finite() || len < f64::MIN_POSITIVE {
         return Err(MathError::NotARotation);
     }
-    Ok(q / len)
+    // Over the array, the divisions go two to an SSE2 register.
+    Ok(DQuat::from_array(q.to_array().map(|c| c / len)))
 }
 
 /// The representative of `q` (of `q` and `−q`) whose dot product with
