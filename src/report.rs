@@ -715,6 +715,9 @@ fn list_text(values: &[f64]) -> Vec<u8> {
     }
     out.extend_from_slice(&LINE[1..LINE.len() - 2]);
     out.push(b']');
+    // The text waits, beside others, until its channel is written: what was
+    // reserved for the longest numbers goes back (glibc shrinks in place).
+    out.shrink_to_fit();
     out
 }
 
