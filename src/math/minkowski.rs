@@ -465,7 +465,7 @@ impl SplitKeys {
                 return None;
             }
             planned.push(Planned { c, outcome });
-            failed[i - paths + usize::from(path)] = i;
+            failed[i + usize::from(path) - paths] = i;
         }
         failed.truncate(segments - paths);
         Some(AxisSegments {
