@@ -901,7 +901,9 @@ impl ChannelContext<'_> {
                 let norms = key_norms(&keys, axis);
                 let mut invalid = vec![false; keys.len().saturating_sub(1)];
                 for s in &rotation.invalid_segments {
-                    invalid[s.segment] = true;
+                    if let Some(invalid) = invalid.get_mut(s.segment) {
+                        *invalid = true;
+                    }
                 }
                 let ratio = invalid
                     .iter()

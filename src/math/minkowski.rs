@@ -172,6 +172,9 @@ pub fn split_norms(h: DQuat) -> [f64; 3] {
 /// in the same order), [`MathError::LightlikeKey`] when `|N|/|h|² ≤ 1e−6`
 /// or the key is not finite.
 pub fn checked_split_norms(h: Result<DQuat, MathError>) -> [Result<f64, MathError>; 3] {
+    if let Err(e) = h {
+        return [Err(e); 3];
+    }
     let norms = KeyNorms::of(h);
     std::array::from_fn(|a| norms.checked(a))
 }
@@ -479,8 +482,14 @@ impl SplitKeys {
         })
     }
 
-    /// The keys and the segments planned for one axis, ready to evaluate.
+    /// The keys and the segments planned for one axis from them
+    /// ([`SplitKeys::segments`]), ready to evaluate.
     pub fn prepare(self, segments: AxisSegments) -> PreparedSegments {
+        debug_assert_eq!(
+            segments.inv_sqrt_n.len(),
+            self.keys.len(),
+            "segments planned from these keys"
+        );
         PreparedSegments {
             keys: self.keys,
             inv_sqrt_n: segments.inv_sqrt_n,
@@ -525,6 +534,11 @@ impl AxisSegments {
     /// The segments with no path, in order, each with why: the error
     /// [`minkowski_info`] gives for its keys, `keys` those planned.
     pub fn failures<'a>(&'a self, keys: &'a SplitKeys) -> impl Iterator<Item = (usize, MathError)> + 'a {
+        debug_assert_eq!(
+            self.inv_sqrt_n.len(),
+            keys.keys.len(),
+            "segments planned from these keys"
+        );
         let a = self.axis.index();
         self.failed.iter().map(move |&i| {
             let (k0, k1) = (&keys.norms[i], &keys.norms[i + 1]);
