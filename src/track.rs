@@ -919,33 +919,36 @@ fn best_axis(keys: &[DQuat], split: &minkowski::SplitKeys, hemisphere: Hemispher
             std::cmp::Ordering::Equal
         }
     });
-    let mut best: Option<((usize, f64), minkowski::AxisSegments, usize)> = None;
+    // Each axis tried is counted without planning it; only the winner is
+    // planned.
+    let mut best: Option<((usize, f64), Axis, usize)> = None;
     for (axis, bound, near_null) in bounds {
-        let planned = match &best {
-            None => split.segments(axis, hemisphere),
-            Some((b_score, b_segments, _)) => {
-                if !wins((bound, axis), (*b_score, b_segments.axis())) {
+        let needed = match &best {
+            None => 0,
+            Some((b_score, b_axis, _)) => {
+                if !wins((bound, axis), (*b_score, *b_axis)) {
                     continue;
                 }
                 // The smallest |N| is the score's second part, known
                 // already: the paths needed to win follow from it.
-                let ties_win = wins(((b_score.0, bound.1), axis), (*b_score, b_segments.axis()));
-                let needed = b_score.0 + usize::from(!ties_win);
-                match split.segments_with_paths(axis, hemisphere, needed) {
-                    Some(planned) => planned,
-                    None => continue,
-                }
+                let ties_win = wins(((b_score.0, bound.1), axis), (*b_score, *b_axis));
+                b_score.0 + usize::from(!ties_win)
             }
         };
-        let score = (planned.paths(), bound.1);
+        let Some(paths) = split.count_paths(axis, hemisphere, needed) else {
+            continue;
+        };
+        let score = (paths, bound.1);
         if best
             .as_ref()
-            .is_none_or(|(b_score, b_segments, _)| wins((score, axis), (*b_score, b_segments.axis())))
+            .is_none_or(|(b_score, b_axis, _)| wins((score, axis), (*b_score, *b_axis)))
         {
-            best = Some((score, planned, near_null));
+            best = Some((score, axis, near_null));
         }
     }
-    let (_, segments, near_null) = best.expect("three axes, the first always planned");
+    let ((paths, _), axis, near_null) = best.expect("three axes, the first always counted");
+    let segments = split.segments(axis, hemisphere);
+    debug_assert_eq!(segments.paths(), paths, "counted as planned");
     (segments, near_null)
 }
 

@@ -396,38 +396,87 @@ impl SplitKeys {
     /// second key it uses, or why it has no path (the error
     /// [`minkowski_info`] gives for the pair).
     pub fn segments(&self, axis: Axis, hemisphere: Hemisphere) -> AxisSegments {
-        self.plan(axis, hemisphere, usize::MAX)
-            .expect("planning without a bound runs to the end")
-    }
-
-    /// [`SplitKeys::segments`] if at least `paths` segments have a path;
-    /// `None` otherwise, found as soon as so many segments on one sheet
-    /// ([`SplitKeys::segments_on_one_sheet`]) have no path that fewer are
-    /// left: the rest of the keys need not be planned.
-    pub fn segments_with_paths(&self, axis: Axis, hemisphere: Hemisphere, paths: usize) -> Option<AxisSegments> {
-        let slack = self.segments_on_one_sheet(axis).checked_sub(paths)?;
-        self.plan(axis, hemisphere, slack)
-    }
-
-    /// The segments for `axis`, `None` once more than `slack` segments
-    /// whose keys have N of one sign have no path (only `c ≤ −1 + 1e−6`
-    /// fails those).
-    fn plan(&self, axis: Axis, hemisphere: Hemisphere, slack: usize) -> Option<AxisSegments> {
         // One loop for each axis and rule, with the axis's mapping to split
         // space and the rule's branches fixed in it.
         match (axis, hemisphere) {
-            (Axis::X, Hemisphere::Euclidean) => self.plan_with::<0, false>(slack),
-            (Axis::Y, Hemisphere::Euclidean) => self.plan_with::<1, false>(slack),
-            (Axis::Z, Hemisphere::Euclidean) => self.plan_with::<2, false>(slack),
-            (Axis::X, Hemisphere::Lorentz) => self.plan_with::<0, true>(slack),
-            (Axis::Y, Hemisphere::Lorentz) => self.plan_with::<1, true>(slack),
-            (Axis::Z, Hemisphere::Lorentz) => self.plan_with::<2, true>(slack),
+            (Axis::X, Hemisphere::Euclidean) => self.plan_with::<0, false>(),
+            (Axis::Y, Hemisphere::Euclidean) => self.plan_with::<1, false>(),
+            (Axis::Z, Hemisphere::Euclidean) => self.plan_with::<2, false>(),
+            (Axis::X, Hemisphere::Lorentz) => self.plan_with::<0, true>(),
+            (Axis::Y, Hemisphere::Lorentz) => self.plan_with::<1, true>(),
+            (Axis::Z, Hemisphere::Lorentz) => self.plan_with::<2, true>(),
         }
     }
 
-    /// [`SplitKeys::plan`] for the axis of index `A` and the Lorentz rule
+    /// How many segments have a path for `axis` (the
+    /// [`AxisSegments::paths`] of [`SplitKeys::segments`]) if at least
+    /// `needed` do; `None` otherwise, found as soon as so many segments on
+    /// one sheet ([`SplitKeys::segments_on_one_sheet`]) have no path that
+    /// fewer are left.
+    ///
+    /// Counted without planning: a segment on one sheet fails only when
+    /// `c ≤ T = −1 + 1e−6`, and `c` is `σ B(P, Q)/√|N0 N1|` for the keys'
+    /// split forms `P`, `Q` (the second negated by the Euclidean rule), up
+    /// to rounding. So `B ≥ 0` has a path, and for `B < 0` the test is
+    /// `B² ≥ T² N0 N1`, which needs no square root or division. Rounding
+    /// moves `c` by at most about 10 ulps times `1/√|N0 N1|` ≤ 10⁶ (|N| >
+    /// 1e−6), a few parts in 10⁹ of `B²`; a pair within a part in 10⁶ of the
+    /// bound is decided by computing `c` as [`SplitKeys::segments`] does.
+    /// Under [`Hemisphere::Lorentz`] every segment on one sheet has a path.
+    pub fn count_paths(&self, axis: Axis, hemisphere: Hemisphere, needed: usize) -> Option<usize> {
+        let on_one_sheet = self.segments_on_one_sheet(axis);
+        let slack = on_one_sheet.checked_sub(needed)?;
+        if hemisphere == Hemisphere::Lorentz {
+            return Some(on_one_sheet);
+        }
+        let no_geodesic = match axis {
+            Axis::X => self.count_no_geodesic::<0>(slack),
+            Axis::Y => self.count_no_geodesic::<1>(slack),
+            Axis::Z => self.count_no_geodesic::<2>(slack),
+        }?;
+        Some(on_one_sheet - no_geodesic)
+    }
+
+    /// The segments on one sheet with `c ≤ −1 + 1e−6` under the Euclidean
+    /// rule for the axis of index `A` ([`SplitKeys::count_paths`]); `None`
+    /// once there are more than `slack`.
+    fn count_no_geodesic<const A: usize>(&self, slack: usize) -> Option<usize> {
+        /// Pairs whose `B²` is within this fraction of `T² N0 N1` take the
+        /// exact test (rounding moves it by a few parts in 10⁹).
+        const MARGIN: f64 = 1e-6;
+        const T2: f64 = (-1.0 + TOL_ANTI) * (-1.0 + TOL_ANTI);
+        let axis = Axis::ALL[A];
+        let mut no_geodesic = 0;
+        for (h, k) in self.keys.windows(2).zip(self.norms.windows(2)) {
+            let (n0, n1) = (k[0].n[A], k[1].n[A]);
+            let nn = n0 * n1;
+            let on_one_sheet = k[0].valid[A] & k[1].valid[A] & (nn >= 0.0);
+            let opposite = h[0].dot(h[1]) < 0.0;
+            let b = to_split(h[0], axis).bilinear(to_split(h[1], axis));
+            let b = n0.signum() * if opposite { -b } else { b };
+            let (b2, bound) = (b * b, T2 * nn);
+            let near = on_one_sheet & (b < 0.0) & ((b2 - bound).abs() <= MARGIN * bound);
+            // (Rare, so the branch is predicted: everything else is decided
+            // without one.)
+            let fails = if near {
+                // Near the bound: c as the plan computes it.
+                let (s0, s1) = (inv_sqrt_n(Some(n0)), inv_sqrt_n(Some(n1)));
+                let (p, q) = (to_split(h[0], axis) * s0, to_split(h[1], axis) * s1);
+                cosine(true, opposite, n0, p, n1, q, Hemisphere::Euclidean).1 == Outcome::NoGeodesic
+            } else {
+                on_one_sheet & (b < 0.0) & (b2 > bound)
+            };
+            no_geodesic += usize::from(fails);
+            if no_geodesic > slack {
+                return None;
+            }
+        }
+        Some(no_geodesic)
+    }
+
+    /// [`SplitKeys::segments`] for the axis of index `A` and the Lorentz rule
     /// if `LORENTZ`, else the Euclidean one.
-    fn plan_with<const A: usize, const LORENTZ: bool>(&self, slack: usize) -> Option<AxisSegments> {
+    fn plan_with<const A: usize, const LORENTZ: bool>(&self) -> AxisSegments {
         let axis = Axis::ALL[A];
         let hemisphere = if LORENTZ {
             Hemisphere::Lorentz
@@ -439,7 +488,7 @@ impl SplitKeys {
             .iter()
             .map(|k| inv_sqrt_n(k.valid[A].then_some(k.n[A])))
             .collect();
-        let (mut paths, mut long_way, mut obtuse, mut no_geodesic) = (0, 0, 0, 0);
+        let (mut paths, mut long_way, mut obtuse) = (0, 0, 0);
         let segments = inv_sqrt_n.len().saturating_sub(1);
         let mut planned = Vec::with_capacity(segments);
         // The segments without a path, listed without a branch: each
@@ -463,15 +512,11 @@ impl SplitKeys {
             // The representative ±h1 against the Euclidean one.
             long_way += usize::from(path & ((outcome == Outcome::Negated) != opposite));
             obtuse += usize::from(path & (hemisphere == Hemisphere::Euclidean) & (c < 0.0));
-            no_geodesic += usize::from(outcome == Outcome::NoGeodesic);
-            if no_geodesic > slack {
-                return None;
-            }
             planned.push(Planned { c, outcome });
             failed[i + usize::from(path) - paths] = i;
         }
         failed.truncate(segments - paths);
-        Some(AxisSegments {
+        AxisSegments {
             axis,
             inv_sqrt_n,
             planned,
@@ -479,7 +524,7 @@ impl SplitKeys {
             paths,
             long_way,
             obtuse,
-        })
+        }
     }
 
     /// The keys and the segments planned for one axis from them
@@ -771,6 +816,64 @@ mod tests {
             for t in [0.1, 0.3, 0.5, 0.9] {
                 assert!((m.eval(t) - e.eval(t)).length() < 1e-15, "{axis} t={t}");
             }
+        }
+    }
+
+    #[test]
+    fn paths_are_counted_as_planned_at_the_antipodal_bound() {
+        // For axis x, split forms P = (r, 0, r', 0) and Q = (r cos φ, r sin φ,
+        // r', 0) with r² = (1 + ν)/2 and r'² = (1 − ν)/2 are unit, both of
+        // N = ν, with P · Q ≥ 0 and c = (r² cos φ − r'²)/ν, which falls
+        // through −1 before φ = π/2. Around the φ where the plan's c crosses
+        // −1 + 1e−6, a float at a time, with N from far from the light cone
+        // to near it (where rounding moves c most).
+        for nu in [0.3, 1e-3, 1e-5] {
+            let (r, r_) = (((1.0 + nu) / 2.0f64).sqrt(), ((1.0 - nu) / 2.0f64).sqrt());
+            // glTF (x, y, z, w) from split (w, x, y, z).
+            let pair = |phi: f64| {
+                [
+                    DQuat::from_xyzw(0.0, r_, 0.0, r),
+                    DQuat::from_xyzw(r * libm::sin(phi), r_, 0.0, r * libm::cos(phi)),
+                ]
+            };
+            let fails = |phi: f64| {
+                SplitKeys::new(&pair(phi))
+                    .segments(Axis::X, Hemisphere::Euclidean)
+                    .paths()
+                    == 0
+            };
+            let (mut lo, mut hi) = (0.0, std::f64::consts::FRAC_PI_2);
+            assert!(!fails(lo) && fails(hi), "ν = {nu}");
+            while lo.next_up() < hi {
+                let mid = 0.5 * (lo + hi);
+                if fails(mid) { hi = mid } else { lo = mid }
+            }
+            let mut phi = lo;
+            for _ in 0..2000 {
+                phi = phi.next_down();
+            }
+            let keys: Vec<DQuat> = (0..4000)
+                .flat_map(|_| {
+                    phi = phi.next_up();
+                    pair(phi)
+                })
+                .collect();
+            let split = SplitKeys::new(&keys);
+            let planned = split.segments(Axis::X, Hemisphere::Euclidean);
+            let paths = planned.paths();
+            let near: Vec<usize> = planned
+                .failures(&split)
+                .map(|(i, _)| i)
+                .filter(|&i| i % 2 == 0)
+                .collect();
+            assert!(near.len() >= 2000 && near.len() < 4000, "ν = {nu}: {}", near.len());
+            assert_eq!(
+                split.count_paths(Axis::X, Hemisphere::Euclidean, 0),
+                Some(paths),
+                "ν = {nu}"
+            );
+            assert_eq!(split.count_paths(Axis::X, Hemisphere::Euclidean, paths), Some(paths));
+            assert_eq!(split.count_paths(Axis::X, Hemisphere::Euclidean, paths + 1), None);
         }
     }
 
