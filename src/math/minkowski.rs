@@ -297,8 +297,8 @@ enum Outcome {
 /// its rescaled form and `B(p, q)` exactly; the Lorentz rule negates it
 /// when `c < 0`. Everything is computed whatever the outcome (invalid keys
 /// give meaningless but harmless values), so that the outcome is chosen
-/// without branches: about as many segments as not fail on the
-/// benchmark's large steps.
+/// without branches: on the benchmark's large random steps about two
+/// segments in five fail, which no branch predictor foresees.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn cosine(
