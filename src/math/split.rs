@@ -848,9 +848,12 @@ mod tests {
         fn exp_log_round_trip(q in sq()) {
             prop_assume!(q.norm() > 1e-3);
             if let Ok(l) = q.log() {
-                // Near c = −1 the logarithm's vector part grows like 1/sin θ
-                // and exp amplifies its rounding as much: ill-conditioned.
-                let tol = 1e-13 * (1.0 + l.euclidean_length());
+                // Near c = a0/√N = −1 the round trip is ill-conditioned: the
+                // logarithm's f(c) = acos c/√(1 − c²) magnifies the rounding
+                // of c by about 1/(1 + c), and its vector part grows like
+                // 1/sin θ, which exp multiplies back.
+                let c = q.a0 / q.norm().sqrt();
+                let tol = 1e-13 * (1.0 + l.euclidean_length()) / (1.0 + c).min(1.0);
                 prop_assert!(close(l.exp(), q, tol), "{q:?} -> {l:?} -> {:?}", l.exp());
             } else {
                 prop_assert!(q.a0 / q.norm().sqrt() <= -1.0);
