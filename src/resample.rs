@@ -369,7 +369,7 @@ impl<F: FnMut(&[f32])> Float32Runs for ToCallback<F> {
     }
 
     fn end_run(&mut self) -> Result<(), usize> {
-        let bad = first_not_finite(&self.rounded);
+        let bad = first_not_finite(&self.rounded, |&v| v);
         if bad.is_none() {
             (self.put)(&self.rounded);
         }
@@ -402,11 +402,7 @@ impl Float32Runs for IntoBytes<'_> {
     fn end_run(&mut self) -> Result<(), usize> {
         let (run, _) = self.bytes[self.start..].as_chunks::<4>();
         self.start = self.bytes.len();
-        let value = |b: &[u8; 4]| f32::from_le_bytes(*b);
-        if run.iter().fold(true, |all, b| all & value(b).is_finite()) {
-            return Ok(());
-        }
-        Err(run.iter().position(|b| !value(b).is_finite()).unwrap_or(0))
+        first_not_finite(run, |b| f32::from_le_bytes(*b)).map_or(Ok(()), Err)
     }
 }
 
@@ -444,11 +440,11 @@ fn float32_runs(track: &Track, plan: &Plan, frames: &[f64], out: &mut impl Float
 /// The position of the first value that is not finite. The whole run is
 /// tested first without stopping (which vectorises), and searched only
 /// when it holds one.
-fn first_not_finite(values: &[f32]) -> Option<usize> {
-    if values.iter().fold(true, |all, v| all & v.is_finite()) {
+fn first_not_finite<T>(values: &[T], value: impl Fn(&T) -> f32) -> Option<usize> {
+    if values.iter().fold(true, |all, v| all & value(v).is_finite()) {
         return None;
     }
-    values.iter().position(|v| !v.is_finite())
+    values.iter().position(|v| !value(v).is_finite())
 }
 
 #[cfg(test)]
@@ -459,11 +455,11 @@ mod tests {
     #[test]
     fn first_not_finite_finds_the_first() {
         let mut run = vec![0.5f32; 37];
-        assert_eq!(first_not_finite(&run), None);
+        assert_eq!(first_not_finite(&run, |&v| v), None);
         run[30] = f32::INFINITY;
         run[12] = f32::NAN;
-        assert_eq!(first_not_finite(&run), Some(12));
-        assert_eq!(first_not_finite(&[]), None);
+        assert_eq!(first_not_finite(&run, |&v| v), Some(12));
+        assert_eq!(first_not_finite(&[], |&v: &f32| v), None);
     }
 
     #[test]

@@ -220,9 +220,10 @@ impl KeyNorms {
             // squares: (√s)² is s within 3 ulps, the products within 2 more.
             // A margin a million times that decides every |N| clear of the
             // bound without the square root; the rest take the exact test.
-            if finite && (1e-300..=1e300).contains(&sums[a]) && m > tol * (1.0 + 1e-9) {
+            let usual = finite && (1e-300..=1e300).contains(&sums[a]);
+            if usual && m > tol * (1.0 + 1e-9) {
                 true
-            } else if finite && (1e-300..=1e300).contains(&sums[a]) && m < tol * (1.0 - 1e-9) {
+            } else if usual && m < tol * (1.0 - 1e-9) {
                 false
             } else {
                 let e2 = sums[a].sqrt().powi(2);

@@ -44,7 +44,14 @@ pub fn align_sign(reference: DQuat, q: DQuat) -> DQuat {
 /// accurate for tiny angles, unlike `2·acos(a · b)`.
 pub fn angle_between(a: DQuat, b: DQuat) -> f64 {
     let b = align_sign(a, b);
-    4.0 * libm::atan2((a - b).length(), (a + b).length())
+    aligned_angle(a, b, (a - b).length())
+}
+
+/// [`angle_between`] of `a` and `b`, the representative closer to `a`, from
+/// their chord `|a − b|`.
+#[inline]
+fn aligned_angle(a: DQuat, b: DQuat, chord: f64) -> f64 {
+    4.0 * libm::atan2(chord, (a + b).length())
 }
 
 /// The chord `|a − b|` of `b` as given, and [`angle_between`]`(a, b)`
@@ -56,7 +63,7 @@ pub fn chord_and_angle(a: DQuat, b: DQuat) -> (f64, f64) {
     if a.dot(b) < 0.0 {
         (chord, angle_between(a, b))
     } else {
-        (chord, 4.0 * libm::atan2(chord, (a + b).length()))
+        (chord, aligned_angle(a, b, chord))
     }
 }
 
