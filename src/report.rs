@@ -703,15 +703,40 @@ fn list_text(values: &[f64]) -> Vec<u8> {
         return b"[]".to_vec();
     }
     let mut out = Vec::with_capacity(values.len() * (LINE.len() + 24) + LINE.len());
-    let mut buffer = zmij::Buffer::new();
-    out.push(b'[');
-    for (i, &v) in values.iter().enumerate() {
-        out.extend_from_slice(if i == 0 { &LINE[1..] } else { LINE });
+    fn text(buffer: &mut zmij::Buffer, v: f64) -> &[u8] {
         if v.is_finite() {
-            out.extend_from_slice(buffer.format_finite(v).as_bytes());
+            buffer.format_finite(v).as_bytes()
         } else {
-            out.extend_from_slice(b"null");
+            b"null"
         }
+    }
+    // Each number is copied out of its buffer only after the next one is
+    // formatted into the other: zmij stores a number in pieces, and a copy
+    // that reads them back at once, straight after, waits for the stores
+    // to reach the cache (store-to-load forwarding fails).
+    let (mut x, mut y) = (zmij::Buffer::new(), zmij::Buffer::new());
+    let mut values = values.iter();
+    let mut line = &LINE[1..];
+    let mut put = |out: &mut Vec<u8>, number: &[u8]| {
+        out.extend_from_slice(line);
+        out.extend_from_slice(number);
+        line = LINE;
+    };
+    out.push(b'[');
+    let mut a = text(&mut x, *values.next().expect("not empty"));
+    loop {
+        let Some(&v) = values.next() else {
+            put(&mut out, a);
+            break;
+        };
+        let b = text(&mut y, v);
+        put(&mut out, a);
+        let Some(&v) = values.next() else {
+            put(&mut out, b);
+            break;
+        };
+        a = text(&mut x, v);
+        put(&mut out, b);
     }
     out.extend_from_slice(&LINE[1..LINE.len() - 2]);
     out.push(b']');
@@ -1096,7 +1121,7 @@ mod tests {
             f64::INFINITY,
             f64::NEG_INFINITY,
         ];
-        let mut lists: Vec<Vec<f64>> = vec![vec![], vec![7.0], numbers.to_vec()];
+        let mut lists: Vec<Vec<f64>> = vec![vec![], vec![7.0], numbers[..2].to_vec(), numbers.to_vec()];
         lists.push(
             (0..500)
                 .map(|i| libm::sin(i as f64 * 0.618_033_988_749_895) * 10f64.powi(i % 40 - 20))
