@@ -13,8 +13,8 @@
 use glam::DQuat;
 use serde::Serialize;
 
+use crate::math::angle_between;
 use crate::math::minkowski::{Axis, split_norm};
-use crate::math::{align_sign, angle_between};
 
 /// min, mean and max of a series, and max/min (`None` when min is 0).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -185,29 +185,37 @@ const HALF_TURN_RATIO: f64 = 0.99;
 ///
 /// Each step's angle is [`angle_between`], `4·atan2(|a − b'|, |a + b'|)`;
 /// it grows with the ratio `|a − b'|/|a + b'|`, so `atan2` is evaluated
-/// only for the steps whose ratio is within 1e−9 (relative) of the
-/// largest, or at least 0.99 (`HALF_TURN_RATIO`): a step further below cannot
-/// have the largest angle, not even by rounding (atan2 and the ratio are
-/// each within a few ulps). The results are the angles of every step
-/// computed and compared one by one, bit for bit.
+/// only for the steps whose squared ratio `|a − b'|²/|a + b'|²` is within
+/// 2e−9 (relative) of the largest, or at least 0.99² (`HALF_TURN_RATIO`): a
+/// step further below cannot have the largest angle, not even by rounding
+/// (atan2 and the squared ratio are each within a few ulps). The results
+/// are the angles of every step computed and compared one by one, bit for
+/// bit.
 pub fn key_stats(keys: &[DQuat]) -> KeyStats {
-    let mut sign_flips = Vec::new();
-    let ratios: Vec<f64> = keys
+    let steps = keys.len().saturating_sub(1);
+    // Each step's index is written at the end of the list, which grows only
+    // when the step flips: no branch on the signs, which are often random.
+    let mut sign_flips = vec![0; steps];
+    let mut flips = 0;
+    let mut largest = 0.0f64;
+    let squared_ratios: Vec<f64> = keys
         .windows(2)
         .enumerate()
         .map(|(i, w)| {
-            if w[0].dot(w[1]) < 0.0 {
-                sign_flips.push(i);
-            }
-            let b = align_sign(w[0], w[1]);
-            (w[0] - b).length() / (w[0] + b).length()
+            let flip = w[0].dot(w[1]) < 0.0;
+            sign_flips[flips] = i;
+            flips += usize::from(flip);
+            let b = if flip { -w[1] } else { w[1] };
+            let r = (w[0] - b).length_squared() / (w[0] + b).length_squared();
+            largest = largest.max(r);
+            r
         })
         .collect();
-    let largest = ratios.iter().copied().fold(0.0, f64::max);
-    let candidate = (largest * (1.0 - 1e-9)).min(HALF_TURN_RATIO);
+    sign_flips.truncate(flips);
+    let candidate = (largest * (1.0 - 2e-9)).min(HALF_TURN_RATIO * HALF_TURN_RATIO);
     let mut max_step_deg = 0.0f64;
     let mut half_turns = Vec::new();
-    for (i, _) in ratios.iter().enumerate().filter(|&(_, &r)| r >= candidate) {
+    for (i, _) in squared_ratios.iter().enumerate().filter(|&(_, &r)| r >= candidate) {
         let step = angle_between(keys[i], keys[i + 1]).to_degrees();
         max_step_deg = max_step_deg.max(step);
         if (180.0 - step).abs() <= HALF_TURN_TOLERANCE_DEG {
