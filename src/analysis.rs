@@ -198,19 +198,17 @@ pub fn key_stats(keys: &[DQuat]) -> KeyStats {
     let mut sign_flips = vec![0; steps];
     let mut flips = 0;
     let mut largest = 0.0f64;
-    let squared_ratios: Vec<f64> = keys
-        .windows(2)
-        .enumerate()
-        .map(|(i, w)| {
-            let flip = w[0].dot(w[1]) < 0.0;
-            sign_flips[flips] = i;
-            flips += usize::from(flip);
-            let b = if flip { -w[1] } else { w[1] };
-            let r = (w[0] - b).length_squared() / (w[0] + b).length_squared();
-            largest = largest.max(r);
-            r
-        })
-        .collect();
+    let mut squared_ratios = Vec::with_capacity(steps);
+    for (i, w) in keys.windows(2).enumerate() {
+        let flip = w[0].dot(w[1]) < 0.0;
+        sign_flips[flips] = i;
+        flips += usize::from(flip);
+        // −w[1] or w[1] by a factor of ±1 (exact), not by a branch.
+        let b = w[1] * (1.0 - 2.0 * f64::from(u8::from(flip)));
+        let r = (w[0] - b).length_squared() / (w[0] + b).length_squared();
+        largest = largest.max(r);
+        squared_ratios.push(r);
+    }
     sign_flips.truncate(flips);
     let candidate = (largest * (1.0 - 2e-9)).min(HALF_TURN_RATIO * HALF_TURN_RATIO);
     let mut max_step_deg = 0.0f64;
