@@ -14,14 +14,12 @@ use super::kernel;
 /// Normalises `q` in the Euclidean norm.
 ///
 /// Fails with [`MathError::NotARotation`] when the length is zero, subnormal
-/// or not finite. A key whose length rounds to exactly 1 is returned as it
-/// is, which is what dividing by 1 gives.
+/// or not finite. A key whose length rounds to exactly 1 comes back as it
+/// is (x / 1 = x); it is divided all the same, since a branch on it would
+/// be mispredicted on keys that are unit only up to rounding.
 #[inline]
 pub fn normalize(q: DQuat) -> Result<DQuat, MathError> {
     let len = q.length();
-    if len == 1.0 {
-        return Ok(q);
-    }
     if !len.is_finite() || len < f64::MIN_POSITIVE {
         return Err(MathError::NotARotation);
     }
