@@ -26,7 +26,7 @@ pub struct Asset {
     pub(crate) root: Map<String, Value>,
     buffers: Vec<Buffer>,
     /// The GLB file, whose binary chunk is a buffer (empty otherwise).
-    glb: Vec<u8>,
+    glb: FileBytes,
     pub(crate) source: Option<PathBuf>,
     pub(crate) base_dir: Option<PathBuf>,
     /// Files the asset references (external buffers), resolved.
@@ -82,7 +82,7 @@ enum Buffer {
     /// In the GLB file's binary chunk: this range of the file.
     Glb(std::ops::Range<usize>),
     /// Loaded from a `data:` URI or a file.
-    Owned(Vec<u8>),
+    Owned(FileBytes),
     /// A meshopt fallback buffer: this many bytes, with no data, which only
     /// compressed views refer to.
     Fallback(u64),
@@ -155,10 +155,10 @@ impl Asset {
     /// [`Asset::from_slice`] taking the bytes: a GLB's binary chunk is used
     /// where it lies, not copied.
     pub fn from_vec(bytes: Vec<u8>, base_dir: Option<&Path>) -> Result<Asset> {
-        Asset::parse(bytes, base_dir, &ReadRoots::asset_folder())
+        Asset::parse(FileBytes::Heap(bytes), base_dir, &ReadRoots::asset_folder())
     }
 
-    fn parse(bytes: Vec<u8>, base_dir: Option<&Path>, roots: &ReadRoots) -> Result<Asset> {
+    fn parse(bytes: FileBytes, base_dir: Option<&Path>, roots: &ReadRoots) -> Result<Asset> {
         let (json, bin) = split_container(&bytes)?;
         let root = parse_json(json)?;
         // Where the binary chunk lies in the file.
@@ -169,7 +169,7 @@ impl Asset {
         let mut asset = Asset {
             root,
             buffers: Vec::new(),
-            glb: Vec::new(),
+            glb: FileBytes::Heap(Vec::new()),
             source: None,
             base_dir: base_dir.map(Path::to_path_buf),
             buffer_files: Vec::new(),
@@ -750,44 +750,126 @@ impl ComponentType {
     }
 }
 
+/// The bytes of a file read whole: on the heap, or, for a large file on
+/// Linux, in memory of their own ([`read_file`]).
+pub(crate) enum FileBytes {
+    Heap(Vec<u8>),
+    #[cfg(target_os = "linux")]
+    Mapped(memmap2::MmapMut),
+}
+
+impl FileBytes {
+    /// Keeps the first `len` bytes (all of them if there are fewer).
+    fn truncate(&mut self, len: usize) {
+        match self {
+            FileBytes::Heap(bytes) => bytes.truncate(len),
+            #[cfg(target_os = "linux")]
+            FileBytes::Mapped(bytes) => {
+                if len < bytes.len() {
+                    *self = FileBytes::Heap(bytes[..len].to_vec());
+                }
+            }
+        }
+    }
+}
+
+impl std::ops::Deref for FileBytes {
+    type Target = [u8];
+
+    fn deref(&self) -> &[u8] {
+        match self {
+            FileBytes::Heap(bytes) => bytes,
+            #[cfg(target_os = "linux")]
+            FileBytes::Mapped(bytes) => bytes,
+        }
+    }
+}
+
+impl Clone for FileBytes {
+    fn clone(&self) -> FileBytes {
+        FileBytes::Heap(self.to_vec())
+    }
+}
+
+impl std::fmt::Debug for FileBytes {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "FileBytes({} bytes)", self.len())
+    }
+}
+
+/// Files at least this large are read into fresh memory of their own
+/// ([`read_file`]).
+const LARGE_READ: u64 = 4 << 20;
+
 /// Files at least this large are read in parallel pieces ([`read_file`]).
 const PARALLEL_READ: u64 = 8 << 20;
 
-/// The whole file, as `std::fs::read` reads it. A large file is read in
-/// pieces on up to four threads at once: most of the time of reading a
-/// file that is in the page cache goes to copying it and to faulting in the
-/// fresh pages that receive it, and both then happen on every core.
-fn read_file(path: &Path) -> std::io::Result<Vec<u8>> {
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::FileExt;
-        let file = std::fs::File::open(path)?;
-        let len = file.metadata()?.len();
-        let threads = std::thread::available_parallelism().map_or(1, |n| n.get().min(4));
-        if len >= PARALLEL_READ && threads > 1 && usize::try_from(len).is_ok() {
-            let mut bytes = vec![0u8; len as usize];
-            let piece = bytes.len().div_ceil(threads);
-            std::thread::scope(|scope| {
-                let reads: Vec<_> = bytes
-                    .chunks_mut(piece)
-                    .enumerate()
-                    .map(|(i, chunk)| {
-                        let file = &file;
-                        scope.spawn(move || file.read_exact_at(chunk, (i * piece) as u64))
-                    })
-                    .collect();
-                reads
-                    .into_iter()
-                    .try_for_each(|r| r.join().unwrap_or_else(|_| Err(std::io::Error::other("a read failed"))))
-            })?;
-            // A file that grew meanwhile is read again, whole.
-            if file.read_at(&mut [0], len)? != 0 {
-                return std::fs::read(path);
-            }
-            return Ok(bytes);
-        }
+/// The whole file, as `std::fs::read` reads it.
+fn read_file(path: &Path) -> std::io::Result<FileBytes> {
+    let file = std::fs::File::open(path)?;
+    let len = file.metadata()?.len();
+    match read_large(&file, len)? {
+        // A file that grew meanwhile is read again, whole.
+        Some((bytes, false)) => Ok(bytes),
+        _ => std::fs::read(path).map(FileBytes::Heap),
     }
-    std::fs::read(path)
+}
+
+/// The first `len` bytes of `file`, if `len` is large and the file has at
+/// least so many bytes, and whether it has more; `None` otherwise, and the
+/// caller reads it as usual.
+///
+/// Most of the time of reading a large file that is in the page cache goes
+/// to faulting in the fresh pages that receive it, and to copying it. So on
+/// Linux a large file is read into an anonymous mapping of its own, advised
+/// for transparent huge pages (one fault per 2 MiB instead of 512, where
+/// the system allows them), and a larger one in pieces on up to four
+/// threads at once, so that faults and copies happen on every core.
+#[cfg(target_os = "linux")]
+fn read_large(file: &std::fs::File, len: u64) -> std::io::Result<Option<(FileBytes, bool)>> {
+    use std::os::unix::fs::FileExt;
+    let Ok(size) = usize::try_from(len) else {
+        return Ok(None);
+    };
+    if len < LARGE_READ {
+        return Ok(None);
+    }
+    let mut bytes = memmap2::MmapOptions::new().len(size).map_anon()?;
+    // Advice only: without huge pages, the pages are faulted in one by one
+    // as usual.
+    let _ = bytes.advise(memmap2::Advice::HugePage);
+    let threads = if len >= PARALLEL_READ {
+        std::thread::available_parallelism().map_or(1, |n| n.get().min(4))
+    } else {
+        1
+    };
+    let piece = size.div_ceil(threads);
+    let read = |(i, chunk): (usize, &mut [u8])| file.read_exact_at(chunk, (i * piece) as u64);
+    let read = if threads == 1 {
+        read((0, &mut bytes))
+    } else {
+        std::thread::scope(|scope| {
+            let reads: Vec<_> = bytes
+                .chunks_mut(piece)
+                .enumerate()
+                .map(|piece| scope.spawn(move || read(piece)))
+                .collect();
+            reads
+                .into_iter()
+                .try_for_each(|r| r.join().unwrap_or_else(|_| Err(std::io::Error::other("a read failed"))))
+        })
+    };
+    match read {
+        Ok(()) => Ok(Some((FileBytes::Mapped(bytes), file.read_at(&mut [0], len)? != 0))),
+        // Shorter than `len`: it shrank meanwhile.
+        Err(e) if e.kind() == std::io::ErrorKind::UnexpectedEof => Ok(None),
+        Err(e) => Err(e),
+    }
+}
+
+#[cfg(not(target_os = "linux"))]
+fn read_large(_: &std::fs::File, _: u64) -> std::io::Result<Option<(FileBytes, bool)>> {
+    Ok(None)
 }
 
 /// Loads a buffer URI: a base64 `data:` URI, or a regular file (a path
@@ -800,7 +882,7 @@ fn load_uri(
     roots: &[PathBuf],
     byte_length: u64,
     path: &JsonPath,
-) -> Result<(Vec<u8>, Option<PathBuf>)> {
+) -> Result<(FileBytes, Option<PathBuf>)> {
     if let Some(rest) = uri.strip_prefix("data:") {
         let (_, payload) = rest
             .split_once(";base64,")
@@ -808,7 +890,7 @@ fn load_uri(
         let data = base64::engine::general_purpose::STANDARD
             .decode(payload.trim_end())
             .map_err(|e| Error::invalid(path, format!("bad base64 in data: URI: {e}")))?;
-        return Ok((data, None));
+        return Ok((FileBytes::Heap(data), None));
     }
     let file = resolve_file_uri(uri, base_dir).ok_or_else(|| {
         Error::new(ErrorKind::Unsupported(format!(
@@ -850,9 +932,16 @@ fn load_uri(
         ));
     }
     let f = std::fs::File::open(&real).map_err(cannot)?;
-    let mut data = Vec::with_capacity(meta.len().min(byte_length) as usize);
-    std::io::Read::read_to_end(&mut std::io::Read::take(f, byte_length), &mut data).map_err(cannot)?;
-    Ok((data, Some(file)))
+    let len = meta.len().min(byte_length);
+    // At most `byte_length` bytes: with a file as long as `len` said, or
+    // longer than `byte_length`, the large read is all there is to read.
+    match read_large(&f, len).map_err(cannot)? {
+        Some((data, more)) if !more || len == byte_length => return Ok((data, Some(file))),
+        _ => {}
+    }
+    let mut data = Vec::with_capacity(len as usize);
+    std::io::Read::read_to_end(&mut std::io::Read::take(&f, byte_length), &mut data).map_err(cannot)?;
+    Ok((FileBytes::Heap(data), Some(file)))
 }
 
 /// Splits a file into its JSON text and, for GLB, the binary chunk.
@@ -1005,18 +1094,49 @@ mod tests {
     use super::*;
 
     #[test]
+    fn large_buffer_files_are_read_up_to_their_byte_length() {
+        let dir = tempfile::tempdir().unwrap();
+        let len = LARGE_READ as usize + 4093;
+        let bytes: Vec<u8> = (0..len).map(|i| (i % 251) as u8 ^ (i >> 16) as u8).collect();
+        std::fs::write(dir.path().join("a.bin"), &bytes).unwrap();
+        let asset = |byte_length: usize| {
+            let json =
+                format!(r#"{{"asset":{{"version":"2.0"}},"buffers":[{{"uri":"a.bin","byteLength":{byte_length}}}]}}"#);
+            let path = dir.path().join("a.gltf");
+            std::fs::write(&path, json).unwrap();
+            Asset::open(&path)
+        };
+        // The whole file, and less of it than there is.
+        for byte_length in [len, len - 5, LARGE_READ as usize - 1] {
+            let asset = asset(byte_length).unwrap();
+            assert!(asset.buffer(0).unwrap() == &bytes[..byte_length], "{byte_length}");
+            // On Linux, a large one in memory of its own.
+            let large = cfg!(target_os = "linux") && byte_length >= LARGE_READ as usize;
+            assert_eq!(matches!(&asset.buffers[0], Buffer::Owned(FileBytes::Heap(_))), !large);
+        }
+        // More than there is.
+        let e = asset(len + 1).unwrap_err().to_string();
+        assert!(e.contains(&format!("buffer holds only {len} bytes")), "{e}");
+    }
+
+    #[test]
     fn large_files_read_in_pieces_are_the_file() {
         let dir = tempfile::tempdir().unwrap();
-        // Just over the threshold, a length no piece divides, and every
-        // byte telling where it lies; a small file, and a missing one.
-        let len = PARALLEL_READ as usize + 4093;
-        let bytes: Vec<u8> = (0..len).map(|i| (i % 251) as u8 ^ (i >> 16) as u8).collect();
-        let big = dir.path().join("big.glb");
-        std::fs::write(&big, &bytes).unwrap();
-        assert!(read_file(&big).unwrap() == bytes);
+        // Just over each threshold, lengths no piece divides, every byte
+        // telling where it lies; a small file, and a missing one.
+        for len in [LARGE_READ as usize + 4093, PARALLEL_READ as usize + 4093] {
+            let bytes: Vec<u8> = (0..len).map(|i| (i % 251) as u8 ^ (i >> 16) as u8).collect();
+            let big = dir.path().join("big.glb");
+            std::fs::write(&big, &bytes).unwrap();
+            let read = read_file(&big).unwrap();
+            assert!(*read == bytes[..], "{len} bytes");
+            // On Linux, in memory of its own.
+            assert_eq!(matches!(read, FileBytes::Heap(_)), cfg!(not(target_os = "linux")));
+        }
+        let bytes = vec![7u8; 1000];
         let small = dir.path().join("small.glb");
-        std::fs::write(&small, &bytes[..1000]).unwrap();
-        assert_eq!(read_file(&small).unwrap(), &bytes[..1000]);
+        std::fs::write(&small, &bytes).unwrap();
+        assert_eq!(*read_file(&small).unwrap(), bytes[..]);
         let missing = read_file(&dir.path().join("missing.glb")).unwrap_err();
         assert_eq!(missing.kind(), std::io::ErrorKind::NotFound);
     }
