@@ -1070,8 +1070,9 @@ pub fn make_sign_continuous(quats: &mut [f64]) -> usize {
 /// run continues the signs of the one before.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct SignContinuity {
-    /// The previous quaternion as given, if any.
-    prev: Option<[f64; 4]>,
+    /// The previous quaternion as given; zero before the first, whose dot
+    /// product with any quaternion is not negative.
+    prev: [f64; 4],
     /// Whether the quaternions are currently being negated.
     negate: bool,
     /// Sign discontinuities found so far.
@@ -1090,15 +1091,18 @@ impl SignContinuity {
 
     /// The next quaternion, negated when it must be to continue the signs
     /// of those before it.
+    ///
+    /// Without a branch on the signs, which may flip at random from one
+    /// segment to the next: the flip is counted and the quaternion
+    /// multiplied by ±1 (exact).
+    #[inline]
     pub fn next(&mut self, raw: [f64; 4]) -> [f64; 4] {
-        if let Some(prev) = self.prev
-            && raw.iter().zip(&prev).map(|(a, b)| a * b).sum::<f64>() < 0.0
-        {
-            self.negate = !self.negate;
-            self.discontinuities += 1;
-        }
-        self.prev = Some(raw);
-        if self.negate { raw.map(|c| -c) } else { raw }
+        let flip = raw.iter().zip(&self.prev).map(|(a, b)| a * b).sum::<f64>() < 0.0;
+        self.negate ^= flip;
+        self.discontinuities += usize::from(flip);
+        self.prev = raw;
+        let sign = 1.0 - 2.0 * f64::from(u8::from(self.negate));
+        raw.map(|c| c * sign)
     }
 }
 
