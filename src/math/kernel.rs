@@ -73,14 +73,17 @@ impl Kernel {
             }
         } else {
             // φ = acosh c, by log1p near 1 and ln(2c) where c² would overflow.
-            let phi = if c > 1e8 {
-                libm::log(c) + std::f64::consts::LN_2
+            // Below that, log1p's argument is e^φ − 1 = c − 1 + √(c² − 1)
+            // itself, free of cancellation: no expm1 is needed for it.
+            let (phi, expm1_phi) = if c > 1e8 {
+                let phi = libm::log(c) + std::f64::consts::LN_2;
+                (phi, libm::expm1(phi))
             } else {
                 let cm1 = c - 1.0;
-                libm::log1p(cm1 + (cm1 * (c + 1.0)).sqrt())
+                let expm1_phi = cm1 + (cm1 * (c + 1.0)).sqrt();
+                (libm::log1p(expm1_phi), expm1_phi)
             };
             if phi <= SINH_LIMIT {
-                let expm1_phi = libm::expm1(phi);
                 Form::Sinh {
                     phi,
                     inv_sinh: 1.0 / sinh_of_expm1(expm1_phi),
