@@ -53,6 +53,6 @@ pub use gltf_io::{
 };
 pub use json_path::JsonPath;
 pub use math::{Axis, Hemisphere};
-pub use ordered::available_threads;
+pub use ordered::{available_threads, machine_threads};
 pub use resample::FrameRate;
 pub use track::{AxisChoice, Interpolation, MinkowskiOptions, OnInvalid, Property, RotationReport, Space, Track};

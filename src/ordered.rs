@@ -19,8 +19,17 @@ pub fn available_threads() -> usize {
         .and_then(|n| n.parse::<usize>().ok());
     match configured {
         Some(n) if n > 0 => n,
-        _ => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        _ => machine_threads(),
     }
+}
+
+/// The machine's parallelism (`std::thread::available_parallelism`, 1
+/// where it is unknown), found once per process: each call of
+/// `available_parallelism` reads the cgroup files again, a fraction of a
+/// millisecond at the start of every run.
+pub fn machine_threads() -> usize {
+    static THREADS: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
+    *THREADS.get_or_init(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
 }
 
 /// What the workers and the taker share.

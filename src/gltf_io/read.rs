@@ -839,7 +839,7 @@ fn read_large(file: &std::fs::File, len: u64) -> std::io::Result<Option<(FileByt
     // as usual.
     let _ = bytes.advise(memmap2::Advice::HugePage);
     let threads = if len >= PARALLEL_READ {
-        std::thread::available_parallelism().map_or(1, |n| n.get().min(4))
+        crate::ordered::machine_threads().min(4)
     } else {
         1
     };

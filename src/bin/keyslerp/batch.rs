@@ -136,7 +136,7 @@ pub fn resample(args: &ResampleArgs, options: &ResampleOptions, roots: &ReadRoot
 /// than there are jobs.
 pub fn workers(jobs: Option<u16>, count: usize) -> usize {
     jobs.map_or_else(
-        || std::thread::available_parallelism().map_or(1, |n| n.get()),
+        keyslerp::machine_threads,
         usize::from,
     )
     .min(count.max(1))
