@@ -135,11 +135,8 @@ pub fn resample(args: &ResampleArgs, options: &ResampleOptions, roots: &ReadRoot
 /// The number of workers: `--jobs`, or the number of cores, and no more
 /// than there are jobs.
 pub fn workers(jobs: Option<u16>, count: usize) -> usize {
-    jobs.map_or_else(
-        keyslerp::machine_threads,
-        usize::from,
-    )
-    .min(count.max(1))
+    jobs.map_or_else(keyslerp::machine_threads, usize::from)
+        .min(count.max(1))
 }
 
 /// Runs `work` on jobs `0..count` on `workers` threads, each taking the
