@@ -210,6 +210,8 @@ pub fn key_stats(keys: &[DQuat]) -> KeyStats {
         squared_ratios.push(r);
     }
     sign_flips.truncate(flips);
+    // What was reserved for every step goes back (glibc shrinks in place).
+    sign_flips.shrink_to_fit();
     let candidate = (largest * (1.0 - 2e-9)).min(HALF_TURN_RATIO * HALF_TURN_RATIO);
     let mut max_step_deg = 0.0f64;
     let mut half_turns = Vec::new();
