@@ -132,16 +132,21 @@ pub fn write_resampled(model: &Model, path: &std::path::Path) -> Result<Vec<Anim
 /// them.
 pub fn write_resampled_on(model: &Model, path: &std::path::Path, threads: usize) -> Result<Vec<AnimationSummary>> {
     let threads = threads.max(1);
-    let (out, later) = plan_output(model)?;
-    let order = out.later_keys();
-    let mut summaries = out.summaries().to_vec();
+    let (builder, summaries, later) = plan_samplers(model)?;
     let source = model.asset().source().map(std::path::Path::to_path_buf);
+    // The samplers are evaluated in the order their data is laid out (the
+    // order they were planned in) while the document is finished on this
+    // thread, which takes about as long as evaluating a few of them; the
+    // writing checks that each piece is the one it asks for.
     crate::ordered::in_order(
-        order.len(),
+        later.len(),
         threads,
         2 * threads,
-        |i| (order[i], later[order[i]].evaluate(model)),
+        |i| (i, later[i].evaluate(model)),
         |next| {
+            let out = builder.finish(summaries)?;
+            debug_assert!(out.later_keys().into_iter().eq(0..later.len()), "laid out as planned");
+            let mut summaries = out.summaries().to_vec();
             let mut made = |key: usize| {
                 let l = &later[key];
                 // The file asks for the pieces in the order they were made.
@@ -157,10 +162,10 @@ pub fn write_resampled_on(model: &Model, path: &std::path::Path, threads: usize)
                 add_evaluated(&mut summaries[l.summary], &dense);
                 Ok(dense.bytes)
             };
-            out.write_with(path, &mut made)
+            out.write_with(path, &mut made)?;
+            Ok(summaries)
         },
-    )?;
-    Ok(summaries)
+    )
 }
 
 fn later_missing(key: usize) -> crate::error::Error {
@@ -203,6 +208,14 @@ fn add_evaluated(summary: &mut AnimationSummary, dense: &DenseFloat32) {
 /// the model holds them. Fails with the model's first problem, if it has
 /// any.
 fn plan_output<'a>(model: &Model<'a>) -> Result<(Resampled<'a>, Vec<LaterSampler>)> {
+    let (builder, summaries, later) = plan_samplers(model)?;
+    Ok((builder.finish(summaries)?, later))
+}
+
+/// The first part of [`plan_output`]: every resampled sampler's place in
+/// the output, before the document is finished.
+#[allow(clippy::type_complexity)]
+fn plan_samplers<'a>(model: &Model<'a>) -> Result<(write::Builder<'a>, Vec<AnimationSummary>, Vec<LaterSampler>)> {
     model.ensure_ok()?;
     let options = model.options();
     let mut builder = write::Builder::new(model.asset(), options.decode_meshopt, options.reduce.is_some());
@@ -257,7 +270,7 @@ fn plan_output<'a>(model: &Model<'a>) -> Result<(Resampled<'a>, Vec<LaterSampler
         }
         summaries.push(summary);
     }
-    Ok((builder.finish(summaries)?, later))
+    Ok((builder, summaries, later))
 }
 
 #[cfg(test)]
