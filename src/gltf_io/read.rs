@@ -1120,6 +1120,36 @@ mod tests {
     }
 
     #[test]
+    fn a_large_glb_opened_is_the_glb_parsed_from_memory() {
+        // A GLB over each threshold: its binary chunk read into memory of
+        // its own (on Linux) is the same buffer as from a vector.
+        let dir = tempfile::tempdir().unwrap();
+        for bin_len in [LARGE_READ as usize, PARALLEL_READ as usize] {
+            let json = format!(r#"{{"asset":{{"version":"2.0"}},"buffers":[{{"byteLength":{bin_len}}}]}}"#);
+            let json = format!("{json:<width$}", width = json.len().next_multiple_of(4));
+            let mut glb = Vec::new();
+            glb.extend_from_slice(b"glTF");
+            glb.extend_from_slice(&2u32.to_le_bytes());
+            glb.extend_from_slice(&((12 + 8 + json.len() + 8 + bin_len) as u32).to_le_bytes());
+            glb.extend_from_slice(&(json.len() as u32).to_le_bytes());
+            glb.extend_from_slice(b"JSON");
+            glb.extend_from_slice(json.as_bytes());
+            glb.extend_from_slice(&(bin_len as u32).to_le_bytes());
+            glb.extend_from_slice(b"BIN\0");
+            glb.extend((0..bin_len).map(|i| (i % 253) as u8 ^ (i >> 12) as u8));
+            let path = dir.path().join("a.glb");
+            std::fs::write(&path, &glb).unwrap();
+            let opened = Asset::open(&path).unwrap();
+            let whole = Asset::from_vec(glb, Some(dir.path())).unwrap();
+            assert_eq!(opened.root, whole.root);
+            assert!(opened.buffer(0).unwrap() == whole.buffer(0).unwrap(), "{bin_len}");
+            assert_eq!(matches!(opened.glb, FileBytes::Heap(_)), cfg!(not(target_os = "linux")));
+            // A copy holds the same bytes.
+            assert!(opened.clone().buffer(0).unwrap() == whole.buffer(0).unwrap());
+        }
+    }
+
+    #[test]
     fn large_files_read_in_pieces_are_the_file() {
         let dir = tempfile::tempdir().unwrap();
         // Just over each threshold, lengths no piece divides, every byte
