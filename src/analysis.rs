@@ -13,8 +13,8 @@
 use glam::DQuat;
 use serde::Serialize;
 
-use crate::math::angle_between;
 use crate::math::minkowski::{Axis, split_norm};
+use crate::math::{angle_between, sign_factor};
 
 /// min, mean and max of a series, and max/min (`None` when min is 0).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -203,8 +203,8 @@ pub fn key_stats(keys: &[DQuat]) -> KeyStats {
         let flip = w[0].dot(w[1]) < 0.0;
         sign_flips[flips] = i;
         flips += usize::from(flip);
-        // −w[1] or w[1] by a factor of ±1 (exact), not by a branch.
-        let b = w[1] * (1.0 - 2.0 * f64::from(u8::from(flip)));
+        // −w[1] or w[1] by a factor of ±1, not by a branch.
+        let b = w[1] * sign_factor(flip);
         let r = (w[0] - b).length_squared() / (w[0] + b).length_squared();
         largest = largest.max(r);
         squared_ratios.push(r);

@@ -1101,7 +1101,7 @@ impl SignContinuity {
         self.negate ^= flip;
         self.discontinuities += usize::from(flip);
         self.prev = raw;
-        let sign = 1.0 - 2.0 * f64::from(u8::from(self.negate));
+        let sign = crate::math::sign_factor(self.negate);
         raw.map(|c| c * sign)
     }
 }

@@ -11,7 +11,7 @@ pub mod quat;
 pub mod split;
 
 pub use minkowski::{Axis, Hemisphere};
-pub use quat::{Segment, align_sign, angle_between, slerp};
+pub use quat::{Segment, align_sign, angle_between, sign_factor, slerp};
 pub use split::SplitQuat;
 
 /// A pair of keys with no interpolating path, or a key that is not a rotation.

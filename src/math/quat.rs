@@ -27,6 +27,14 @@ pub fn normalize(q: DQuat) -> Result<DQuat, MathError> {
     Ok(DQuat::from_array(q.to_array().map(|c| c / len)))
 }
 
+/// −1 if `negative`, else 1: a factor that negates a value exactly, or
+/// leaves it as it is, without a branch on `negative` (for signs that flip
+/// at random, which no branch predictor foresees).
+#[inline(always)]
+pub fn sign_factor(negative: bool) -> f64 {
+    1.0 - 2.0 * f64::from(u8::from(negative))
+}
+
 /// The representative of `q` (of `q` and `−q`) whose dot product with
 /// `reference` is non-negative.
 pub fn align_sign(reference: DQuat, q: DQuat) -> DQuat {
