@@ -116,9 +116,9 @@ pub struct ChannelReport {
     /// Output frames: the dense frames for resampled channels, the keys for
     /// STEP channels (which `resample` keeps as they are).
     pub frames: usize,
-    /// Frame times, seconds.
+    /// Frame times, seconds (shared by the channels of an animation).
     #[serde(serialize_with = "shared_series")]
-    pub times: Vec<f64>,
+    pub times: std::sync::Arc<[f64]>,
     /// The paper's V at every frame.
     #[serde(serialize_with = "own_series")]
     pub velocity: Vec<f64>,
@@ -281,7 +281,8 @@ fn channel_report(
     options: &ReportOptions,
 ) -> Result<Option<ChannelReport>> {
     let anim = &model.animations()[a];
-    let seconds = model.frames(a).map(|f| f.seconds.as_slice()).unwrap_or(&[]);
+    let no_frames = std::sync::Arc::from([]);
+    let seconds = model.frames(a).map_or(&no_frames, |f| &f.seconds);
     let sampler = &anim.samplers[info.sampler];
     let Some(track) = model.track(a, info.sampler).transpose()? else {
         return Ok(None);
@@ -293,7 +294,7 @@ fn channel_report(
     let ctx = ChannelContext {
         info,
         sampler,
-        track: &track,
+        track,
         seconds,
     };
     ctx.report(frames, options.resample.space, options.compare).map(Some)
@@ -322,6 +323,8 @@ struct JsonDoc<'w> {
     /// `{ … "minkowski": …` without its closing line.
     head: String,
     channels: usize,
+    /// The text of the list being written, reused for every list.
+    text: Vec<u8>,
 }
 
 impl<'w> JsonDoc<'w> {
@@ -335,7 +338,12 @@ impl<'w> JsonDoc<'w> {
         };
         let head = serde_json::to_string_pretty(&head).map_err(|e| ErrorKind::Json(e.to_string()))?;
         let head = head.strip_suffix("\n}").unwrap_or(&head).to_string();
-        Ok(JsonDoc { out, head, channels: 0 })
+        Ok(JsonDoc {
+            out,
+            head,
+            channels: 0,
+            text: Vec::new(),
+        })
     }
 
     /// Writes the separator before the next channel.
@@ -363,11 +371,14 @@ impl<'w> JsonDoc<'w> {
     /// [`JsonDoc::serialise`] into memory, sized for the channel's numbers
     /// so that the buffer is rarely grown (and copied): at the depth of a
     /// channel's lists a number usually takes about 28 bytes (8 spaces,
-    /// about 18 characters, `,` and a newline), 32 are reserved.
-    fn serialise_to_vec(c: &ChannelReport) -> Result<SerialisedChannel> {
+    /// about 18 characters, `,` and a newline), 32 are reserved. The
+    /// velocities and speeds are left out as numbers, moved out of `c`, and
+    /// formatted only when the channel is written
+    /// ([`JsonDoc::serialised_channel`]): as text they would take three and
+    /// a half times the memory while the channel waits.
+    fn serialise_to_vec(mut c: ChannelReport) -> Result<SerialisedChannel> {
         // The kept lists are left out (up to SHARED_SERIES_MAX numbers).
         let kept = |n: usize| if n > SHARED_SERIES_MAX { n } else { 0 };
-        // So are the velocities and speeds ([`own_series`]).
         let mut numbers = kept(c.key_times.len()) + kept(c.times.len());
         if let Some(m) = &c.minkowski {
             numbers += m.key_norms.len() + m.segment_end_speed_ratio.len();
@@ -376,19 +387,32 @@ impl<'w> JsonDoc<'w> {
             numbers += k.velocity.len() + k.speed_deg_per_s.len();
         }
         let mut bytes = Vec::with_capacity(1024 + 32 * numbers);
-        let (written, left_out) = SeriesCache::while_leaving_out(|| JsonDoc::serialise(c, &mut bytes));
+        // Serialised without them, each own series leaves an empty list out
+        // ([`own_series`]), given its numbers here in the order of the
+        // fields.
+        let own = [std::mem::take(&mut c.velocity), std::mem::take(&mut c.speed_deg_per_s)];
+        let (written, mut left_out) = SeriesCache::while_leaving_out(|| JsonDoc::serialise(&c, &mut bytes));
         written?;
         // Where each kept text goes: its placeholder, found in order.
         let needle = [PLACEHOLDER.as_bytes(), b",\n"].concat();
         let at: Vec<usize> = memchr::memmem::find_iter(&bytes, &needle).collect();
-        if at.len() != left_out.len() {
+        let own_left_out = left_out.iter().filter(|l| matches!(l, LeftOut::Own(_))).count();
+        if at.len() != left_out.len() || own_left_out != own.len() {
             // Not expected: then the channel is written whole.
+            [c.velocity, c.speed_deg_per_s] = own;
             let mut bytes = Vec::new();
-            JsonDoc::serialise(c, &mut bytes)?;
+            JsonDoc::serialise(&c, &mut bytes)?;
             return Ok(SerialisedChannel {
                 bytes,
                 shared: Vec::new(),
             });
+        }
+        let slots = left_out.iter_mut().filter_map(|l| match l {
+            LeftOut::Own(values) => Some(values),
+            LeftOut::Kept(_) => None,
+        });
+        for (values, numbers) in slots.zip(own) {
+            *values = numbers;
         }
         let shared = at.into_iter().zip(left_out).collect();
         Ok(SerialisedChannel { bytes, shared })
@@ -407,9 +431,16 @@ impl<'w> JsonDoc<'w> {
     fn serialised_channel(&mut self, c: &SerialisedChannel) -> Result<()> {
         self.next()?;
         let mut from = 0;
-        for (at, text) in &c.shared {
+        for (at, left_out) in &c.shared {
             self.out.write_all(&c.bytes[from..*at])?;
-            self.out.write_all(text.bytes())?;
+            match left_out {
+                LeftOut::Kept(text) => self.out.write_all(text.get().as_bytes())?,
+                LeftOut::Own(values) => {
+                    self.text.clear();
+                    list_text(values, &mut self.text);
+                    self.out.write_all(&self.text)?;
+                }
+            }
             from = at + PLACEHOLDER.len();
         }
         Ok(self.out.write_all(&c.bytes[from..])?)
@@ -460,7 +491,7 @@ pub fn write_json(file: &str, asset: &Asset, options: &ReportOptions, out: &mut 
             let Some(c) = channel_report(&model, a, channels[i], options)? else {
                 return Ok(None);
             };
-            JsonDoc::serialise_to_vec(&c).map(Some)
+            JsonDoc::serialise_to_vec(c).map(Some)
         };
         crate::ordered::in_order(channels.len(), threads, 2 * threads, make, |next| {
             while let Some(channel) = next() {
@@ -505,21 +536,13 @@ struct SerialisedChannel {
     shared: Vec<(usize, LeftOut)>,
 }
 
-/// The text of a list left out of a serialised channel.
+/// A list left out of a serialised channel.
 enum LeftOut {
     /// Kept and shared with other channels ([`shared_series`]).
     Kept(Shared),
-    /// The channel's own, formatted apart ([`own_series`]).
-    Own(Vec<u8>),
-}
-
-impl LeftOut {
-    fn bytes(&self) -> &[u8] {
-        match self {
-            LeftOut::Kept(text) => text.get().as_bytes(),
-            LeftOut::Own(text) => text,
-        }
-    }
+    /// The channel's own numbers ([`own_series`]), formatted by
+    /// [`list_text`] when the channel is written.
+    Own(Vec<f64>),
 }
 
 /// The JSON text of float lists written as a channel's field
@@ -676,33 +699,36 @@ impl SeriesCache {
 }
 
 /// Serialises a channel's velocities or speeds, a number per frame: while
-/// [`JsonDoc::serialise_to_vec`] writes the channel, formatted by
-/// [`list_text`] and left out, to be written in their place; otherwise as
-/// any list. (serde_json's machinery for each element of a list costs about
-/// as much as formatting the number.)
+/// [`JsonDoc::serialise_to_vec`] writes the channel, left out, to be
+/// formatted by [`list_text`] and written in their place; otherwise as any
+/// list. (serde_json's machinery for each element of a list costs about as
+/// much as formatting the number.)
 fn own_series<S: serde::Serializer>(values: &[f64], serializer: S) -> std::result::Result<S::Ok, S::Error> {
     if !SeriesCache::leaving_out() {
         return values.serialize(serializer);
     }
-    match SeriesCache::leave_out(LeftOut::Own(list_text(values)), serializer) {
+    // `serialise_to_vec` has moved the numbers out, and gives them back.
+    match SeriesCache::leave_out(LeftOut::Own(Vec::new()), serializer) {
         Ok(written) => written,
         Err(serializer) => values.serialize(serializer),
     }
 }
 
-/// The bytes a list of numbers, a channel's field, is written as by the
-/// channel's serializer ([`Nested::at_depth`]`(CHANNEL_DEPTH)`): serde_json's
-/// pretty layout, each number as serde_json writes it (zmij's shortest form
-/// that reads back the same, `null` where not finite) on its own line.
-fn list_text(values: &[f64]) -> Vec<u8> {
+/// Appends to `out` the bytes a list of numbers, a channel's field, is
+/// written as by the channel's serializer
+/// ([`Nested::at_depth`]`(CHANNEL_DEPTH)`): serde_json's pretty layout,
+/// each number as serde_json writes it (zmij's shortest form that reads
+/// back the same, `null` where not finite) on its own line.
+fn list_text(values: &[f64], out: &mut Vec<u8>) {
     /// A number's line break and indentation, four levels in; its last
     /// two spaces and the comma go before the closing bracket.
     const LINE: &[u8; 10] = b",\n        ";
     const _: () = assert!(LINE.len() == 2 + 2 * (CHANNEL_DEPTH + 2));
     if values.is_empty() {
-        return b"[]".to_vec();
+        out.extend_from_slice(b"[]");
+        return;
     }
-    let mut out = Vec::with_capacity(values.len() * (LINE.len() + 24) + LINE.len());
+    out.reserve(values.len() * (LINE.len() + 24) + LINE.len());
     fn text(buffer: &mut zmij::Buffer, v: f64) -> &[u8] {
         if v.is_finite() {
             buffer.format_finite(v).as_bytes()
@@ -726,24 +752,20 @@ fn list_text(values: &[f64]) -> Vec<u8> {
     let mut a = text(&mut x, *values.next().expect("not empty"));
     loop {
         let Some(&v) = values.next() else {
-            put(&mut out, a);
+            put(out, a);
             break;
         };
         let b = text(&mut y, v);
-        put(&mut out, a);
+        put(out, a);
         let Some(&v) = values.next() else {
-            put(&mut out, b);
+            put(out, b);
             break;
         };
         a = text(&mut x, v);
-        put(&mut out, b);
+        put(out, b);
     }
     out.extend_from_slice(&LINE[1..LINE.len() - 2]);
     out.push(b']');
-    // The text waits, beside others, until its channel is written: what was
-    // reserved for the longest numbers goes back (glibc shrinks in place).
-    out.shrink_to_fit();
-    out
 }
 
 /// Serialises a channel's key times or frame times: while
@@ -866,15 +888,16 @@ enum Frames<'m> {
 struct ChannelContext<'a> {
     info: &'a ChannelInfo,
     sampler: &'a SamplerData,
-    track: &'a Track,
-    seconds: &'a [f64],
+    /// Its track, whose key times go into the report.
+    track: Track,
+    seconds: &'a std::sync::Arc<[f64]>,
 }
 
 impl ChannelContext<'_> {
     /// The frame times, velocity profile and rotation report of this
     /// channel's `frames`. Dense frames are scanned as they are made, a run
     /// of float32 frames at a time, and never held.
-    fn profile(&self, frames: Frames) -> Result<(Vec<f64>, VelocityProfile, RotationReport)> {
+    fn profile(&self, frames: Frames) -> Result<(std::sync::Arc<[f64]>, VelocityProfile, RotationReport)> {
         let mut velocity = Vec::with_capacity(self.seconds.len());
         let mut speed_deg_per_s = Vec::with_capacity(self.seconds.len());
         let mut put = |v, s| {
@@ -882,15 +905,15 @@ impl ChannelContext<'_> {
             speed_deg_per_s.push(s);
         };
         let mut scan = ProfileScan::default();
-        let mut each = |run: &[f32]| scan.push_float32(self.seconds, run, &mut put);
-        let (info, track) = (self.info, self.track);
+        let mut each = |run: &[f32]| scan.push_float32(&self.seconds[..], run, &mut put);
+        let (info, track) = (self.info, &self.track);
         let rotation = match frames {
             Frames::Keys => {
                 // Kept as it is: the frames are the keys, sign-aligned for V.
                 let mut values: Vec<f64> = (0..track.times().len()).flat_map(|i| track.value(i).to_vec()).collect();
                 crate::track::make_sign_continuous(&mut values);
                 let profile = velocity_profile(track.times(), &unit_frames(&values));
-                return Ok((track.times().to_vec(), profile, RotationReport::default()));
+                return Ok((track.times().into(), profile, RotationReport::default()));
             }
             Frames::Resampled(model, a) => {
                 let scanned = model.scan(a, info.sampler, track, &mut each);
@@ -898,21 +921,21 @@ impl ChannelContext<'_> {
             }
             Frames::InSpace(space) => {
                 let (plan, rotation) = track.rotation_segments(space).map_err(|e| channel_error(info, e))?;
-                float32_frames(track, &plan, self.seconds, &mut each).map_err(|e| channel_error(info, e))?;
+                float32_frames(track, &plan, &self.seconds[..], &mut each).map_err(|e| channel_error(info, e))?;
                 rotation
             }
         };
         scan.finish(&mut put);
         Ok((
-            self.seconds.to_vec(),
+            self.seconds.clone(),
             VelocityProfile::of(velocity, speed_deg_per_s),
             rotation,
         ))
     }
 
     /// The report of the channel, whose frames are `frames`.
-    fn report(&self, frames: Frames, space: Space, compare: bool) -> Result<ChannelReport> {
-        let (info, track) = (self.info, self.track);
+    fn report(self, frames: Frames, space: Space, compare: bool) -> Result<ChannelReport> {
+        let (info, track) = (self.info, &self.track);
         let keys = track.rotation_keys();
         let KeyStats {
             sign_flips,
@@ -960,7 +983,8 @@ impl ChannelContext<'_> {
         } else {
             None
         };
-        let key_times = track.times().to_vec();
+        let interpolation = track.interpolation().name();
+        let key_times = self.track.into_times();
         Ok(ChannelReport {
             animation: info.animation,
             animation_name: info.animation_name.clone(),
@@ -969,7 +993,7 @@ impl ChannelContext<'_> {
             node: info.node.unwrap_or_default(),
             node_name: info.node_name.clone(),
             sampler: info.sampler,
-            interpolation: track.interpolation().name(),
+            interpolation,
             keys: key_times.len(),
             time_range: [key_times[0], key_times[key_times.len() - 1]],
             sign_flips: sign_flips.len(),
@@ -1141,7 +1165,9 @@ mod tests {
                 .strip_prefix(&field)
                 .and_then(|w| w.strip_suffix(&closing))
                 .unwrap();
-            assert_eq!(String::from_utf8(list_text(&values)).unwrap(), want, "{values:?}");
+            let mut text = b"kept".to_vec();
+            list_text(&values, &mut text);
+            assert_eq!(String::from_utf8(text).unwrap(), format!("kept{want}"), "{values:?}");
         }
     }
 }

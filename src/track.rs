@@ -513,6 +513,11 @@ impl Track {
         &self.times
     }
 
+    /// The key times, given up with the track.
+    pub fn into_times(self) -> Vec<f64> {
+        self.times
+    }
+
     /// The value of key `i` (for cubic splines the value, not a tangent).
     pub fn value(&self, i: usize) -> &[f64] {
         let w = self.width;

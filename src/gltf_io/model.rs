@@ -110,8 +110,9 @@ impl Problems {
 pub struct AnimationFrames {
     /// As stored, float32.
     pub times: Vec<f32>,
-    /// The same times in f64, as the frames are evaluated.
-    pub seconds: Vec<f64>,
+    /// The same times in f64, as the frames are evaluated (shared with the
+    /// reports of the animation's channels).
+    pub seconds: std::sync::Arc<[f64]>,
 }
 
 /// A checked asset: its animations, their frame grids for the options,
