@@ -57,20 +57,38 @@ pub fn angle_between(a: DQuat, b: DQuat) -> f64 {
 /// their chord `|a − b|`.
 #[inline]
 fn aligned_angle(a: DQuat, b: DQuat, chord: f64) -> f64 {
-    4.0 * libm::atan2(chord, (a + b).length())
+    4.0 * atan2_of_chords(chord, (a + b).length())
+}
+
+/// `atan2(y, x)` for the chords `y = |a − b|` and `x = |a + b|` of `a · b ≥ 0`,
+/// bit for bit. Then `0 ≤ y ≤ x`, and unless both are 0, `x > 0`, where
+/// libm's `atan2` is `atan(y / x)` (its other cases are `y` or `x` zero,
+/// infinite or NaN, a ratio above 2⁶⁴, or `x < 0`; for `y = 0` it returns
+/// `y`, as `atan(0)` does). One division and `atan` cost less than
+/// `atan2`'s tests of both arguments.
+#[inline]
+fn atan2_of_chords(y: f64, x: f64) -> f64 {
+    if x > 0.0 && y <= x {
+        libm::atan(y / x)
+    } else {
+        libm::atan2(y, x)
+    }
 }
 
 /// The chord `|a − b|` of `b` as given, and [`angle_between`]`(a, b)`
 /// computed with it when `b` is already the representative closer to `a`
 /// (`a · b ≥ 0`), bit for bit the same: `a − b` is `−(b − a)` exactly.
+/// Then the square roots of the two chords are taken side by side (two
+/// lanes of one vector register where the target has them, each as
+/// [`DQuat::length`] rounds it).
 #[inline]
 pub fn chord_and_angle(a: DQuat, b: DQuat) -> (f64, f64) {
-    let chord = (a - b).length();
     if a.dot(b) < 0.0 {
-        (chord, angle_between(a, b))
-    } else {
-        (chord, aligned_angle(a, b, chord))
+        return ((a - b).length(), angle_between(a, b));
     }
+    let (d, s) = (a - b, a + b);
+    let [chord, sum] = [d.dot(d), s.dot(s)].map(f64::sqrt);
+    (chord, 4.0 * atan2_of_chords(chord, sum))
 }
 
 /// One slerp segment between two keys: the keys plus the cosine of the pair.
@@ -365,6 +383,20 @@ mod tests {
                 let (chord, angle) = chord_and_angle(p, q);
                 prop_assert_eq!(chord.to_bits(), (q - p).length().to_bits());
                 prop_assert_eq!(angle.to_bits(), angle_between(p, q).to_bits());
+                // The documented formula, with libm's atan2 itself.
+                let q = align_sign(p, q);
+                let want = 4.0 * libm::atan2((p - q).length(), (p + q).length());
+                prop_assert_eq!(angle.to_bits(), want.to_bits());
+            }
+        }
+
+        #[test]
+        fn atan2_of_chords_is_atan2_bit_for_bit(x in 0.0f64..4.0, r in 0.0f64..=1.0, scale in -300i32..300) {
+            // Every ratio up to 1, at every scale, and the cases atan2 tests
+            // for: y = 0, x = 1, x = y, both 0.
+            let x = x * 2f64.powi(scale);
+            for (y, x) in [(r * x, x), (0.0, x), (r, 1.0), (x, x), (0.0, 0.0), (r * x, f64::NAN)] {
+                prop_assert_eq!(atan2_of_chords(y, x).to_bits(), libm::atan2(y, x).to_bits(), "{} {}", y, x);
             }
         }
 
