@@ -39,8 +39,13 @@ enum Form {
     /// −1 < c < 1: sin(tθ)/sin θ, with `inv_sin` = 1/sin θ.
     Elliptic { theta: f64, inv_sin: f64 },
     /// c > 1 with φ ≤ [`SINH_LIMIT`]: sinh(tφ)/sinh φ from `expm1`, with
-    /// `inv_sinh` = 1/sinh φ and `expm1_phi` = e^φ − 1.
-    Sinh { phi: f64, inv_sinh: f64, expm1_phi: f64 },
+    /// `inv_sinh` = 1/sinh φ, `expm1_phi` = e^φ − 1 and `inv_exp` = e^−φ.
+    Sinh {
+        phi: f64,
+        inv_sinh: f64,
+        expm1_phi: f64,
+        inv_exp: f64,
+    },
     /// c > 1: sinh(tφ)/sinh φ in overflow-free form; `inv_denom` =
     /// 1/expm1(−2φ).
     Hyperbolic { phi: f64, inv_denom: f64 },
@@ -88,6 +93,7 @@ impl Kernel {
                     phi,
                     inv_sinh: 1.0 / sinh_of_expm1(expm1_phi),
                     expm1_phi,
+                    inv_exp: 1.0 / (expm1_phi + 1.0),
                 }
             } else {
                 Form::Hyperbolic {
@@ -134,6 +140,32 @@ impl Kernel {
         self.weights_general(t, s)
     }
 
+    /// Weights in the ratio of [`Kernel::weights`], `(λ·b(1 − t), λ·b(t))`
+    /// for some `λ > 0` that may depend on `t`, for combinations that are
+    /// normalised afterwards. For `c > 1` with φ up to 300, with
+    /// `u = e^{tφ}` and `E = e^φ`, `λ = 2u·sinh φ`:
+    /// `2u·sinh(tφ) = (u − 1)(u + 1)` and
+    /// `2u·sinh((1 − t)φ) = (E − u)(E + u)/E`, from one `expm1` and no
+    /// division. Near t = 1, `E − u` cancels to an absolute error of about
+    /// 2 ulp(E) in the first, against a second of about E²: a few parts in
+    /// 10¹⁶ of the point. Otherwise the weights themselves.
+    #[inline]
+    pub fn scaled_weights(&self, t: f64) -> (f64, f64) {
+        if let Form::Sinh {
+            phi,
+            expm1_phi,
+            inv_exp,
+            ..
+        } = self.form
+            && t > 0.0
+            && t < 1.0
+        {
+            let e1 = libm::expm1(t * phi);
+            return ((expm1_phi - e1) * (expm1_phi + e1 + 2.0) * inv_exp, e1 * (e1 + 2.0));
+        }
+        self.weights(t)
+    }
+
     /// [`Kernel::weights`] in every other case.
     #[inline(never)]
     fn weights_general(&self, t: f64, s: f64) -> (f64, f64) {
@@ -149,6 +181,7 @@ impl Kernel {
                 phi,
                 inv_sinh,
                 expm1_phi,
+                ..
             } if t > 0.0 && t < 1.0 => {
                 let e1 = libm::expm1(t * phi);
                 let e2 = (expm1_phi - e1) / (e1 + 1.0);
@@ -396,6 +429,34 @@ mod tests {
             }
             assert!(k.weights(f64::NAN).1.is_nan());
         }
+    }
+
+    #[test]
+    fn scaled_weights_are_in_the_ratio_of_the_weights() {
+        // Every form (the series, elliptic, sinh up to and past its limit),
+        // t across the arc and within 1e−12 of either end: a positive
+        // multiple of the weights, the same direction within 1e−15.
+        let cs = (0..200).map(|i| 1.0 + 1e-3 * 1.1f64.powi(i)).chain([
+            -0.999, -0.5, 0.0, 0.5, 0.995, 1.0, 1.005, 1e10, 1e50, 1e100, 1e129, 1e130, 1e300,
+        ]);
+        let ts = (1..64)
+            .map(|i| i as f64 / 64.0)
+            .chain([1e-12, 1e-6, 1.0 - 1e-6, 1.0 - 1e-12, 0.0, 1.0]);
+        let mut worst: f64 = 0.0;
+        for c in cs {
+            let kernel = Kernel::new(c);
+            for t in ts.clone() {
+                let (a, b) = kernel.weights(t);
+                let (x, y) = kernel.scaled_weights(t);
+                assert!(x >= 0.0 && y >= 0.0 && x + y > 0.0, "c = {c}, t = {t}: {x}, {y}");
+                let sine = (x * b - y * a).abs() / (x.hypot(y) * a.hypot(b));
+                worst = worst.max(sine);
+                if t == 0.0 || t == 1.0 {
+                    assert_eq!((x, y), (a, b), "exact at the ends");
+                }
+            }
+        }
+        assert!(worst <= 1e-15, "directions {worst:e} apart");
     }
 
     #[test]

@@ -105,7 +105,9 @@ pub fn chord_and_angle(a: DQuat, b: DQuat) -> (f64, f64) {
 /// 1 (3 ulps measured over millions of segments of every angle), and the
 /// point within 4 ulps, relative to each component, of the normalised one:
 /// float32 frames made from it are the same in all but about one value in
-/// 10⁸, and then one float32 ulp apart.
+/// 10⁸, and then one float32 ulp apart. Other combinations are normalised,
+/// so their weights need only be in the right ratio
+/// ([`kernel::Kernel::scaled_weights`]: no division per frame).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Segment {
     /// First key, unit length.
@@ -177,7 +179,11 @@ impl Segment {
         if t >= 1.0 {
             return self.q;
         }
-        let (a, b) = self.kernel.weights(t);
+        let (a, b) = if self.renormalise {
+            self.kernel.scaled_weights(t)
+        } else {
+            self.kernel.weights(t)
+        };
         let x = self.p * (self.s0 * a) + self.q * (self.s1 * b);
         if !self.renormalise {
             return x;
