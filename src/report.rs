@@ -117,7 +117,7 @@ pub struct ChannelReport {
     /// STEP channels (which `resample` keeps as they are).
     pub frames: usize,
     /// Frame times, seconds (shared by the channels of an animation).
-    #[serde(serialize_with = "shared_series")]
+    #[serde(serialize_with = "frame_times")]
     pub times: std::sync::Arc<[f64]>,
     /// The paper's V at every frame.
     #[serde(serialize_with = "own_series")]
@@ -323,7 +323,8 @@ struct JsonDoc<'w> {
     /// `{ … "minkowski": …` without its closing line.
     head: String,
     channels: usize,
-    /// The text of the list being written, reused for every list.
+    /// The text of the list being written, [`LIST_PIECE`] bytes at a time,
+    /// reused for every list.
     text: Vec<u8>,
 }
 
@@ -377,9 +378,10 @@ impl<'w> JsonDoc<'w> {
     /// ([`JsonDoc::serialised_channel`]): as text they would take three and
     /// a half times the memory while the channel waits.
     fn serialise_to_vec(mut c: ChannelReport) -> Result<SerialisedChannel> {
-        // The kept lists are left out (up to SHARED_SERIES_MAX numbers).
+        // The kept lists are left out (up to SHARED_SERIES_MAX numbers), and
+        // so are the frame times, kept or not ([`frame_times`]).
         let kept = |n: usize| if n > SHARED_SERIES_MAX { n } else { 0 };
-        let mut numbers = kept(c.key_times.len()) + kept(c.times.len());
+        let mut numbers = kept(c.key_times.len());
         if let Some(m) = &c.minkowski {
             numbers += m.key_norms.len() + m.segment_end_speed_ratio.len();
         }
@@ -409,7 +411,7 @@ impl<'w> JsonDoc<'w> {
         }
         let slots = left_out.iter_mut().filter_map(|l| match l {
             LeftOut::Own(values) => Some(values),
-            LeftOut::Kept(_) => None,
+            LeftOut::Kept(_) | LeftOut::Frames(_) => None,
         });
         for (values, numbers) in slots.zip(own) {
             *values = numbers;
@@ -435,11 +437,8 @@ impl<'w> JsonDoc<'w> {
             self.out.write_all(&c.bytes[from..*at])?;
             match left_out {
                 LeftOut::Kept(text) => self.out.write_all(text.get().as_bytes())?,
-                LeftOut::Own(values) => {
-                    self.text.clear();
-                    list_text(values, &mut self.text);
-                    self.out.write_all(&self.text)?;
-                }
+                LeftOut::Own(values) => write_list(values, &mut self.text, LIST_PIECE, self.out)?,
+                LeftOut::Frames(values) => write_list(values, &mut self.text, LIST_PIECE, self.out)?,
             }
             from = at + PLACEHOLDER.len();
         }
@@ -482,7 +481,7 @@ pub fn write_json(file: &str, asset: &Asset, options: &ReportOptions, out: &mut 
         if model.frames(a).is_some_and(|f| f.times.len() > PARALLEL_FRAMES) {
             for info in channels {
                 if let Some(c) = channel_report(&model, a, info, options)? {
-                    doc.channel(&c)?;
+                    doc.serialised_channel(&JsonDoc::serialise_to_vec(c)?)?;
                 }
             }
             continue;
@@ -541,8 +540,10 @@ enum LeftOut {
     /// Kept and shared with other channels ([`shared_series`]).
     Kept(Shared),
     /// The channel's own numbers ([`own_series`]), formatted by
-    /// [`list_text`] when the channel is written.
+    /// [`write_list`] when the channel is written.
     Own(Vec<f64>),
+    /// Frame times too many to keep ([`frame_times`]), formatted likewise.
+    Frames(std::sync::Arc<[f64]>),
 }
 
 /// The JSON text of float lists written as a channel's field
@@ -700,7 +701,7 @@ impl SeriesCache {
 
 /// Serialises a channel's velocities or speeds, a number per frame: while
 /// [`JsonDoc::serialise_to_vec`] writes the channel, left out, to be
-/// formatted by [`list_text`] and written in their place; otherwise as any
+/// formatted by [`write_list`] and written in their place; otherwise as any
 /// list. (serde_json's machinery for each element of a list costs about as
 /// much as formatting the number.)
 fn own_series<S: serde::Serializer>(values: &[f64], serializer: S) -> std::result::Result<S::Ok, S::Error> {
@@ -714,21 +715,28 @@ fn own_series<S: serde::Serializer>(values: &[f64], serializer: S) -> std::resul
     }
 }
 
-/// Appends to `out` the bytes a list of numbers, a channel's field, is
+/// The size of the pieces [`write_list`] writes a list in.
+const LIST_PIECE: usize = 1 << 16;
+
+/// Writes to `out` the bytes a list of numbers, a channel's field, is
 /// written as by the channel's serializer
 /// ([`Nested::at_depth`]`(CHANNEL_DEPTH)`): serde_json's pretty layout,
 /// each number as serde_json writes it (zmij's shortest form that reads
-/// back the same, `null` where not finite) on its own line.
-fn list_text(values: &[f64], out: &mut Vec<u8>) {
+/// back the same, `null` where not finite) on its own line. The text is
+/// made in `buffer`, and written whenever it holds `piece` bytes or more;
+/// the buffer is left empty.
+fn write_list(values: &[f64], buffer: &mut Vec<u8>, piece: usize, out: &mut dyn std::io::Write) -> std::io::Result<()> {
     /// A number's line break and indentation, four levels in; its last
     /// two spaces and the comma go before the closing bracket.
     const LINE: &[u8; 10] = b",\n        ";
     const _: () = assert!(LINE.len() == 2 + 2 * (CHANNEL_DEPTH + 2));
+    buffer.clear();
     if values.is_empty() {
-        out.extend_from_slice(b"[]");
-        return;
+        return out.write_all(b"[]");
     }
-    out.reserve(values.len() * (LINE.len() + 24) + LINE.len());
+    // Room for a piece and the line that completes it: the buffer is never
+    // grown while the list is written.
+    buffer.reserve(piece + LINE.len() + 24);
     fn text(buffer: &mut zmij::Buffer, v: f64) -> &[u8] {
         if v.is_finite() {
             buffer.format_finite(v).as_bytes()
@@ -743,29 +751,37 @@ fn list_text(values: &[f64], out: &mut Vec<u8>) {
     let (mut x, mut y) = (zmij::Buffer::new(), zmij::Buffer::new());
     let mut values = values.iter();
     let mut line = &LINE[1..];
-    let mut put = |out: &mut Vec<u8>, number: &[u8]| {
-        out.extend_from_slice(line);
-        out.extend_from_slice(number);
+    let mut put = |buffer: &mut Vec<u8>, number: &[u8]| -> std::io::Result<()> {
+        buffer.extend_from_slice(line);
+        buffer.extend_from_slice(number);
         line = LINE;
+        if buffer.len() >= piece {
+            out.write_all(buffer)?;
+            buffer.clear();
+        }
+        Ok(())
     };
-    out.push(b'[');
+    buffer.push(b'[');
     let mut a = text(&mut x, *values.next().expect("not empty"));
     loop {
         let Some(&v) = values.next() else {
-            put(out, a);
+            put(buffer, a)?;
             break;
         };
         let b = text(&mut y, v);
-        put(out, a);
+        put(buffer, a)?;
         let Some(&v) = values.next() else {
-            put(out, b);
+            put(buffer, b)?;
             break;
         };
         a = text(&mut x, v);
-        put(out, b);
+        put(buffer, b)?;
     }
-    out.extend_from_slice(&LINE[1..LINE.len() - 2]);
-    out.push(b']');
+    buffer.extend_from_slice(&LINE[1..LINE.len() - 2]);
+    buffer.push(b']');
+    out.write_all(buffer)?;
+    buffer.clear();
+    Ok(())
 }
 
 /// Serialises a channel's key times or frame times: while
@@ -776,6 +792,23 @@ fn shared_series<S: serde::Serializer>(values: &[f64], serializer: S) -> std::re
     match SeriesCache::serialize(values, serializer) {
         Ok(written) => written,
         Err(serializer) => values.serialize(serializer),
+    }
+}
+
+/// Serialises a channel's frame times: while [`JsonDoc::serialise_to_vec`]
+/// writes the channel, a list too long to keep ([`SHARED_SERIES_MAX`]) is
+/// left out, to be formatted by [`write_list`] in its place as the
+/// velocities are; otherwise as [`shared_series`].
+fn frame_times<S: serde::Serializer>(
+    values: &std::sync::Arc<[f64]>,
+    serializer: S,
+) -> std::result::Result<S::Ok, S::Error> {
+    if values.len() <= SHARED_SERIES_MAX || !SeriesCache::leaving_out() {
+        return shared_series(values, serializer);
+    }
+    match SeriesCache::leave_out(LeftOut::Frames(values.clone()), serializer) {
+        Ok(written) => written,
+        Err(serializer) => values[..].serialize(serializer),
     }
 }
 
@@ -1165,9 +1198,18 @@ mod tests {
                 .strip_prefix(&field)
                 .and_then(|w| w.strip_suffix(&closing))
                 .unwrap();
-            let mut text = b"kept".to_vec();
-            list_text(&values, &mut text);
-            assert_eq!(String::from_utf8(text).unwrap(), format!("kept{want}"), "{values:?}");
+            // Written in pieces of every size, through a buffer that holds
+            // something to begin with.
+            for piece in [1, 7, 100, LIST_PIECE] {
+                let (mut buffer, mut text) = (b"left over".to_vec(), Vec::new());
+                write_list(&values, &mut buffer, piece, &mut text).unwrap();
+                assert_eq!(
+                    String::from_utf8(text).unwrap(),
+                    want,
+                    "{values:?} in pieces of {piece}"
+                );
+                assert!(buffer.is_empty());
+            }
         }
     }
 }

@@ -527,6 +527,88 @@ fn speed_limit_is_exact() {
     assert_eq!(check(&["samples/step-and-cubic.glb", "--max-deg-per-s", &above]).0, 0);
 }
 
+/// A glTF of one animation with a rotation channel per list of key times
+/// (three keys each, each list ending at the same time), its data inline.
+fn rotation_clip(key_times: &[[f32; 3]]) -> Value {
+    let rotations = [0.0f32, 0.0, 0.0, 1.0, 0.0, 0.6, 0.0, 0.8, 0.0, 1.0, 0.0, 0.0];
+    let bin: Vec<u8> = key_times
+        .iter()
+        .flatten()
+        .chain(&rotations)
+        .flat_map(|v| v.to_le_bytes())
+        .collect();
+    use base64::Engine as _;
+    let n = key_times.len();
+    let mut views: Vec<Value> = (0..n)
+        .map(|i| json!({ "buffer": 0, "byteOffset": 12 * i, "byteLength": 12 }))
+        .collect();
+    views.push(json!({ "buffer": 0, "byteOffset": 12 * n, "byteLength": 48 }));
+    let mut accessors: Vec<Value> = key_times
+        .iter()
+        .enumerate()
+        .map(|(i, t)| json!({ "bufferView": i, "componentType": 5126, "count": 3, "type": "SCALAR", "min": [t[0]], "max": [t[2]] }))
+        .collect();
+    accessors.push(json!({ "bufferView": n, "componentType": 5126, "count": 3, "type": "VEC4" }));
+    json!({
+        "asset": { "version": "2.0" },
+        "nodes": vec![json!({}); n],
+        "scenes": [{ "nodes": (0..n).collect::<Vec<_>>() }],
+        "buffers": [{ "byteLength": bin.len(), "uri": format!(
+            "data:application/octet-stream;base64,{}",
+            base64::engine::general_purpose::STANDARD.encode(&bin)
+        ) }],
+        "bufferViews": views,
+        "accessors": accessors,
+        "animations": [{
+            "samplers": (0..n).map(|i| json!({ "input": i, "output": n })).collect::<Vec<_>>(),
+            "channels": (0..n)
+                .map(|i| json!({ "sampler": i, "target": { "node": i, "path": "rotation" } }))
+                .collect::<Vec<_>>()
+        }]
+    })
+}
+
+#[test]
+fn long_clips_are_written_as_the_whole_report_is() {
+    // `report --format json` streams its document; with `--plot` it builds
+    // the whole report first and serialises it with serde_json. Frame times
+    // too many to keep (over 65,536) are formatted where a channel leaves
+    // them out, on every thread; an animation of over 2²⁰ frames is written
+    // one channel at a time. Each must be the bytes the whole report gives.
+    let tmp = tempfile::tempdir().unwrap();
+    for (name, key_times) in [
+        ("two-channels-70001-frames", vec![[0.0f32, 1.0, 7.0], [0.0, 5.5, 7.0]]),
+        ("one-channel-1050001-frames", vec![[0.0, 60.0, 105.0]]),
+    ] {
+        let path = tmp.path().join(format!("{name}.gltf"));
+        std::fs::write(&path, serde_json::to_vec(&rotation_clip(&key_times)).unwrap()).unwrap();
+        let input = path.to_str().unwrap();
+        let plots = tmp.path().join(name);
+        let (code, streamed, err) = run(&["report", input, "--format", "json", "--fps", "10000"]);
+        assert_eq!(code, 0, "{name}: {err}");
+        let (code, whole, err) = run(&[
+            "report",
+            input,
+            "--format",
+            "json",
+            "--fps",
+            "10000",
+            "--plot",
+            plots.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 0, "{name}: {err}");
+        let frames = name.rsplit('-').nth(1).unwrap();
+        assert!(
+            streamed.contains(&format!("\"frames\": {frames},")),
+            "{name}: {frames} frames"
+        );
+        assert!(
+            streamed == whole,
+            "{name}: the streamed document differs from the whole report's"
+        );
+    }
+}
+
 #[test]
 fn report_json_is_the_pretty_layout_of_its_own_values() {
     // The channels of an animation share their frame times, and often
