@@ -156,8 +156,10 @@ pub struct Comparison {
     /// `euclidean` or `minkowski`.
     pub space: &'static str,
     /// The paper's V at every frame.
+    #[serde(serialize_with = "compared_series")]
     pub velocity: Vec<f64>,
     /// Angular speed at every frame, degrees per second.
+    #[serde(serialize_with = "compared_series")]
     pub speed_deg_per_s: Vec<f64>,
     /// Statistics of `speed_deg_per_s`.
     pub speed_stats: Stats,
@@ -385,23 +387,31 @@ impl<'w> JsonDoc<'w> {
         if let Some(m) = &c.minkowski {
             numbers += m.key_norms.len() + m.segment_end_speed_ratio.len();
         }
-        if let Some(k) = &c.compare {
-            numbers += k.velocity.len() + k.speed_deg_per_s.len();
-        }
         let mut bytes = Vec::with_capacity(1024 + 32 * numbers);
-        // Serialised without them, each own series leaves an empty list out
+        // Serialised without them, each own series (the velocities and
+        // speeds, and those of the comparison) leaves an empty list out
         // ([`own_series`]), given its numbers here in the order of the
         // fields.
-        let own = [std::mem::take(&mut c.velocity), std::mem::take(&mut c.speed_deg_per_s)];
+        let mut own = vec![std::mem::take(&mut c.velocity), std::mem::take(&mut c.speed_deg_per_s)];
+        if let Some(k) = &mut c.compare {
+            own.extend([std::mem::take(&mut k.velocity), std::mem::take(&mut k.speed_deg_per_s)]);
+        }
         let (written, mut left_out) = SeriesCache::while_leaving_out(|| JsonDoc::serialise(&c, &mut bytes));
         written?;
         // Where each kept text goes: its placeholder, found in order.
         let needle = [PLACEHOLDER.as_bytes(), b",\n"].concat();
         let at: Vec<usize> = memchr::memmem::find_iter(&bytes, &needle).collect();
-        let own_left_out = left_out.iter().filter(|l| matches!(l, LeftOut::Own(_))).count();
+        let own_left_out = left_out.iter().filter(|l| matches!(l, LeftOut::Own(..))).count();
         if at.len() != left_out.len() || own_left_out != own.len() {
             // Not expected: then the channel is written whole.
-            [c.velocity, c.speed_deg_per_s] = own;
+            let mut own = own.into_iter();
+            let mut put_back = |values: &mut Vec<f64>| *values = own.next().unwrap_or_default();
+            put_back(&mut c.velocity);
+            put_back(&mut c.speed_deg_per_s);
+            if let Some(k) = &mut c.compare {
+                put_back(&mut k.velocity);
+                put_back(&mut k.speed_deg_per_s);
+            }
             let mut bytes = Vec::new();
             JsonDoc::serialise(&c, &mut bytes)?;
             return Ok(SerialisedChannel {
@@ -410,7 +420,7 @@ impl<'w> JsonDoc<'w> {
             });
         }
         let slots = left_out.iter_mut().filter_map(|l| match l {
-            LeftOut::Own(values) => Some(values),
+            LeftOut::Own(values, _) => Some(values),
             LeftOut::Kept(_) | LeftOut::Frames(_) => None,
         });
         for (values, numbers) in slots.zip(own) {
@@ -437,8 +447,8 @@ impl<'w> JsonDoc<'w> {
             self.out.write_all(&c.bytes[from..*at])?;
             match left_out {
                 LeftOut::Kept(text) => self.out.write_all(text.get().as_bytes())?,
-                LeftOut::Own(values) => write_list(values, &mut self.text, LIST_PIECE, self.out)?,
-                LeftOut::Frames(values) => write_list(values, &mut self.text, LIST_PIECE, self.out)?,
+                LeftOut::Own(values, depth) => write_list(values, *depth, &mut self.text, LIST_PIECE, self.out)?,
+                LeftOut::Frames(values) => write_list(values, CHANNEL_DEPTH, &mut self.text, LIST_PIECE, self.out)?,
             }
             from = at + PLACEHOLDER.len();
         }
@@ -539,9 +549,10 @@ struct SerialisedChannel {
 enum LeftOut {
     /// Kept and shared with other channels ([`shared_series`]).
     Kept(Shared),
-    /// The channel's own numbers ([`own_series`]), formatted by
-    /// [`write_list`] when the channel is written.
-    Own(Vec<f64>),
+    /// The channel's own numbers ([`own_series`], [`compared_series`]),
+    /// formatted by [`write_list`] when the channel is written, as a field
+    /// of the object that many levels into the document.
+    Own(Vec<f64>, usize),
     /// Frame times too many to keep ([`frame_times`]), formatted likewise.
     Frames(std::sync::Arc<[f64]>),
 }
@@ -705,11 +716,26 @@ impl SeriesCache {
 /// list. (serde_json's machinery for each element of a list costs about as
 /// much as formatting the number.)
 fn own_series<S: serde::Serializer>(values: &[f64], serializer: S) -> std::result::Result<S::Ok, S::Error> {
+    left_out_series(values, CHANNEL_DEPTH, serializer)
+}
+
+/// [`own_series`] for the velocities and speeds of a channel's comparison,
+/// a field one level further in.
+fn compared_series<S: serde::Serializer>(values: &[f64], serializer: S) -> std::result::Result<S::Ok, S::Error> {
+    left_out_series(values, CHANNEL_DEPTH + 1, serializer)
+}
+
+/// [`own_series`] for a field of an object `depth` levels in.
+fn left_out_series<S: serde::Serializer>(
+    values: &[f64],
+    depth: usize,
+    serializer: S,
+) -> std::result::Result<S::Ok, S::Error> {
     if !SeriesCache::leaving_out() {
         return values.serialize(serializer);
     }
     // `serialise_to_vec` has moved the numbers out, and gives them back.
-    match SeriesCache::leave_out(LeftOut::Own(Vec::new()), serializer) {
+    match SeriesCache::leave_out(LeftOut::Own(Vec::new(), depth), serializer) {
         Ok(written) => written,
         Err(serializer) => values.serialize(serializer),
     }
@@ -718,25 +744,33 @@ fn own_series<S: serde::Serializer>(values: &[f64], serializer: S) -> std::resul
 /// The size of the pieces [`write_list`] writes a list in.
 const LIST_PIECE: usize = 1 << 16;
 
-/// Writes to `out` the bytes a list of numbers, a channel's field, is
-/// written as by the channel's serializer
-/// ([`Nested::at_depth`]`(CHANNEL_DEPTH)`): serde_json's pretty layout,
-/// each number as serde_json writes it (zmij's shortest form that reads
-/// back the same, `null` where not finite) on its own line. The text is
-/// made in `buffer`, and written whenever it holds `piece` bytes or more;
-/// the buffer is left empty.
-fn write_list(values: &[f64], buffer: &mut Vec<u8>, piece: usize, out: &mut dyn std::io::Write) -> std::io::Result<()> {
-    /// A number's line break and indentation, four levels in; its last
-    /// two spaces and the comma go before the closing bracket.
-    const LINE: &[u8; 10] = b",\n        ";
-    const _: () = assert!(LINE.len() == 2 + 2 * (CHANNEL_DEPTH + 2));
+/// Writes to `out` the bytes a list of numbers, a field of an object
+/// `depth` levels into the document, is written as by the channel's
+/// serializer ([`Nested`]): serde_json's pretty layout, each number as
+/// serde_json writes it (zmij's shortest form that reads back the same,
+/// `null` where not finite) on its own line. The text is made in `buffer`,
+/// and written whenever it holds `piece` bytes or more; the buffer is left
+/// empty.
+fn write_list(
+    values: &[f64],
+    depth: usize,
+    buffer: &mut Vec<u8>,
+    piece: usize,
+    out: &mut dyn std::io::Write,
+) -> std::io::Result<()> {
+    // A number's comma, line break and indentation (two spaces a level,
+    // the list two levels in from the object); the closing bracket goes
+    // one level out.
+    let line = [b",\n".as_slice(), &b" ".repeat(2 * (depth + 2))].concat();
+    let line = line.as_slice();
+    let closing = &line[1..line.len() - 2];
     buffer.clear();
     if values.is_empty() {
         return out.write_all(b"[]");
     }
     // Room for a piece and the line that completes it: the buffer is never
     // grown while the list is written.
-    buffer.reserve(piece + LINE.len() + 24);
+    buffer.reserve(piece + line.len() + 24);
     fn text(buffer: &mut zmij::Buffer, v: f64) -> &[u8] {
         if v.is_finite() {
             buffer.format_finite(v).as_bytes()
@@ -750,11 +784,11 @@ fn write_list(values: &[f64], buffer: &mut Vec<u8>, piece: usize, out: &mut dyn 
     // to reach the cache (store-to-load forwarding fails).
     let (mut x, mut y) = (zmij::Buffer::new(), zmij::Buffer::new());
     let mut values = values.iter();
-    let mut line = &LINE[1..];
+    let mut before = &line[1..];
     let mut put = |buffer: &mut Vec<u8>, number: &[u8]| -> std::io::Result<()> {
-        buffer.extend_from_slice(line);
+        buffer.extend_from_slice(before);
         buffer.extend_from_slice(number);
-        line = LINE;
+        before = line;
         if buffer.len() >= piece {
             out.write_all(buffer)?;
             buffer.clear();
@@ -777,7 +811,7 @@ fn write_list(values: &[f64], buffer: &mut Vec<u8>, piece: usize, out: &mut dyn 
         a = text(&mut x, v);
         put(buffer, b)?;
     }
-    buffer.extend_from_slice(&LINE[1..LINE.len() - 2]);
+    buffer.extend_from_slice(closing);
     buffer.push(b']');
     out.write_all(buffer)?;
     buffer.clear();
@@ -1184,15 +1218,15 @@ mod tests {
                 .map(|i| libm::sin(i as f64 * 0.618_033_988_749_895) * 10f64.powi(i % 40 - 20))
                 .collect(),
         );
-        for values in lists {
-            // As a channel's field: `{"f": [...]}` at the channel's depth.
+        for (values, depth) in lists.iter().flat_map(|v| [(v, CHANNEL_DEPTH), (v, CHANNEL_DEPTH + 1)]) {
+            // As a field of an object that many levels in: `{"f": [...]}`.
             let mut out = Vec::new();
-            let mut serializer = serde_json::Serializer::with_formatter(&mut out, Nested::at_depth(CHANNEL_DEPTH));
-            std::collections::BTreeMap::from([("f", &values)])
+            let mut serializer = serde_json::Serializer::with_formatter(&mut out, Nested::at_depth(depth));
+            std::collections::BTreeMap::from([("f", values)])
                 .serialize(&mut serializer)
                 .unwrap();
-            let field = format!("{{\n{}\"f\": ", "  ".repeat(CHANNEL_DEPTH + 1));
-            let closing = format!("\n{}}}", "  ".repeat(CHANNEL_DEPTH));
+            let field = format!("{{\n{}\"f\": ", "  ".repeat(depth + 1));
+            let closing = format!("\n{}}}", "  ".repeat(depth));
             let want = String::from_utf8(out).unwrap();
             let want = want
                 .strip_prefix(&field)
@@ -1202,11 +1236,11 @@ mod tests {
             // something to begin with.
             for piece in [1, 7, 100, LIST_PIECE] {
                 let (mut buffer, mut text) = (b"left over".to_vec(), Vec::new());
-                write_list(&values, &mut buffer, piece, &mut text).unwrap();
+                write_list(values, depth, &mut buffer, piece, &mut text).unwrap();
                 assert_eq!(
                     String::from_utf8(text).unwrap(),
                     want,
-                    "{values:?} in pieces of {piece}"
+                    "{values:?} {depth} levels in, pieces of {piece}"
                 );
                 assert!(buffer.is_empty());
             }

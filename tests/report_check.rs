@@ -573,29 +573,27 @@ fn long_clips_are_written_as_the_whole_report_is() {
     // `report --format json` streams its document; with `--plot` it builds
     // the whole report first and serialises it with serde_json. Frame times
     // too many to keep (over 65,536) are formatted where a channel leaves
-    // them out, on every thread; an animation of over 2²⁰ frames is written
-    // one channel at a time. Each must be the bytes the whole report gives.
+    // them out, on every thread, and so are the velocities and speeds, a
+    // comparison's one level further in; an animation of over 2²⁰ frames
+    // is written one channel at a time. Each must be the bytes the whole
+    // report gives.
     let tmp = tempfile::tempdir().unwrap();
-    for (name, key_times) in [
-        ("two-channels-70001-frames", vec![[0.0f32, 1.0, 7.0], [0.0, 5.5, 7.0]]),
-        ("one-channel-1050001-frames", vec![[0.0, 60.0, 105.0]]),
+    for (name, key_times, extra) in [
+        (
+            "two-channels-70001-frames",
+            vec![[0.0f32, 1.0, 7.0], [0.0, 5.5, 7.0]],
+            &["--compare"][..],
+        ),
+        ("one-channel-1050001-frames", vec![[0.0, 60.0, 105.0]], &[][..]),
     ] {
         let path = tmp.path().join(format!("{name}.gltf"));
         std::fs::write(&path, serde_json::to_vec(&rotation_clip(&key_times)).unwrap()).unwrap();
         let input = path.to_str().unwrap();
         let plots = tmp.path().join(name);
-        let (code, streamed, err) = run(&["report", input, "--format", "json", "--fps", "10000"]);
+        let streamed_args = [&["report", input, "--format", "json", "--fps", "10000"][..], extra].concat();
+        let (code, streamed, err) = run(&streamed_args);
         assert_eq!(code, 0, "{name}: {err}");
-        let (code, whole, err) = run(&[
-            "report",
-            input,
-            "--format",
-            "json",
-            "--fps",
-            "10000",
-            "--plot",
-            plots.to_str().unwrap(),
-        ]);
+        let (code, whole, err) = run(&[&streamed_args[..], &["--plot", plots.to_str().unwrap()]].concat());
         assert_eq!(code, 0, "{name}: {err}");
         let frames = name.rsplit('-').nth(1).unwrap();
         assert!(
