@@ -102,11 +102,11 @@ pub fn chord_and_angle(a: DQuat, b: DQuat) -> (f64, f64) {
 /// A Euclidean combination `b(1 − t)·p + b(t)·q` is already unit: with
 /// `c = cos θ`, `b(1 − t)² + b(t)² + 2c·b(1 − t)·b(t) = 1` exactly, so it is
 /// not divided by its length. Rounding leaves its length within 4 ulps of
-/// 1 (3 ulps measured over millions of segments of every angle), and the
-/// point within 4 ulps, relative to each component, of the normalised one:
-/// float32 frames made from it are the same in all but about one value in
-/// 10⁸, and then one float32 ulp apart. Other combinations are normalised,
-/// so their weights need only be in the right ratio
+/// 1 (at most 3 ulps over two million random segments of every angle), and
+/// the point within 4 ulps, relative to each component, of the normalised
+/// one: float32 frames made from it are the same in all but at most about
+/// one value in 10⁸, and then one float32 ulp apart. Other combinations are
+/// normalised, so their weights need only be in the right ratio
 /// ([`kernel::Kernel::scaled_weights`]: no division per frame).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Segment {
