@@ -268,6 +268,51 @@ mod tests {
     }
 
     #[test]
+    fn float32_runs_give_the_profile_of_their_unit_frames_bit_for_bit() {
+        // Frames off unit length by float32 rounding (and some far off), cut
+        // into runs of several lengths: what the scan hands on, run by run,
+        // is `velocity_profile` of the frames as `unit_frames` makes them.
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut uniform = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut q = DQuat::IDENTITY;
+        let mut values: Vec<f32> = Vec::new();
+        for i in 0..400 {
+            let axis = DVec3::new(uniform() - 0.5, uniform() - 0.5, uniform() - 0.5).normalize();
+            q = (q * DQuat::from_axis_angle(axis, 0.3 * uniform())).normalize();
+            let scale = if i % 7 == 0 { 0.5 + uniform() } else { 1.0 };
+            values.extend(q.to_array().map(|c| (c * scale) as f32));
+        }
+        let times: Vec<f64> = (0..400).map(|i| i as f64 / 30.0).collect();
+        let want = velocity_profile(
+            &times,
+            &unit_frames(&values.iter().map(|&v| v as f64).collect::<Vec<_>>()),
+        );
+        for runs in [vec![1], vec![2], vec![3], vec![1, 2, 5], vec![400], vec![7, 64, 2]] {
+            let (mut velocity, mut speed) = (Vec::new(), Vec::new());
+            let mut put = |v, s| {
+                velocity.push(v);
+                speed.push(s);
+            };
+            let mut scan = ProfileScan::default();
+            let (mut at, mut k) = (0, 0);
+            while at < 400 {
+                let n = runs[k % runs.len()].min(400 - at);
+                scan.push_float32(&times, &values[4 * at..4 * (at + n)], &mut put);
+                (at, k) = (at + n, k + 1);
+            }
+            scan.finish(&mut put);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&velocity), bits(&want.velocity), "runs {runs:?}");
+            assert_eq!(bits(&speed), bits(&want.speed_deg_per_s), "runs {runs:?}");
+        }
+    }
+
+    #[test]
     fn hand_built_track() {
         // Three frames about z: 0°, 10°, 40° at t = 0, 1, 2.
         let z = |d: f64| DQuat::from_rotation_z(d.to_radians());
