@@ -272,13 +272,7 @@ mod tests {
         // Frames off unit length by float32 rounding (and some far off), cut
         // into runs of several lengths: what the scan hands on, run by run,
         // is `velocity_profile` of the frames as `unit_frames` makes them.
-        let mut state = 0x2545_f491_4f6c_dd1du64;
-        let mut uniform = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut uniform = crate::math::uniform_stream(0x2545_f491_4f6c_dd1d);
         let mut q = DQuat::IDENTITY;
         let mut values: Vec<f32> = Vec::new();
         for i in 0..400 {

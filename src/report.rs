@@ -392,10 +392,7 @@ impl<'w> JsonDoc<'w> {
         // speeds, and those of the comparison) leaves an empty list out
         // ([`own_series`]), given its numbers here in the order of the
         // fields.
-        let mut own = vec![std::mem::take(&mut c.velocity), std::mem::take(&mut c.speed_deg_per_s)];
-        if let Some(k) = &mut c.compare {
-            own.extend([std::mem::take(&mut k.velocity), std::mem::take(&mut k.speed_deg_per_s)]);
-        }
+        let own: Vec<Vec<f64>> = own_lists(&mut c).map(std::mem::take).collect();
         let (written, mut left_out) = SeriesCache::while_leaving_out(|| JsonDoc::serialise(&c, &mut bytes));
         written?;
         // Where each kept text goes: its placeholder, found in order.
@@ -404,13 +401,8 @@ impl<'w> JsonDoc<'w> {
         let own_left_out = left_out.iter().filter(|l| matches!(l, LeftOut::Own(..))).count();
         if at.len() != left_out.len() || own_left_out != own.len() {
             // Not expected: then the channel is written whole.
-            let mut own = own.into_iter();
-            let mut put_back = |values: &mut Vec<f64>| *values = own.next().unwrap_or_default();
-            put_back(&mut c.velocity);
-            put_back(&mut c.speed_deg_per_s);
-            if let Some(k) = &mut c.compare {
-                put_back(&mut k.velocity);
-                put_back(&mut k.speed_deg_per_s);
+            for (list, values) in own_lists(&mut c).zip(own) {
+                *list = values;
             }
             let mut bytes = Vec::new();
             JsonDoc::serialise(&c, &mut bytes)?;
@@ -708,6 +700,16 @@ impl SeriesCache {
         SeriesCache::CACHE.with(|c| c.borrow_mut().left_out.get_or_insert_with(Vec::new).push(text));
         Ok(placeholder.serialize(serializer))
     }
+}
+
+/// A channel's own series, in the order they are serialised: its
+/// velocities and speeds ([`own_series`]), then those of its comparison
+/// ([`compared_series`]).
+fn own_lists(c: &mut ChannelReport) -> impl Iterator<Item = &mut Vec<f64>> {
+    let compared = c.compare.as_mut().map(|k| [&mut k.velocity, &mut k.speed_deg_per_s]);
+    [&mut c.velocity, &mut c.speed_deg_per_s]
+        .into_iter()
+        .chain(compared.into_iter().flatten())
 }
 
 /// Serialises a channel's velocities or speeds, a number per frame: while

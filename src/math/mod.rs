@@ -14,6 +14,19 @@ pub use minkowski::{Axis, Hemisphere};
 pub use quat::{Segment, align_sign, angle_between, sign_factor, slerp};
 pub use split::SplitQuat;
 
+/// For tests: a fixed stream of numbers uniform in [0, 1) from `seed`
+/// (nonzero), by xorshift64.
+#[cfg(test)]
+pub(crate) fn uniform_stream(seed: u64) -> impl FnMut() -> f64 {
+    let mut state = seed;
+    move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
 /// A pair of keys with no interpolating path, or a key that is not a rotation.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
 #[non_exhaustive]

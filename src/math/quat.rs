@@ -245,13 +245,7 @@ mod tests {
         // Rotations from 1e−9 rad to 180° (and within 1e−9 of it), on random
         // axes from random keys, both signs: the combination is left as it
         // is, and must be what dividing it by its length would give.
-        let mut state = 0x9e37_79b9_7f4a_7c15u64;
-        let mut uniform = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut uniform = crate::math::uniform_stream(0x9e37_79b9_7f4a_7c15);
         let direction = |uniform: &mut dyn FnMut() -> f64| {
             DVec3::new(uniform() - 0.5, uniform() - 0.5, uniform() - 0.5).normalize()
         };
