@@ -664,11 +664,12 @@ impl Track {
         debug_assert!(self.is_slerp());
         // A slerp track holds its keys alone, four scalars each.
         let (keys, _) = self.values.as_chunks::<4>();
+        let unit_keys = self.rotation_keys();
         match plan {
             Plan::Prepared(prepared) => self.slerp_segments(
                 keys,
                 |i| {
-                    prepared.segment(i).unwrap_or_else(|| {
+                    prepared.segment(&unit_keys, i).unwrap_or_else(|| {
                         Segment::euclidean_unit(DQuat::from_array(keys[i]), DQuat::from_array(keys[i + 1]))
                     })
                 },
@@ -819,21 +820,16 @@ impl Track {
         if !self.is_slerp() {
             return (Plan::OnDemand, report);
         }
+        // The keys as the track holds them, normalised once when it was made.
         let keys = self.rotation_keys();
-        let split = minkowski::SplitKeys::new(&keys);
-        let (segments, near_null_keys) = match options.axis {
-            AxisChoice::Fixed(axis) => {
-                let near_null = keys
-                    .iter()
-                    .filter(|&&k| minkowski::split_norm(k, axis).abs() < NEAR_NULL_WARNING)
-                    .count();
-                (split.segments(axis, options.hemisphere), near_null)
-            }
-            AxisChoice::Auto => best_axis(&keys, &split, options.hemisphere),
+        let split = minkowski::SplitKeys::of_unit(&keys);
+        let segments = match options.axis {
+            AxisChoice::Fixed(axis) => split.segments(axis, options.hemisphere),
+            AxisChoice::Auto => best_axis(&split, options.hemisphere),
         };
         let axis = segments.axis();
         report.axis = Some(axis);
-        report.near_null_keys = near_null_keys;
+        report.near_null_keys = split.norms_below(axis, NEAR_NULL_WARNING);
         report.obtuse_segments = segments.obtuse();
         report.long_way_segments = segments.long_way();
         report.invalid_segments = segments
@@ -849,7 +845,7 @@ impl Track {
             .collect();
         report.euclidean_fallbacks =
             usize::from(options.on_invalid == OnInvalid::Euclidean) * report.invalid_segments.len();
-        (Plan::Prepared(split.prepare(segments)), report)
+        (Plan::Prepared(segments.prepare()), report)
     }
 
     /// The error that refuses segment `seg` of this track under
@@ -882,40 +878,28 @@ impl Track {
     }
 }
 
-/// The timelike axis for a track (`keys`, prepared as `split`): most
+/// The timelike axis for a track's keys, prepared as `split`: most
 /// segments with a Minkowski path, then the largest minimum |N| over the
-/// keys, then x before y before z; with its planned segments and how many
-/// keys lie near its light cone (|N| < [`NEAR_NULL_WARNING`]).
-fn best_axis(keys: &[DQuat], split: &minkowski::SplitKeys, hemisphere: Hemisphere) -> (minkowski::AxisSegments, usize) {
+/// keys, then x before y before z; with its planned segments.
+fn best_axis(split: &minkowski::SplitKeys<'_>, hemisphere: Hemisphere) -> minkowski::AxisSegments {
     /// Whether score `a` of axis `x` wins over score `b` of axis `y`: more
     /// segments with a path, then the larger smallest |N|, then the axis
     /// first in x, y, z order.
     fn wins((a, x): ((usize, f64), Axis), (b, y): ((usize, f64), Axis)) -> bool {
         a.0 > b.0 || (a.0 == b.0 && (a.1 > b.1 || (a.1 == b.1 && x < y)))
     }
-    let segments = keys.len().saturating_sub(1);
-    // Each axis's smallest |N| and keys near the light cone, in one pass.
-    let mut min_n = [f64::INFINITY; 3];
-    let mut near_null = [0; 3];
-    for &k in keys {
-        for (a, n) in minkowski::split_norms(k).into_iter().enumerate() {
-            min_n[a] = min_n[a].min(n.abs());
-            near_null[a] += usize::from(n.abs() < NEAR_NULL_WARNING);
-        }
-    }
+    let segments = split.keys().len().saturating_sub(1);
     // Each axis's score is at most (segments on one sheet, smallest |N|),
     // which costs no pair: axes are tried from the highest such bound, and
     // one whose bound cannot win is not planned at all.
-    let mut bounds: Vec<(Axis, (usize, f64), usize)> = Axis::ALL
+    let mut bounds: Vec<(Axis, (usize, f64))> = Axis::ALL
         .into_iter()
-        .zip(min_n)
-        .zip(near_null)
-        .map(|((axis, min_n), near_null)| {
+        .map(|axis| {
             let on_one_sheet = split.segments_on_one_sheet(axis);
-            (axis, (on_one_sheet.min(segments), min_n), near_null)
+            (axis, (on_one_sheet.min(segments), split.smallest_norm(axis)))
         })
         .collect();
-    bounds.sort_by(|&(x, a, _), &(y, b, _)| {
+    bounds.sort_by(|&(x, a), &(y, b)| {
         if wins((a, x), (b, y)) {
             std::cmp::Ordering::Less
         } else if wins((b, y), (a, x)) {
@@ -926,11 +910,11 @@ fn best_axis(keys: &[DQuat], split: &minkowski::SplitKeys, hemisphere: Hemispher
     });
     // Each axis tried is counted without planning it; only the winner is
     // planned.
-    let mut best: Option<((usize, f64), Axis, usize)> = None;
-    for (axis, bound, near_null) in bounds {
+    let mut best: Option<((usize, f64), Axis)> = None;
+    for (axis, bound) in bounds {
         let needed = match &best {
             None => 0,
-            Some((b_score, b_axis, _)) => {
+            Some((b_score, b_axis)) => {
                 if !wins((bound, axis), (*b_score, *b_axis)) {
                     continue;
                 }
@@ -946,15 +930,15 @@ fn best_axis(keys: &[DQuat], split: &minkowski::SplitKeys, hemisphere: Hemispher
         let score = (paths, bound.1);
         if best
             .as_ref()
-            .is_none_or(|(b_score, b_axis, _)| wins((score, axis), (*b_score, *b_axis)))
+            .is_none_or(|(b_score, b_axis)| wins((score, axis), (*b_score, *b_axis)))
         {
-            best = Some((score, axis, near_null));
+            best = Some((score, axis));
         }
     }
-    let ((paths, _), axis, near_null) = best.expect("three axes, the first always counted");
+    let ((paths, _), axis) = best.expect("three axes, the first always counted");
     let segments = split.segments(axis, hemisphere);
     debug_assert_eq!(segments.paths(), paths, "counted as planned");
-    (segments, near_null)
+    segments
 }
 
 fn no_path_message(
@@ -1382,7 +1366,8 @@ mod tests {
         let Plan::Prepared(prepared) = plan else {
             panic!("Minkowski segments are prepared")
         };
-        assert!(prepared.segment(0).is_some() && prepared.segment(1).is_none());
+        let keys = tr.rotation_keys();
+        assert!(prepared.segment(&keys, 0).is_some() && prepared.segment(&keys, 1).is_none());
         // Sampling through the fallback is Euclidean slerp there.
         let mut out = Vec::new();
         tr.sample_into(
@@ -1498,10 +1483,14 @@ mod tests {
                 keys.push(q);
             }
             let hemisphere = if lorentz { Hemisphere::Lorentz } else { Hemisphere::Euclidean };
-            let track = rotation_track(&keys);
-            let keys: Vec<DQuat> = (0..keys.len()).map(|i| track.rotation(i)).collect();
-            let split = minkowski::SplitKeys::new(&keys);
-            prop_assert_eq!(best_axis(&keys, &split, hemisphere).0.axis(), axis_by_scoring_all(&keys, hemisphere));
+            // Keys that normalising leaves as they are: the plan uses the
+            // track's keys as they are, the pairs' checks normalise them.
+            let keys: Vec<Option<DQuat>> = keys.iter().map(|&k| crate::math::unit_fixed_point(k)).collect();
+            prop_assume!(keys.iter().all(Option::is_some));
+            let track = rotation_track(&keys.into_iter().flatten().collect::<Vec<_>>());
+            let keys = track.rotation_keys();
+            let split = minkowski::SplitKeys::of_unit(&keys);
+            prop_assert_eq!(best_axis(&split, hemisphere).axis(), axis_by_scoring_all(&keys, hemisphere));
         }
     }
 

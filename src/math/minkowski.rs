@@ -18,6 +18,8 @@
 //! speeds at the two keys are in the ratio `|N0|/|N1|`. Rotations about the
 //! timelike axis keep N = 1 and are identical to Euclidean slerp.
 
+use std::borrow::Cow;
+
 use glam::DQuat;
 
 use super::quat::{Segment, align_sign, normalize};
@@ -145,9 +147,9 @@ pub fn minkowski_info(h0: DQuat, h1: DQuat, axis: Axis, hemisphere: Hemisphere) 
     }
     let (n0, n1) = (keys.norm(0, axis)?, keys.norm(1, axis)?);
     let long_way = segments.long_way() == 1;
-    let segment = keys
-        .prepare(segments)
-        .segment(0)
+    let segment = segments
+        .prepare()
+        .segment(keys.keys(), 0)
         .expect("a segment without a failure has a path");
     Ok(MinkowskiInfo {
         segment,
@@ -331,30 +333,48 @@ fn cosine(
 }
 
 /// The keys of a track prepared for Minkowski segments on any timelike
-/// axis: each key normalised in the Euclidean norm, as segments use it,
-/// and its N for x, y and z checked, once and without building segments.
+/// axis: each key of unit Euclidean length, as segments use it, and its N
+/// for x, y and z checked, once and without building segments.
 ///
 /// [`SplitKeys::segments`] then plans the segments for one axis with
-/// exactly the results of [`minkowski_info`] on each pair of keys: the
-/// same operations on the same values (negating the second key's
+/// exactly the results of [`minkowski_info`] on each pair of keys (for
+/// [`SplitKeys::of_unit`], on keys that normalising leaves as they are):
+/// the same operations on the same values (negating the second key's
 /// representative negates its split form, its rescaled form and the
 /// bilinear product exactly, and leaves N as it is). The kernels are
 /// prepared only when a segment is asked for ([`PreparedSegments`]).
 #[derive(Debug, Clone)]
-pub struct SplitKeys {
-    /// The normalised keys (NaN where a key could not be normalised).
-    keys: Vec<DQuat>,
+pub struct SplitKeys<'a> {
+    /// The unit keys (NaN where a key could not be normalised).
+    keys: Cow<'a, [DQuat]>,
     norms: Vec<KeyNorms>,
     /// [`SplitKeys::segments_on_one_sheet`] for x, y and z.
     on_one_sheet: [usize; 3],
+    /// [`SplitKeys::smallest_norm`] for x, y and z.
+    smallest: [f64; 3],
 }
 
-impl SplitKeys {
+impl SplitKeys<'static> {
     /// Normalises `keys` and checks their N for every axis.
-    pub fn new(keys: &[DQuat]) -> SplitKeys {
-        let normalized: Vec<DQuat> = keys.iter().map(|&k| normalize(k).unwrap_or(DQuat::NAN)).collect();
-        // A normalised key is finite: NaN marks the keys that could not be.
-        let norms: Vec<KeyNorms> = normalized
+    pub fn new(keys: &[DQuat]) -> SplitKeys<'static> {
+        let normalized = keys.iter().map(|&k| normalize(k).unwrap_or(DQuat::NAN)).collect();
+        SplitKeys::checked(Cow::Owned(normalized))
+    }
+}
+
+impl<'a> SplitKeys<'a> {
+    /// Checks the N of `keys`, which are of unit length already (a track's
+    /// keys, normalised when it was made), for every axis, using the keys
+    /// as they are. Normalising a unit key again can move a component by
+    /// an ulp; for keys it leaves as they are, this is [`SplitKeys::new`].
+    pub fn of_unit(keys: &'a [DQuat]) -> SplitKeys<'a> {
+        SplitKeys::checked(Cow::Borrowed(keys))
+    }
+
+    /// The checks of unit `keys` (NaN marks those that could not be
+    /// normalised).
+    fn checked(keys: Cow<'a, [DQuat]>) -> SplitKeys<'a> {
+        let norms: Vec<KeyNorms> = keys
             .iter()
             .map(|&h| {
                 KeyNorms::of(if h.x.is_nan() {
@@ -372,11 +392,36 @@ impl SplitKeys {
                 *count += usize::from(k0.valid[a] & k1.valid[a] & (k0.n[a] * k1.n[a] >= 0.0));
             }
         }
+        // And each axis's smallest |N|.
+        let mut smallest = [f64::INFINITY; 3];
+        for k in &norms {
+            for (m, n) in smallest.iter_mut().zip(k.n) {
+                *m = m.min(n.abs());
+            }
+        }
         SplitKeys {
-            keys: normalized,
+            keys,
             norms,
             on_one_sheet,
+            smallest,
         }
+    }
+
+    /// The keys, of unit length, as the segments use them.
+    pub fn keys(&self) -> &[DQuat] {
+        &self.keys
+    }
+
+    /// The smallest |N| over the keys for `axis` (∞ without keys; keys that
+    /// could not be normalised do not count).
+    pub fn smallest_norm(&self, axis: Axis) -> f64 {
+        self.smallest[axis.index()]
+    }
+
+    /// How many keys have |N| below `bound` for `axis`.
+    pub fn norms_below(&self, axis: Axis, bound: f64) -> usize {
+        let a = axis.index();
+        self.norms.iter().filter(|k| k.n[a].abs() < bound).count()
     }
 
     /// The checked N of key `i` for `axis`: `Err` for a key that is not a
@@ -527,21 +572,6 @@ impl SplitKeys {
             obtuse,
         }
     }
-
-    /// The keys and the segments planned for one axis from them
-    /// ([`SplitKeys::segments`]), ready to evaluate.
-    pub fn prepare(self, segments: AxisSegments) -> PreparedSegments {
-        debug_assert_eq!(
-            segments.inv_sqrt_n.len(),
-            self.keys.len(),
-            "segments planned from these keys"
-        );
-        PreparedSegments {
-            keys: self.keys,
-            inv_sqrt_n: segments.inv_sqrt_n,
-            planned: segments.planned,
-        }
-    }
 }
 
 /// One planned segment: its `c` and what its checks found.
@@ -579,7 +609,7 @@ impl AxisSegments {
 
     /// The segments with no path, in order, each with why: the error
     /// [`minkowski_info`] gives for its keys, `keys` those planned.
-    pub fn failures<'a>(&'a self, keys: &'a SplitKeys) -> impl Iterator<Item = (usize, MathError)> + 'a {
+    pub fn failures<'a>(&'a self, keys: &'a SplitKeys<'_>) -> impl Iterator<Item = (usize, MathError)> + 'a {
         debug_assert_eq!(
             self.inv_sqrt_n.len(),
             keys.keys.len(),
@@ -614,38 +644,42 @@ impl AxisSegments {
     pub fn obtuse(&self) -> usize {
         self.obtuse
     }
+
+    /// The segments ready to evaluate from the keys they were planned from.
+    pub fn prepare(self) -> PreparedSegments {
+        PreparedSegments {
+            inv_sqrt_n: self.inv_sqrt_n,
+            planned: self.planned,
+        }
+    }
 }
 
-/// Minkowski segments ready to evaluate ([`SplitKeys::prepare`]): the
-/// normalised keys, their `1/√|N|` and each segment's `c` and
-/// representative, so that a segment costs only its kernel, prepared when
-/// it is asked for.
+/// Minkowski segments ready to evaluate ([`AxisSegments::prepare`]): each
+/// key's `1/√|N|` and each segment's `c` and representative, so that a
+/// segment costs only its kernel, prepared when it is asked for.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct PreparedSegments {
-    keys: Vec<DQuat>,
     inv_sqrt_n: Vec<f64>,
     planned: Vec<Planned>,
 }
 
 impl PreparedSegments {
-    /// The segment from key `i` to key `i + 1`, exactly the segment of
-    /// [`minkowski_info`] on the two keys; `None` when it has no path.
+    /// The segment from key `i` to key `i + 1` of `keys`, the unit keys
+    /// the segments were planned from ([`SplitKeys::keys`]): exactly the
+    /// segment of [`minkowski_info`] on the two keys (as
+    /// [`SplitKeys::of_unit`] says for keys used as they are); `None` when
+    /// it has no path.
     #[inline(always)]
-    pub fn segment(&self, i: usize) -> Option<Segment> {
+    pub fn segment(&self, keys: &[DQuat], i: usize) -> Option<Segment> {
+        debug_assert_eq!(keys.len(), self.inv_sqrt_n.len(), "segments planned from these keys");
         let Planned { c, outcome } = self.planned[i];
-        let h1 = self.keys[i + 1];
+        let h1 = keys[i + 1];
         let q = match outcome {
             Outcome::Path => h1,
             Outcome::Negated => -h1,
             _ => return None,
         };
-        Some(Segment::new(
-            self.keys[i],
-            q,
-            c,
-            self.inv_sqrt_n[i],
-            self.inv_sqrt_n[i + 1],
-        ))
+        Some(Segment::new(keys[i], q, c, self.inv_sqrt_n[i], self.inv_sqrt_n[i + 1]))
     }
 
     /// How many segments there are (one fewer than keys, or none).
@@ -729,11 +763,54 @@ mod tests {
                     prop_assert_eq!(segments.long_way(), long_way);
                     let obtuse = want.iter().filter(|info| matches!(info, Ok(info) if info.segment.c < 0.0)).count();
                     prop_assert_eq!(segments.obtuse(), if hemisphere == Hemisphere::Euclidean { obtuse } else { 0 });
-                    let prepared = split.clone().prepare(segments);
+                    let prepared = segments.prepare();
                     prop_assert_eq!(prepared.len(), want.len());
                     for (i, (w, info)) in keys.windows(2).zip(&want).enumerate() {
-                        prop_assert_eq!(prepared.segment(i), info.ok().map(|info| info.segment));
+                        prop_assert_eq!(prepared.segment(split.keys(), i), info.ok().map(|info| info.segment));
                         prop_assert_eq!(minkowski_info(w[0], w[1], axis, hemisphere), *info);
+                    }
+                }
+            }
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn unit_keys_are_planned_as_they_are(
+            keys in proptest::collection::vec((-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0), 2..12),
+        ) {
+            let keys: Vec<DQuat> = keys.into_iter().map(|(x, y, z, w)| DQuat::from_xyzw(x, y, z, w)).collect();
+            // Normalised once, as a track normalises its keys, the keys are
+            // used as they are: their N, smallest |N| and the keys below a
+            // bound are those of the keys themselves, bit for bit.
+            let once: Vec<DQuat> = keys.iter().filter_map(|&k| normalize(k).ok()).collect();
+            let unit = SplitKeys::of_unit(&once);
+            prop_assert_eq!(unit.keys(), &once[..]);
+            for (a, axis) in Axis::ALL.into_iter().enumerate() {
+                let n: Vec<f64> = once.iter().map(|&k| split_norm(k, axis)).collect();
+                for (i, n) in n.iter().enumerate() {
+                    prop_assert_eq!(unit.norms[i].n[a].to_bits(), n.to_bits());
+                }
+                let smallest = n.iter().map(|n| n.abs()).fold(f64::INFINITY, f64::min);
+                prop_assert_eq!(unit.smallest_norm(axis).to_bits(), smallest.to_bits());
+                for bound in [1e-3, 0.3, 0.9] {
+                    prop_assert_eq!(unit.norms_below(axis, bound), n.iter().filter(|n| n.abs() < bound).count());
+                }
+            }
+            // Keys that normalising leaves as they are are planned exactly
+            // as `SplitKeys::new` plans them, which normalises.
+            let fixed: Vec<DQuat> = keys.iter().filter_map(|&k| crate::math::unit_fixed_point(k)).collect();
+            let (unit, new) = (SplitKeys::of_unit(&fixed), SplitKeys::new(&fixed));
+            prop_assert_eq!(unit.keys(), new.keys());
+            for axis in Axis::ALL {
+                prop_assert_eq!(unit.smallest_norm(axis).to_bits(), new.smallest_norm(axis).to_bits());
+                for hemisphere in [Hemisphere::Euclidean, Hemisphere::Lorentz] {
+                    let (a, b) = (unit.segments(axis, hemisphere), new.segments(axis, hemisphere));
+                    prop_assert_eq!(a.failures(&unit).collect::<Vec<_>>(), b.failures(&new).collect::<Vec<_>>());
+                    prop_assert_eq!((a.paths(), a.long_way(), a.obtuse()), (b.paths(), b.long_way(), b.obtuse()));
+                    let (a, b) = (a.prepare(), b.prepare());
+                    for i in 0..fixed.len().saturating_sub(1) {
+                        prop_assert_eq!(a.segment(unit.keys(), i), b.segment(new.keys(), i));
                     }
                 }
             }

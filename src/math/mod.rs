@@ -27,6 +27,21 @@ pub(crate) fn uniform_stream(seed: u64) -> impl FnMut() -> f64 {
     }
 }
 
+/// For tests: `q` normalised until normalising leaves it as it is (`None`
+/// if that takes more than a few rounds, or `q` cannot be normalised).
+#[cfg(test)]
+pub(crate) fn unit_fixed_point(q: glam::DQuat) -> Option<glam::DQuat> {
+    let mut q = quat::normalize(q).ok()?;
+    for _ in 0..8 {
+        let next = quat::normalize(q).ok()?;
+        if next == q {
+            return Some(q);
+        }
+        q = next;
+    }
+    None
+}
+
 /// A pair of keys with no interpolating path, or a key that is not a rotation.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
 #[non_exhaustive]
