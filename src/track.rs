@@ -664,19 +664,22 @@ impl Track {
         debug_assert!(self.is_slerp());
         // A slerp track holds its keys alone, four scalars each.
         let (keys, _) = self.values.as_chunks::<4>();
-        let unit_keys = self.rotation_keys();
         match plan {
-            Plan::Prepared(prepared) => self.slerp_segments(
-                keys,
-                |i| {
-                    prepared.segment(&unit_keys, i).unwrap_or_else(|| {
-                        Segment::euclidean_unit(DQuat::from_array(keys[i]), DQuat::from_array(keys[i + 1]))
-                    })
-                },
-                times,
-                cursor,
-                each,
-            ),
+            Plan::Prepared(prepared) => {
+                // The keys the plan was made from, as quaternions.
+                let planned = self.rotation_keys();
+                self.slerp_segments(
+                    keys,
+                    |i| {
+                        prepared
+                            .segment(&planned, i)
+                            .unwrap_or_else(|| euclidean_fallback(keys[i], keys[i + 1]))
+                    },
+                    times,
+                    cursor,
+                    each,
+                )
+            }
             Plan::OnDemand => self.slerp_segments(
                 keys,
                 |i| Segment::euclidean_unit(DQuat::from_array(keys[i]), DQuat::from_array(keys[i + 1])),
@@ -876,6 +879,13 @@ impl Track {
             cone_key,
         }
     }
+}
+
+/// The Euclidean segment of a Minkowski plan's segment without a path,
+/// made apart from the loop over the frames, which stays small.
+#[inline(never)]
+fn euclidean_fallback(p: [f64; 4], q: [f64; 4]) -> Segment {
+    Segment::euclidean_unit(DQuat::from_array(p), DQuat::from_array(q))
 }
 
 /// The timelike axis for a track's keys, prepared as `split`: most
