@@ -36,12 +36,10 @@ pub struct Kernel {
 enum Form {
     /// |1 − c| < 1e−2: the series in z = (1 − c)/2.
     Series { z: f64 },
-    /// −1 < c < 1: sin(tθ)/sin θ, with `inv_sin` = 1/sin θ (1 in a
-    /// [`RatioKernel`], which leaves the factor out).
+    /// −1 < c < 1: sin(tθ)/sin θ, with `inv_sin` = 1/sin θ.
     Elliptic { theta: f64, inv_sin: f64 },
     /// c > 1 with φ ≤ [`SINH_LIMIT`]: sinh(tφ)/sinh φ from `expm1`, with
-    /// `inv_sinh` = 1/sinh φ (1 in a [`RatioKernel`]), `expm1_phi` =
-    /// e^φ − 1 and `inv_exp` = e^−φ.
+    /// `inv_sinh` = 1/sinh φ, `expm1_phi` = e^φ − 1 and `inv_exp` = e^−φ.
     Sinh {
         phi: f64,
         inv_sinh: f64,
@@ -55,13 +53,12 @@ enum Form {
     Invalid,
 }
 
-impl Form {
-    /// The form for cosine `c`; for a [`RatioKernel`] (`ratio`) without
-    /// the factors `1/sin θ` and `1/sinh φ`, which it leaves out.
+impl Kernel {
+    /// Prepares the kernel for cosine `c`.
     #[inline(always)]
-    fn of(c: f64, ratio: bool) -> Form {
+    pub fn new(c: f64) -> Kernel {
         let s = 1.0 - c;
-        if !c.is_finite() {
+        let form = if !c.is_finite() {
             Form::Invalid
         } else if s.abs() < SERIES_SWITCH {
             Form::Series { z: 0.5 * s }
@@ -73,9 +70,10 @@ impl Form {
                 // θ = acos c is as accurate as atan2(sin θ, c) here: both
                 // depend on c alone, and |1 − c| ≥ 1e−2 keeps acos away from
                 // its singular end (acos is the cheaper of the two).
+                let sin_theta = (s * (1.0 + c)).sqrt();
                 Form::Elliptic {
                     theta: libm::acos(c),
-                    inv_sin: if ratio { 1.0 } else { 1.0 / (s * (1.0 + c)).sqrt() },
+                    inv_sin: 1.0 / sin_theta,
                 }
             }
         } else {
@@ -93,7 +91,7 @@ impl Form {
             if phi <= SINH_LIMIT {
                 Form::Sinh {
                     phi,
-                    inv_sinh: if ratio { 1.0 } else { 1.0 / sinh_of_expm1(expm1_phi) },
+                    inv_sinh: 1.0 / sinh_of_expm1(expm1_phi),
                     expm1_phi,
                     inv_exp: 1.0 / (expm1_phi + 1.0),
                 }
@@ -103,17 +101,8 @@ impl Form {
                     inv_denom: 1.0 / libm::expm1(-2.0 * phi),
                 }
             }
-        }
-    }
-}
-
-impl Kernel {
-    /// Prepares the kernel for cosine `c`.
-    #[inline]
-    pub fn new(c: f64) -> Kernel {
-        Kernel {
-            form: Form::of(c, false),
-        }
+        };
+        Kernel { form }
     }
 
     /// `b(t; c)`; exactly 0 at t = 0 and 1 at t = 1.
@@ -151,6 +140,32 @@ impl Kernel {
         self.weights_general(t, s)
     }
 
+    /// Weights in the ratio of [`Kernel::weights`], `(λ·b(1 − t), λ·b(t))`
+    /// for some `λ > 0` that may depend on `t`, for combinations that are
+    /// normalised afterwards. For `c > 1` with φ up to 300, with
+    /// `u = e^{tφ}` and `E = e^φ`, `λ = 2u·sinh φ`:
+    /// `2u·sinh(tφ) = (u − 1)(u + 1)` and
+    /// `2u·sinh((1 − t)φ) = (E − u)(E + u)/E`, from one `expm1` and no
+    /// division. Near t = 1, `E − u` cancels to an absolute error of about
+    /// 2 ulp(E) in the first, against a second of about E²: a few parts in
+    /// 10¹⁶ of the point. Otherwise the weights themselves.
+    #[inline]
+    pub fn scaled_weights(&self, t: f64) -> (f64, f64) {
+        if let Form::Sinh {
+            phi,
+            expm1_phi,
+            inv_exp,
+            ..
+        } = self.form
+            && t > 0.0
+            && t < 1.0
+        {
+            let e1 = libm::expm1(t * phi);
+            return ((expm1_phi - e1) * (expm1_phi + e1 + 2.0) * inv_exp, e1 * (e1 + 2.0));
+        }
+        self.weights(t)
+    }
+
     /// [`Kernel::weights`] in every other case.
     #[inline(never)]
     fn weights_general(&self, t: f64, s: f64) -> (f64, f64) {
@@ -174,64 +189,6 @@ impl Kernel {
             }
             _ => (self.coefficient(s), self.coefficient(t)),
         }
-    }
-}
-
-/// A kernel for combinations that are normalised afterwards: weights in
-/// the ratio of [`Kernel::weights`], `(λ·b(1 − t), λ·b(t))` for some `λ > 0`
-/// that may depend on `t`, with what the two have in common left out.
-///
-/// - Elliptic (`c < 1`, away from 1): `(sin((1 − t)θ), sin(tθ))`, `λ =
-///   sin θ`: no `1/sin θ` to prepare (a square root and a division per
-///   segment) or to apply.
-/// - Hyperbolic with φ up to 300: with `u = e^{tφ}` and `E = e^φ`,
-///   `λ = 2u·sinh φ`: `2u·sinh(tφ) = (u − 1)(u + 1)` and
-///   `2u·sinh((1 − t)φ) = (E − u)(E + u)/E`, from one `expm1` and no
-///   division per weight, and no `1/sinh φ` to prepare. Near t = 1, `E − u`
-///   cancels to an absolute error of about 2 ulp(E) in the first, against a
-///   second of about E²: a few parts in 10¹⁶ of the point.
-/// - Otherwise (the series near `c = 1`, φ past 300) the weights themselves.
-///
-/// At `t = 0` and `t = 1` the weights are `(1, 0)` and `(0, 1)`, exactly.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RatioKernel {
-    form: Form,
-}
-
-impl RatioKernel {
-    /// Prepares the kernel for cosine `c` (apart from the loop over the
-    /// frames, which stays small).
-    #[inline(never)]
-    pub fn new(c: f64) -> RatioKernel {
-        RatioKernel {
-            form: Form::of(c, true),
-        }
-    }
-
-    /// Both weights, in the ratio of [`Kernel::weights`].
-    #[inline]
-    pub fn weights(&self, t: f64) -> (f64, f64) {
-        if t > 0.0 && t < 1.0 {
-            match self.form {
-                Form::Elliptic { theta, .. } => {
-                    let [a, b] = sin_0_pi_pair([(1.0 - t) * theta, t * theta]);
-                    return (a, b);
-                }
-                Form::Sinh {
-                    phi,
-                    expm1_phi,
-                    inv_exp,
-                    ..
-                } => {
-                    let e1 = libm::expm1(t * phi);
-                    return ((expm1_phi - e1) * (expm1_phi + e1 + 2.0) * inv_exp, e1 * (e1 + 2.0));
-                }
-                _ => {}
-            }
-        }
-        // The series and past φ = 300, whose forms are a plain kernel's, and
-        // the ends (for the other forms too, which leave out no factor there).
-        Kernel { form: self.form }.weights(t)
     }
 }
 
@@ -475,25 +432,22 @@ mod tests {
     }
 
     #[test]
-    fn ratio_weights_are_in_the_ratio_of_the_weights() {
+    fn scaled_weights_are_in_the_ratio_of_the_weights() {
         // Every form (the series, elliptic, sinh up to and past its limit),
         // t across the arc and within 1e−12 of either end: a positive
         // multiple of the weights, the same direction within 1e−15.
-        let cs = (0..200)
-            .map(|i| 1.0 + 1e-3 * 1.1f64.powi(i))
-            .chain((1..63).map(|i| libm::cos(0.05 * i as f64)))
-            .chain([
-                -0.999, -0.5, 0.0, 0.5, 0.995, 1.0, 1.005, 1e10, 1e50, 1e100, 1e129, 1e130, 1e300,
-            ]);
+        let cs = (0..200).map(|i| 1.0 + 1e-3 * 1.1f64.powi(i)).chain([
+            -0.999, -0.5, 0.0, 0.5, 0.995, 1.0, 1.005, 1e10, 1e50, 1e100, 1e129, 1e130, 1e300,
+        ]);
         let ts = (1..64)
             .map(|i| i as f64 / 64.0)
             .chain([1e-12, 1e-6, 1.0 - 1e-6, 1.0 - 1e-12, 0.0, 1.0]);
         let mut worst: f64 = 0.0;
         for c in cs {
-            let (kernel, ratio) = (Kernel::new(c), RatioKernel::new(c));
+            let kernel = Kernel::new(c);
             for t in ts.clone() {
                 let (a, b) = kernel.weights(t);
-                let (x, y) = ratio.weights(t);
+                let (x, y) = kernel.scaled_weights(t);
                 assert!(x >= 0.0 && y >= 0.0 && x + y > 0.0, "c = {c}, t = {t}: {x}, {y}");
                 let sine = (x * b - y * a).abs() / (x.hypot(y) * a.hypot(b));
                 worst = worst.max(sine);

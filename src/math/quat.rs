@@ -107,8 +107,7 @@ pub fn chord_and_angle(a: DQuat, b: DQuat) -> (f64, f64) {
 /// one: float32 frames made from it are the same in all but at most about
 /// one value in 10⁸, and then one float32 ulp apart. Other combinations are
 /// normalised, so their weights need only be in the right ratio
-/// ([`kernel::RatioKernel`]: no `1/sin θ` or `1/sinh φ` to prepare, no
-/// division per frame).
+/// ([`kernel::Kernel::scaled_weights`]: no division per frame).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Segment {
     /// First key, unit length.
@@ -121,18 +120,11 @@ pub struct Segment {
     pub s0: f64,
     /// Scale of the weight on `q`.
     pub s1: f64,
-    /// The kernel prepared for `c`, and whether [`Segment::eval`] divides
-    /// the combination by its length.
-    kernel: Weights,
-}
-
-/// A segment's kernel: the weights themselves for a combination that is
-/// unit already (Euclidean slerp), weights in their ratio for one that is
-/// normalised.
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum Weights {
-    Unit(kernel::Kernel),
-    Ratio(kernel::RatioKernel),
+    /// The kernel prepared for `c`.
+    kernel: kernel::Kernel,
+    /// Whether [`Segment::eval`] divides the combination by its length:
+    /// not for Euclidean slerp, whose combination is unit already.
+    renormalise: bool,
 }
 
 impl Segment {
@@ -155,13 +147,16 @@ impl Segment {
         let q = align_sign(p, q);
         // Rounding can push the dot product of unit vectors past 1.
         let c = p.dot(q).min(1.0);
+        // Made here rather than by `Segment::new`, so that the kernel is
+        // prepared inline where a loop over frames makes segments.
         Segment {
             p,
             q,
             c,
             s0: 1.0,
             s1: 1.0,
-            kernel: Weights::Unit(kernel::Kernel::new(c)),
+            kernel: kernel::Kernel::new(c),
+            renormalise: false,
         }
     }
 
@@ -175,7 +170,8 @@ impl Segment {
             c,
             s0,
             s1,
-            kernel: Weights::Ratio(kernel::RatioKernel::new(c)),
+            kernel: kernel::Kernel::new(c),
+            renormalise: true,
         }
     }
 
@@ -190,19 +186,18 @@ impl Segment {
         if t >= 1.0 {
             return self.q;
         }
-        match self.kernel {
-            Weights::Unit(kernel) => {
-                let (a, b) = kernel.weights(t);
-                self.p * (self.s0 * a) + self.q * (self.s1 * b)
-            }
-            Weights::Ratio(kernel) => {
-                let (a, b) = kernel.weights(t);
-                let x = self.p * (self.s0 * a) + self.q * (self.s1 * b);
-                // a, b ≥ 0, not both 0, and p, q lie within 90° of each
-                // other, so |x| is bounded away from 0: the division is safe.
-                x * (1.0 / x.length())
-            }
+        let (a, b) = if self.renormalise {
+            self.kernel.scaled_weights(t)
+        } else {
+            self.kernel.weights(t)
+        };
+        let x = self.p * (self.s0 * a) + self.q * (self.s1 * b);
+        if !self.renormalise {
+            return x;
         }
+        // a, b ≥ 0 and p, q lie within 90° of each other, so |x| ≥ a minimum
+        // bounded away from 0: the division is safe.
+        x * (1.0 / x.length())
     }
 }
 
