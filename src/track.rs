@@ -918,37 +918,32 @@ fn best_axis(split: &minkowski::SplitKeys<'_>, hemisphere: Hemisphere) -> minkow
             std::cmp::Ordering::Equal
         }
     });
-    // Each axis tried is counted without planning it; only the winner is
-    // planned.
-    let mut best: Option<((usize, f64), Axis)> = None;
+    // The axis with the highest bound usually wins: it is planned at once
+    // (its plan counts its paths). Each axis tried after it is counted
+    // without planning it, and planned only if it wins.
+    let mut bounds = bounds.into_iter();
+    let (first, first_bound) = bounds.next().expect("three axes");
+    let mut planned = split.segments(first, hemisphere);
+    let mut best = ((planned.paths(), first_bound.1), first);
     for (axis, bound) in bounds {
-        let needed = match &best {
-            None => 0,
-            Some((b_score, b_axis)) => {
-                if !wins((bound, axis), (*b_score, *b_axis)) {
-                    continue;
-                }
-                // The smallest |N| is the score's second part, known
-                // already: the paths needed to win follow from it.
-                let ties_win = wins(((b_score.0, bound.1), axis), (*b_score, *b_axis));
-                b_score.0 + usize::from(!ties_win)
-            }
-        };
-        let Some(paths) = split.count_paths(axis, hemisphere, needed) else {
+        let (b_score, b_axis) = best;
+        if !wins((bound, axis), (b_score, b_axis)) {
             continue;
-        };
-        let score = (paths, bound.1);
-        if best
-            .as_ref()
-            .is_none_or(|(b_score, b_axis)| wins((score, axis), (*b_score, *b_axis)))
-        {
-            best = Some((score, axis));
+        }
+        // The smallest |N| is the score's second part, known already: the
+        // paths needed to win follow from it.
+        let ties_win = wins(((b_score.0, bound.1), axis), (b_score, b_axis));
+        let needed = b_score.0 + usize::from(!ties_win);
+        if let Some(paths) = split.count_paths(axis, hemisphere, needed) {
+            best = ((paths, bound.1), axis);
         }
     }
-    let ((paths, _), axis) = best.expect("three axes, the first always counted");
-    let segments = split.segments(axis, hemisphere);
-    debug_assert_eq!(segments.paths(), paths, "counted as planned");
-    segments
+    let ((paths, _), axis) = best;
+    if axis != planned.axis() {
+        planned = split.segments(axis, hemisphere);
+    }
+    debug_assert_eq!(planned.paths(), paths, "counted as planned");
+    planned
 }
 
 fn no_path_message(
