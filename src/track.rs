@@ -901,7 +901,7 @@ fn best_axis(split: &minkowski::SplitKeys<'_>, hemisphere: Hemisphere) -> minkow
     let segments = split.keys().len().saturating_sub(1);
     // Each axis's score is at most (segments on one sheet, smallest |N|),
     // which costs no pair: axes are tried from the highest such bound, and
-    // one whose bound cannot win is not planned at all.
+    // one whose bound cannot win is neither counted nor planned.
     let mut bounds: Vec<(Axis, (usize, f64))> = Axis::ALL
         .into_iter()
         .map(|axis| {
