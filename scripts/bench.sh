@@ -51,6 +51,7 @@ commands() {
   echo "keyslerp resample minkowski|$k resample $work/$a.glb -o $work/km-$a.glb -q ${mink[*]}"
   echo "keyslerp report --format json|$k report $work/$a.glb --format json"
   echo "keyslerp check|$k check $work/$a.glb --fail-on error"
+  echo "keyslerp report (text)|$k report $work/$a.glb"
 }
 
 for a in 1x 4x; do
@@ -91,10 +92,11 @@ for a in 1x 4x; do
   done < "$work/commands-$a"
   t() { median "$1" "$a" 2; }
   m() { median "$1" "$a" 3; }
-  awk -v k="$(t 1)" -v g="$(t 2)" -v km="$(t 4)" -v r="$(t 5)" -v c="$(t 6)" \
-      -v mk="$(m 1)" -v mg="$(m 2)" -v mr="$(m 5)" -v mc="$(m 6)" 'BEGIN {
+  awk -v k="$(t 1)" -v g="$(t 2)" -v km="$(t 4)" -v r="$(t 5)" -v c="$(t 6)" -v rt="$(t 7)" \
+      -v mk="$(m 1)" -v mg="$(m 2)" -v mr="$(m 5)" -v mc="$(m 6)" -v mrt="$(m 7)" 'BEGIN {
     printf "  keyslerp / native gltfpack: time %.2f, memory %.2f\n", k / g, mk / mg
     printf "  minkowski / euclidean: %.2f;  report / resample: time %.2f, memory %.2f;  check / resample: time %.2f, memory %.2f\n", km / k, r / k, mr / mk, c / k, mc / mk
+    printf "  report (text) / resample: time %.2f, memory %.2f\n", rt / k, mrt / mk
   }'
 done
 echo

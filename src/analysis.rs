@@ -32,7 +32,51 @@ pub struct Stats {
 impl Stats {
     /// Statistics of `values`; all zero for an empty series.
     pub fn of(values: &[f64]) -> Stats {
-        if values.is_empty() {
+        let mut scan = StatsScan::default();
+        for &v in values {
+            scan.push(v);
+        }
+        scan.finish()
+    }
+}
+
+/// [`Stats`] of a series given one value at a time, in O(1) memory: the
+/// same folds in the same order as over the whole series (the smallest and
+/// largest by `f64::min` and `f64::max`, the sum from the first value on),
+/// so the same bits.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StatsScan {
+    min: f64,
+    max: f64,
+    sum: f64,
+    count: usize,
+}
+
+impl Default for StatsScan {
+    fn default() -> StatsScan {
+        StatsScan {
+            min: f64::INFINITY,
+            max: f64::NEG_INFINITY,
+            // The standard library's sum of floats starts here too.
+            sum: -0.0,
+            count: 0,
+        }
+    }
+}
+
+impl StatsScan {
+    /// Adds the next value.
+    #[inline]
+    pub fn push(&mut self, v: f64) {
+        self.min = self.min.min(v);
+        self.max = self.max.max(v);
+        self.sum += v;
+        self.count += 1;
+    }
+
+    /// The statistics of the values pushed; all zero for none.
+    pub fn finish(self) -> Stats {
+        if self.count == 0 {
             return Stats {
                 min: 0.0,
                 mean: 0.0,
@@ -40,14 +84,11 @@ impl Stats {
                 max_over_min: None,
             };
         }
-        let min = values.iter().copied().fold(f64::INFINITY, f64::min);
-        let max = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let mean = values.iter().sum::<f64>() / values.len() as f64;
         Stats {
-            min,
-            mean,
-            max,
-            max_over_min: (min > 0.0).then(|| max / min),
+            min: self.min,
+            mean: self.sum / self.count as f64,
+            max: self.max,
+            max_over_min: (self.min > 0.0).then(|| self.max / self.min),
         }
     }
 }
@@ -371,6 +412,31 @@ mod tests {
             .map(|i| (i, steps[i]))
             .collect();
         (steps.iter().copied().fold(0.0, f64::max), half_turns)
+    }
+
+    proptest::proptest! {
+        /// The statistics of a series given a value at a time are those of
+        /// the whole series by the standard library's folds, bit for bit.
+        #[test]
+        fn streamed_statistics_are_those_of_the_series(
+            values in proptest::collection::vec(
+                proptest::prop_oneof![-1e3f64..1e3, 0.0f64..1e-300, proptest::strategy::Just(0.0), proptest::strategy::Just(-0.0)],
+                0..200,
+            ),
+        ) {
+            let got = Stats::of(&values);
+            if values.is_empty() {
+                proptest::prop_assert_eq!(got, Stats { min: 0.0, mean: 0.0, max: 0.0, max_over_min: None });
+            } else {
+                let min = values.iter().copied().fold(f64::INFINITY, f64::min);
+                let max = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                let mean = values.iter().sum::<f64>() / values.len() as f64;
+                proptest::prop_assert_eq!(got.min.to_bits(), min.to_bits());
+                proptest::prop_assert_eq!(got.max.to_bits(), max.to_bits());
+                proptest::prop_assert_eq!(got.mean.to_bits(), mean.to_bits());
+                proptest::prop_assert_eq!(got.max_over_min.map(f64::to_bits), (min > 0.0).then(|| (max / min).to_bits()));
+            }
+        }
     }
 
     proptest::proptest! {

@@ -3,7 +3,7 @@
 //! gives the same bytes.
 
 use std::fmt::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
 
@@ -24,10 +24,15 @@ pub fn svg_name(c: &ChannelReport) -> String {
 /// One channel's angular speed against time, key times marked, the other
 /// space overlaid when the report compares.
 pub fn channel_svg(report: &Report, c: &ChannelReport) -> Result<String> {
+    svg_in(report.space, c)
+}
+
+/// [`channel_svg`] of a report in `space` (`euclidean` or `minkowski`).
+fn svg_in(space: &str, c: &ChannelReport) -> Result<String> {
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (WIDTH, HEIGHT)).into_drawing_area();
-        draw(&root, report, c).map_err(|e| Error::new(ErrorKind::Usage(format!("cannot draw {}: {e}", c.pointer))))?;
+        draw(&root, space, c).map_err(|e| Error::new(ErrorKind::Usage(format!("cannot draw {}: {e}", c.pointer))))?;
         root.present()
             .map_err(|e| Error::new(ErrorKind::Usage(format!("cannot draw {}: {e}", c.pointer))))?;
     }
@@ -36,7 +41,7 @@ pub fn channel_svg(report: &Report, c: &ChannelReport) -> Result<String> {
 
 type DrawResult = std::result::Result<(), Box<dyn std::error::Error>>;
 
-fn draw(root: &DrawingArea<SVGBackend, plotters::coord::Shift>, report: &Report, c: &ChannelReport) -> DrawResult {
+fn draw(root: &DrawingArea<SVGBackend, plotters::coord::Shift>, space: &str, c: &ChannelReport) -> DrawResult {
     root.fill(&WHITE)?;
     let (t0, t1) = (
         c.time_range[0].min(c.times.first().copied().unwrap_or(0.0)),
@@ -65,7 +70,7 @@ fn draw(root: &DrawingArea<SVGBackend, plotters::coord::Shift>, report: &Report,
     for &t in &c.key_times {
         chart.draw_series(LineSeries::new([(t, 0.0), (t, ymax)], KEY.stroke_width(1)))?;
     }
-    let primary = if report.space == "minkowski" {
+    let primary = if space == "minkowski" {
         format!("Minkowski (axis {})", c.minkowski.as_ref().map_or("-", |m| m.axis))
     } else {
         "Euclidean".to_string()
@@ -202,14 +207,86 @@ pub fn index_html(title: &str, report: &Report) -> String {
 /// Writes one SVG per rotation channel and `index.html` into `dir`
 /// (created if needed). Returns the number of graphs written.
 pub fn write_plots(title: &str, report: &Report, dir: &Path) -> Result<usize> {
-    std::fs::create_dir_all(dir).map_err(|e| Error::new(ErrorKind::Io(e)).in_file(dir))?;
+    let mut plots = Plots::new(dir);
     for c in &report.channels {
-        let path = dir.join(svg_name(c));
-        std::fs::write(&path, channel_svg(report, c)?).map_err(|e| Error::new(ErrorKind::Io(e)).in_file(&path))?;
+        plots.add(Graph::draw(report.space, c)?)?;
     }
-    let index = dir.join("index.html");
-    std::fs::write(&index, index_html(title, report)).map_err(|e| Error::new(ErrorKind::Io(e)).in_file(&index))?;
+    let head = Report {
+        fps: report.fps.clone(),
+        space: report.space,
+        minkowski: report.minkowski,
+        channels: Vec::new(),
+        reduction: report.reduction.clone(),
+    };
+    let report = plots.finish(title, head)?;
     Ok(report.channels.len())
+}
+
+/// One channel's graph, drawn ([`Graph::draw`]), and the channel's
+/// [`ChannelReport::summary`] for the page's table.
+#[derive(Debug, Clone)]
+pub struct Graph {
+    svg: String,
+    channel: ChannelReport,
+}
+
+impl Graph {
+    /// The graph of channel `c` of a report in `space` (`euclidean` or
+    /// `minkowski`, as [`Report::space`] names it): [`channel_svg`].
+    pub fn draw(space: &str, c: &ChannelReport) -> Result<Graph> {
+        Ok(Graph {
+            svg: svg_in(space, c)?,
+            channel: c.summary(),
+        })
+    }
+}
+
+/// The graphs of a report written into a folder as they come, each
+/// whole or not at all (through a temporary file renamed into place), and
+/// the page that shows them, written last ([`Plots::finish`]): a report
+/// made a channel at a time ([`crate::report::report_each`]) is drawn
+/// without holding every channel's frames. The folder is made when the
+/// first file is written.
+#[derive(Debug)]
+pub struct Plots {
+    dir: PathBuf,
+    made: bool,
+    /// The summaries of the channels drawn, in order.
+    channels: Vec<ChannelReport>,
+}
+
+impl Plots {
+    /// Graphs to be written into `dir`.
+    pub fn new(dir: &Path) -> Plots {
+        Plots {
+            dir: dir.to_path_buf(),
+            made: false,
+            channels: Vec::new(),
+        }
+    }
+
+    fn write(&mut self, name: &str, text: &str) -> Result<()> {
+        if !self.made {
+            std::fs::create_dir_all(&self.dir).map_err(|e| Error::new(ErrorKind::Io(e)).in_file(&self.dir))?;
+            self.made = true;
+        }
+        crate::gltf_io::write_atomically(&self.dir.join(name), text.as_bytes())
+    }
+
+    /// Writes the next channel's graph.
+    pub fn add(&mut self, graph: Graph) -> Result<()> {
+        self.write(&svg_name(&graph.channel), &graph.svg)?;
+        self.channels.push(graph.channel);
+        Ok(())
+    }
+
+    /// Writes `index.html` for `report`, whose channels are those drawn,
+    /// and returns the report with their summaries as its channels.
+    pub fn finish(mut self, title: &str, mut report: Report) -> Result<Report> {
+        report.channels = std::mem::take(&mut self.channels);
+        self.write("index.html", &index_html(title, &report))?;
+        Ok(report)
+    }
 }
 
 #[cfg(test)]

@@ -4,7 +4,7 @@
 use serde::Serialize;
 
 use crate::analysis::{
-    KeyStats, ProfileScan, Stats, VelocityProfile, key_norms, key_stats, unit_frames, velocity_profile,
+    KeyStats, ProfileScan, Stats, StatsScan, VelocityProfile, key_norms, key_stats, unit_frames, velocity_profile,
 };
 use crate::error::{ErrorKind, Result};
 use crate::gltf_io::{AnimationData, Asset, ChannelInfo, Model, ResampleOptions, SamplerData, channel_error};
@@ -136,6 +136,46 @@ pub struct ChannelReport {
     pub compare: Option<Comparison>,
 }
 
+impl ChannelReport {
+    /// The channel without its lists of a number per key or per frame (key
+    /// times, frame times, velocities and speeds, also those of the
+    /// comparison), which are left empty: its counts, time range, key
+    /// statistics, the statistics of its profiles and its Minkowski
+    /// details stay, which is all the text report and the summary table
+    /// show.
+    pub fn summary(&self) -> ChannelReport {
+        ChannelReport {
+            animation: self.animation,
+            animation_name: self.animation_name.clone(),
+            channel: self.channel,
+            pointer: self.pointer.clone(),
+            node: self.node,
+            node_name: self.node_name.clone(),
+            sampler: self.sampler,
+            interpolation: self.interpolation,
+            keys: self.keys,
+            time_range: self.time_range,
+            key_times: Vec::new(),
+            sign_flips: self.sign_flips,
+            max_key_step_deg: self.max_key_step_deg,
+            half_turn_segments: self.half_turn_segments,
+            frames: self.frames,
+            times: std::sync::Arc::from([]),
+            velocity: Vec::new(),
+            speed_deg_per_s: Vec::new(),
+            velocity_stats: self.velocity_stats,
+            speed_stats: self.speed_stats,
+            minkowski: self.minkowski.clone(),
+            compare: self.compare.as_ref().map(|c| Comparison {
+                space: c.space,
+                velocity: Vec::new(),
+                speed_deg_per_s: Vec::new(),
+                speed_stats: c.speed_stats,
+            }),
+        }
+    }
+}
+
 /// Minkowski details of one channel.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct MinkowskiChannel {
@@ -189,8 +229,33 @@ fn other_space(space: Space) -> Space {
 /// Builds the report of `asset`. Fails where `resample` would, with the
 /// same error.
 pub fn report(asset: &Asset, options: &ReportOptions) -> Result<Report> {
+    collect(asset, options, Detail::Full)
+}
+
+/// [`report`] with each channel as its [`ChannelReport::summary`]: what
+/// the text report and the summary table show, without a number per frame.
+/// Frames are scanned as they are made and never held, so its memory
+/// grows with the keys, not with the frames.
+pub fn summary(asset: &Asset, options: &ReportOptions) -> Result<Report> {
+    collect(asset, options, Detail::Summary)
+}
+
+/// How much of each channel a report made a channel at a time
+/// ([`report_each`]) holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Detail {
+    /// Every field, as [`report`] gives it.
+    Full,
+    /// The channel's [`ChannelReport::summary`], made without holding its
+    /// frames' profile: the statistics are taken as the frames are
+    /// scanned.
+    Summary,
+}
+
+/// [`report_each`] with every channel kept, in order.
+fn collect(asset: &Asset, options: &ReportOptions, detail: Detail) -> Result<Report> {
     let mut channels = Vec::new();
-    let mut report = report_each(asset, options, &mut |c| {
+    let mut report = report_each(asset, options, detail, Ok, &mut |c| {
         channels.push(c);
         Ok(())
     })?;
@@ -198,28 +263,66 @@ pub fn report(asset: &Asset, options: &ReportOptions) -> Result<Report> {
     Ok(report)
 }
 
-/// [`report`] one channel at a time: each channel's report is handed to
-/// `each` as soon as it is made, so only one is held at once. Returns the
-/// report without its channels. Fails, before `each` is called, where
+/// [`report`] a channel at a time: each channel's report, in `detail`, is
+/// made on one of the threads ([`crate::available_threads`]) and handed
+/// there to `make`, at most two per thread ahead of the one `each` takes,
+/// and what `make` gives is handed to `each` in document order. Returns
+/// the report without its channels. Fails, before `each` is called, where
 /// `resample` would.
-pub fn report_each(
+pub fn report_each<T: Send>(
     asset: &Asset,
     options: &ReportOptions,
-    each: &mut dyn FnMut(ChannelReport) -> Result<()>,
+    detail: Detail,
+    make: impl Fn(ChannelReport) -> Result<T> + Sync,
+    each: &mut dyn FnMut(T) -> Result<()>,
 ) -> Result<Report> {
     let model = Model::new(asset, &options.resample);
     model.ensure_ok()?;
-    for (a, anim) in model.animations().iter().enumerate() {
-        for info in rotation_channels(anim) {
-            if let Some(c) = channel_report(&model, a, info, options)? {
-                each(c)?;
-            }
-        }
-    }
+    channels_in_order(&model, options, detail, make, each)?;
     Ok(Report {
         reduction: reduction(&model)?,
         ..head(options)
     })
+}
+
+/// Makes every rotation channel's report of the checked `model`, in
+/// `detail`, and hands it to `make` on one of the threads, at most two per thread ahead of the
+/// one handed to `each`, which takes what `make` gives in document order.
+/// An animation of over [`PARALLEL_FRAMES`] frames has its channels made
+/// one at a time.
+fn channels_in_order<T: Send>(
+    model: &Model,
+    options: &ReportOptions,
+    detail: Detail,
+    make: impl Fn(ChannelReport) -> Result<T> + Sync,
+    each: &mut dyn FnMut(T) -> Result<()>,
+) -> Result<()> {
+    let threads = crate::ordered::available_threads();
+    for (a, anim) in model.animations().iter().enumerate() {
+        let channels: Vec<&ChannelInfo> = rotation_channels(anim).collect();
+        let made = |i: usize| -> Result<Option<T>> {
+            channel_report(model, a, channels[i], options, detail)?
+                .map(&make)
+                .transpose()
+        };
+        if model.frames(a).is_some_and(|f| f.times.len() > PARALLEL_FRAMES) {
+            for i in 0..channels.len() {
+                if let Some(made) = made(i)? {
+                    each(made)?;
+                }
+            }
+            continue;
+        }
+        crate::ordered::in_order(channels.len(), threads, 2 * threads, made, |next| {
+            while let Some(made) = next() {
+                if let Some(made) = made? {
+                    each(made)?;
+                }
+            }
+            Ok::<(), crate::error::Error>(())
+        })?;
+    }
+    Ok(())
 }
 
 /// The report's fields other than its channels, which depend on the
@@ -281,6 +384,7 @@ fn channel_report(
     a: usize,
     info: &ChannelInfo,
     options: &ReportOptions,
+    detail: Detail,
 ) -> Result<Option<ChannelReport>> {
     let anim = &model.animations()[a];
     let no_frames = std::sync::Arc::from([]);
@@ -299,12 +403,13 @@ fn channel_report(
         track,
         seconds,
     };
-    ctx.report(frames, options.resample.space, options.compare).map(Some)
+    ctx.report(frames, options.resample.space, options.compare, detail)
+        .map(Some)
 }
 
-/// Above this many frames per animation, the JSON report is made one
-/// channel at a time; below it, several channels are made and serialised
-/// at once on all threads, each into memory, and written in order.
+/// Above this many frames per animation, a report's channels are made one
+/// at a time; below it, several are made at once on all threads (the JSON
+/// report's each serialised into memory) and taken in order.
 const PARALLEL_FRAMES: usize = 1 << 20;
 
 /// The fields of the JSON report before its channels.
@@ -467,44 +572,44 @@ impl<'w> JsonDoc<'w> {
 }
 
 /// Writes the report of `asset` as the JSON document of
-/// `report --format json`, one channel at a time: memory holds one
-/// channel's report, never the document. Fails, before writing anything,
+/// `report --format json`, a channel at a time: memory holds a few
+/// channels' reports, never the document. Fails, before writing anything,
 /// where `resample` would.
 pub fn write_json(file: &str, asset: &Asset, options: &ReportOptions, out: &mut dyn std::io::Write) -> Result<()> {
+    write_json_each(file, asset, options, out, |_| Ok(()), &mut |()| Ok(())).map(drop)
+}
+
+/// [`write_json`], with each channel's report also handed to `make` on the
+/// thread that made it, and what `make` gives handed to `each`, in
+/// document order, once the channel is written (as [`report_each`] does).
+/// Returns the report without its channels.
+pub fn write_json_each<T: Send>(
+    file: &str,
+    asset: &Asset,
+    options: &ReportOptions,
+    out: &mut dyn std::io::Write,
+    make: impl Fn(&ChannelReport) -> Result<T> + Sync,
+    each: &mut dyn FnMut(T) -> Result<()>,
+) -> Result<Report> {
     let model = Model::new(asset, &options.resample);
     model.ensure_ok()?;
     // Nothing is written before the first channel or the end.
     let mut doc = JsonDoc::new(file, &head(options), out)?;
-    // Channels are made on every thread, at most two per thread ahead of
-    // the one being written, and written in order as they come.
-    let threads = crate::ordered::available_threads();
-    for (a, anim) in model.animations().iter().enumerate() {
-        let channels: Vec<&ChannelInfo> = rotation_channels(anim).collect();
-        if model.frames(a).is_some_and(|f| f.times.len() > PARALLEL_FRAMES) {
-            for info in channels {
-                if let Some(c) = channel_report(&model, a, info, options)? {
-                    doc.serialised_channel(&JsonDoc::serialise_to_vec(c)?)?;
-                }
-            }
-            continue;
-        }
-        let make = |i: usize| -> Result<Option<SerialisedChannel>> {
-            let Some(c) = channel_report(&model, a, channels[i], options)? else {
-                return Ok(None);
-            };
-            JsonDoc::serialise_to_vec(c).map(Some)
-        };
-        crate::ordered::in_order(channels.len(), threads, 2 * threads, make, |next| {
-            while let Some(channel) = next() {
-                if let Some(channel) = channel? {
-                    doc.serialised_channel(&channel)?;
-                }
-            }
-            Ok::<(), crate::error::Error>(())
-        })?;
-    }
+    let serialised = |c: ChannelReport| -> Result<(T, SerialisedChannel)> {
+        let made = make(&c)?;
+        Ok((made, JsonDoc::serialise_to_vec(c)?))
+    };
+    channels_in_order(&model, options, Detail::Full, serialised, &mut |(made, channel)| {
+        doc.serialised_channel(&channel)?;
+        each(made)
+    })?;
     SeriesCache::forget();
-    doc.finish(&reduction(&model)?)
+    let report = Report {
+        reduction: reduction(&model)?,
+        ..head(options)
+    };
+    doc.finish(&report.reduction)?;
+    Ok(report)
 }
 
 /// The report as the JSON document of `report --format json`.
@@ -966,12 +1071,24 @@ impl ChannelContext<'_> {
     /// The frame times, velocity profile and rotation report of this
     /// channel's `frames`. Dense frames are scanned as they are made, a run
     /// of float32 frames at a time, and never held.
-    fn profile(&self, frames: Frames) -> Result<(std::sync::Arc<[f64]>, VelocityProfile, RotationReport)> {
-        let mut velocity = Vec::with_capacity(self.seconds.len());
-        let mut speed_deg_per_s = Vec::with_capacity(self.seconds.len());
+    fn profile(
+        &self,
+        frames: Frames,
+        detail: Detail,
+    ) -> Result<(std::sync::Arc<[f64]>, VelocityProfile, RotationReport)> {
+        let keep = detail == Detail::Full;
+        let capacity = if keep { self.seconds.len() } else { 0 };
+        let mut velocity = Vec::with_capacity(capacity);
+        let mut speed_deg_per_s = Vec::with_capacity(capacity);
+        let mut stats = [StatsScan::default(); 2];
         let mut put = |v, s| {
-            velocity.push(v);
-            speed_deg_per_s.push(s);
+            if keep {
+                velocity.push(v);
+                speed_deg_per_s.push(s);
+            } else {
+                stats[0].push(v);
+                stats[1].push(s);
+            }
         };
         let mut scan = ProfileScan::default();
         let mut each = |run: &[f32]| scan.push_float32(&self.seconds[..], run, &mut put);
@@ -981,7 +1098,10 @@ impl ChannelContext<'_> {
                 // Kept as it is: the frames are the keys, sign-aligned for V.
                 let mut values: Vec<f64> = (0..track.times().len()).flat_map(|i| track.value(i).to_vec()).collect();
                 crate::track::make_sign_continuous(&mut values);
-                let profile = velocity_profile(track.times(), &unit_frames(&values));
+                let mut profile = velocity_profile(track.times(), &unit_frames(&values));
+                if !keep {
+                    (profile.velocity, profile.speed_deg_per_s) = (Vec::new(), Vec::new());
+                }
                 return Ok((track.times().into(), profile, RotationReport::default()));
             }
             Frames::Resampled(model, a) => {
@@ -995,15 +1115,21 @@ impl ChannelContext<'_> {
             }
         };
         scan.finish(&mut put);
-        Ok((
-            self.seconds.clone(),
-            VelocityProfile::of(velocity, speed_deg_per_s),
-            rotation,
-        ))
+        let profile = if keep {
+            VelocityProfile::of(velocity, speed_deg_per_s)
+        } else {
+            VelocityProfile {
+                velocity,
+                speed_deg_per_s,
+                velocity_stats: stats[0].finish(),
+                speed_stats: stats[1].finish(),
+            }
+        };
+        Ok((self.seconds.clone(), profile, rotation))
     }
 
     /// The report of the channel, whose frames are `frames`.
-    fn report(self, frames: Frames, space: Space, compare: bool) -> Result<ChannelReport> {
+    fn report(self, frames: Frames, space: Space, compare: bool, detail: Detail) -> Result<ChannelReport> {
         let (info, track) = (self.info, &self.track);
         let keys = track.rotation_keys();
         let KeyStats {
@@ -1012,7 +1138,7 @@ impl ChannelContext<'_> {
             half_turns,
             ..
         } = key_stats(&keys);
-        let (times, profile, rotation) = self.profile(frames)?;
+        let (times, profile, rotation) = self.profile(frames, detail)?;
         let minkowski = match (space, rotation.axis) {
             (Space::Minkowski(_), Some(axis)) if track.interpolation() == Interpolation::Linear => {
                 let norms = key_norms(&keys, axis);
@@ -1042,7 +1168,7 @@ impl ChannelContext<'_> {
                 Some(_) => Frames::InSpace(other),
                 None => Frames::Keys,
             };
-            let (_, p, _) = self.profile(frames)?;
+            let (_, p, _) = self.profile(frames, detail)?;
             Some(Comparison {
                 space: other.name(),
                 speed_stats: p.speed_stats,
@@ -1054,7 +1180,7 @@ impl ChannelContext<'_> {
         };
         let interpolation = track.interpolation().name();
         let key_times = self.track.into_times();
-        Ok(ChannelReport {
+        let channel = ChannelReport {
             animation: info.animation,
             animation_name: info.animation_name.clone(),
             channel: info.channel,
@@ -1077,6 +1203,10 @@ impl ChannelContext<'_> {
             key_times,
             minkowski,
             compare,
+        };
+        Ok(match detail {
+            Detail::Full => channel,
+            Detail::Summary => channel.summary(),
         })
     }
 }

@@ -568,43 +568,175 @@ fn rotation_clip(key_times: &[[f32; 3]]) -> Value {
     })
 }
 
+/// The report options of `--fps fps` (in Minkowski space with
+/// `--timelike-axis auto --on-invalid euclidean` if `minkowski`), with
+/// `--compare` if `compare`.
+fn report_options(fps: &str, minkowski: bool, compare: bool) -> keyslerp::report::ReportOptions {
+    use keyslerp::track::{MinkowskiOptions, OnInvalid, Space};
+    let space = if minkowski {
+        Space::Minkowski(MinkowskiOptions {
+            on_invalid: OnInvalid::Euclidean,
+            ..MinkowskiOptions::default()
+        })
+    } else {
+        Space::Euclidean
+    };
+    keyslerp::report::ReportOptions {
+        resample: keyslerp::ResampleOptions {
+            rate: fps.parse().unwrap(),
+            space,
+            ..Default::default()
+        },
+        compare,
+    }
+}
+
+/// The command-line flags of [`report_options`].
+fn report_flags(fps: &str, minkowski: bool, compare: bool) -> Vec<String> {
+    let mut flags = vec!["--fps".to_string(), fps.to_string()];
+    if minkowski {
+        flags.extend(
+            [
+                "--space",
+                "minkowski",
+                "--timelike-axis",
+                "auto",
+                "--on-invalid",
+                "euclidean",
+            ]
+            .map(String::from),
+        );
+    }
+    if compare {
+        flags.push("--compare".into());
+    }
+    flags
+}
+
 #[test]
 fn long_clips_are_written_as_the_whole_report_is() {
-    // `report --format json` streams its document; with `--plot` it builds
-    // the whole report first and serialises it with serde_json. Frame times
-    // too many to keep (over 65,536) are formatted where a channel leaves
-    // them out, on every thread, and so are the velocities and speeds, a
-    // comparison's one level further in; an animation of over 2²⁰ frames
-    // is written one channel at a time. Each must be the bytes the whole
-    // report gives.
+    // `report --format json` streams its document, also with `--plot`.
+    // Frame times too many to keep (over 65,536) are formatted where a
+    // channel leaves them out, on every thread, and so are the velocities
+    // and speeds, a comparison's one level further in; an animation of
+    // over 2²⁰ frames is written one channel at a time. Each must be the
+    // bytes serde_json makes of the whole report (`report::to_json`).
     let tmp = tempfile::tempdir().unwrap();
-    for (name, key_times, extra) in [
+    for (name, key_times, compare) in [
         (
             "two-channels-70001-frames",
             vec![[0.0f32, 1.0, 7.0], [0.0, 5.5, 7.0]],
-            &["--compare"][..],
+            true,
         ),
-        ("one-channel-1050001-frames", vec![[0.0, 60.0, 105.0]], &[][..]),
+        ("one-channel-1050001-frames", vec![[0.0, 60.0, 105.0]], false),
     ] {
         let path = tmp.path().join(format!("{name}.gltf"));
         std::fs::write(&path, serde_json::to_vec(&rotation_clip(&key_times)).unwrap()).unwrap();
         let input = path.to_str().unwrap();
         let plots = tmp.path().join(name);
-        let streamed_args = [&["report", input, "--format", "json", "--fps", "10000"][..], extra].concat();
+        let flags = report_flags("10000", false, compare);
+        let flags: Vec<&str> = flags.iter().map(String::as_str).collect();
+        let streamed_args = [&["report", input, "--format", "json"][..], &flags].concat();
         let (code, streamed, err) = run(&streamed_args);
         assert_eq!(code, 0, "{name}: {err}");
-        let (code, whole, err) = run(&[&streamed_args[..], &["--plot", plots.to_str().unwrap()]].concat());
+        let (code, with_plots, err) = run(&[&streamed_args[..], &["--plot", plots.to_str().unwrap()]].concat());
         assert_eq!(code, 0, "{name}: {err}");
         let frames = name.rsplit('-').nth(1).unwrap();
         assert!(
             streamed.contains(&format!("\"frames\": {frames},")),
             "{name}: {frames} frames"
         );
+        let asset = keyslerp::Asset::open(&path).unwrap();
+        let whole = keyslerp::report::report(&asset, &report_options("10000", false, compare)).unwrap();
+        let whole = keyslerp::report::to_json(input, &whole);
         assert!(
             streamed == whole,
             "{name}: the streamed document differs from the whole report's"
         );
+        assert!(with_plots == whole, "{name}: the document written with graphs differs");
     }
+}
+
+#[test]
+fn text_reports_and_graphs_are_those_of_the_whole_report() {
+    // The text report and the graphs are made a channel at a time, each
+    // channel drawn on the thread that made it and kept only as its
+    // summary: the text, the graphs and the page must be those the whole
+    // report gives (`report::report`, `to_text`, `plot::write_plots`), in
+    // both spaces, compared, on one thread and on three, and the summary
+    // report's text the same (`report::summary`).
+    let tmp = tempfile::tempdir().unwrap();
+    let clip = tmp.path().join("two-channels-70001-frames.gltf");
+    let keys = [[0.0f32, 1.0, 7.0], [0.0, 5.5, 7.0]];
+    std::fs::write(&clip, serde_json::to_vec(&rotation_clip(&keys)).unwrap()).unwrap();
+    let mut inputs = vec![
+        (clip, "10000"),
+        (root().join("samples/sign-flips.gltf"), "30"),
+        (root().join("samples/step-and-cubic.glb"), "30"),
+    ];
+    if let Some(dir) = shared_assets() {
+        inputs.extend(gltf_files(&dir).into_iter().map(|f| (f, "30")));
+    }
+    let mut graphs = 0;
+    for (path, fps) in &inputs {
+        let asset = keyslerp::Asset::open(path).unwrap();
+        let input = path.to_str().unwrap();
+        let title = path.file_name().unwrap().to_str().unwrap();
+        for (minkowski, threads) in [(false, "1"), (true, "3")] {
+            let options = report_options(fps, minkowski, true);
+            let what = format!("{input} (Minkowski {minkowski})");
+            let whole = keyslerp::report::report(&asset, &options).unwrap();
+            let text = keyslerp::report::to_text(input, &whole);
+            let summary = keyslerp::report::summary(&asset, &options).unwrap();
+            assert_eq!(keyslerp::report::to_text(input, &summary), text, "{what}: summary");
+            assert!(
+                summary
+                    .channels
+                    .iter()
+                    .all(|c| c.velocity.is_empty() && c.times.is_empty())
+            );
+            let want = tmp.path().join("want");
+            let _ = std::fs::remove_dir_all(&want);
+            graphs += keyslerp::plot::write_plots(title, &whole, &want).unwrap();
+            let flags = report_flags(fps, minkowski, true);
+            let flags: Vec<&str> = flags.iter().map(String::as_str).collect();
+            for format in ["text", "json"] {
+                let got = tmp.path().join(format);
+                let _ = std::fs::remove_dir_all(&got);
+                let out = keyslerp()
+                    .env("RAYON_NUM_THREADS", threads)
+                    .args(
+                        [
+                            &["report", input, "--format", format, "--plot", got.to_str().unwrap()][..],
+                            &flags,
+                        ]
+                        .concat(),
+                    )
+                    .output()
+                    .unwrap();
+                assert!(out.status.success(), "{what}: {}", String::from_utf8_lossy(&out.stderr));
+                if format == "text" {
+                    assert!(out.stdout == text.as_bytes(), "{what}: the text report differs");
+                }
+                let mut names: Vec<_> = std::fs::read_dir(&want)
+                    .unwrap()
+                    .map(|e| e.unwrap().file_name())
+                    .collect();
+                names.sort();
+                let mut got_names: Vec<_> = std::fs::read_dir(&got)
+                    .unwrap()
+                    .map(|e| e.unwrap().file_name())
+                    .collect();
+                got_names.sort();
+                assert_eq!(got_names, names, "{what}, {format}: the files written");
+                for name in &names {
+                    let same = std::fs::read(want.join(name)).unwrap() == std::fs::read(got.join(name)).unwrap();
+                    assert!(same, "{what}, {format}: {name:?} differs");
+                }
+            }
+        }
+    }
+    assert!(graphs > 100, "{graphs} graphs compared");
 }
 
 #[test]

@@ -97,12 +97,7 @@ pub fn resample(args: &ResampleArgs, options: &ResampleOptions, roots: &ReadRoot
         });
         plan(&find_inputs(&args.inputs, Some(&args.output)), &args.output, to).map_err(|e| e.to_string())?
     };
-    // An interrupted run leaves no temporary file and no partial output.
-    let _ = ctrlc::set_handler(|| {
-        keyslerp::gltf_io::remove_temporary_files();
-        eprintln!("keyslerp: interrupted");
-        std::process::exit(130);
-    });
+    crate::remove_temporaries_when_interrupted();
     let mut results = Results::new(args, single);
     let bar = Progress::new(jobs.len(), !single);
     let workers = workers(args.jobs, jobs.len());

@@ -9,8 +9,9 @@ use std::process::ExitCode;
 use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::{Parser, Subcommand, ValueEnum};
 use keyslerp::check::{self, Allow, CheckOptions, Severity};
+use keyslerp::plot::{Graph, Plots};
 use keyslerp::reduce::{Bounds, Players, Reduction};
-use keyslerp::report::{self, ReportOptions};
+use keyslerp::report::{self, ChannelReport, Detail, ReportOptions};
 use keyslerp::resample::KeyTimes;
 use keyslerp::track::TrackError;
 use keyslerp::{
@@ -376,6 +377,17 @@ fn one_line(message: &str) -> String {
 }
 
 /// Writes to standard output; a closed pipe (`| head`) is not an error.
+/// Makes Ctrl-C and SIGTERM remove every temporary file being written
+/// before the process exits: an interrupted run leaves no temporary file
+/// and no partial output.
+fn remove_temporaries_when_interrupted() {
+    let _ = ctrlc::set_handler(|| {
+        keyslerp::gltf_io::remove_temporary_files();
+        eprintln!("keyslerp: interrupted");
+        std::process::exit(130);
+    });
+}
+
 fn emit(text: &str) -> Result<(), String> {
     let mut out = std::io::stdout().lock();
     match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
@@ -416,33 +428,76 @@ fn report(args: ReportArgs) -> Result<u8, String> {
     let asset = Asset::open_within(&args.input, &args.read.roots()?).map_err(with_hint)?;
     let file = args.input.display().to_string();
     let refused = |e: keyslerp::Error| with_hint(e.in_file(&args.input));
-    if let (ReportFormat::Json, None) = (args.format, &args.plot) {
-        // One channel at a time, straight to standard output.
-        let mut out = std::io::BufWriter::new(std::io::stdout().lock());
-        return match report::write_json(&file, &asset, &options, &mut out) {
-            Err(keyslerp::Error {
-                kind: ErrorKind::Io(e), ..
-            }) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(0),
-            Err(
-                e @ keyslerp::Error {
-                    kind: ErrorKind::Io(_), ..
-                },
-            ) => Err(format!("cannot write to standard output: {e}")),
-            Err(e) => Err(refused(e)),
-            Ok(()) => Ok(0),
-        };
+    let title = args
+        .input
+        .file_name()
+        .map_or(file.clone(), |n| n.to_string_lossy().into_owned());
+    // Graphs are drawn on the threads that make the channels, and written
+    // as they come; the page that shows them last.
+    let mut plots = args.plot.as_deref().map(Plots::new);
+    if plots.is_some() {
+        remove_temporaries_when_interrupted();
     }
-    let rep = report::report(&asset, &options).map_err(refused)?;
-    if let Some(dir) = &args.plot {
-        let title = args
-            .input
-            .file_name()
-            .map_or(file.clone(), |n| n.to_string_lossy().into_owned());
-        keyslerp::plot::write_plots(&title, &rep, dir).map_err(|e| e.to_string())?;
+    let (plotting, space) = (plots.is_some(), options.resample.space.name());
+    let draw = |c: &ChannelReport| plotting.then(|| Graph::draw(space, c)).transpose();
+    let mut add = |graph: Option<Graph>| match (&mut plots, graph) {
+        (Some(plots), Some(graph)) => plots.add(graph),
+        _ => Ok(()),
+    };
+    // A channel at a time, never the whole report.
+    let summary = match args.format {
+        ReportFormat::Json => {
+            let mut out = std::io::BufWriter::new(std::io::stdout().lock());
+            match report::write_json_each(&file, &asset, &options, &mut out, draw, &mut add) {
+                // Standard output's errors name no file; a graph's do.
+                Err(keyslerp::Error {
+                    kind: ErrorKind::Io(e),
+                    file: None,
+                    ..
+                }) if e.kind() == std::io::ErrorKind::BrokenPipe => return Ok(0),
+                Err(
+                    e @ keyslerp::Error {
+                        kind: ErrorKind::Io(_),
+                        file: None,
+                        ..
+                    },
+                ) => return Err(format!("cannot write to standard output: {e}")),
+                Err(
+                    e @ keyslerp::Error {
+                        kind: ErrorKind::Io(_), ..
+                    },
+                ) => return Err(e.to_string()),
+                Err(e) => return Err(refused(e)),
+                Ok(summary) => summary,
+            }
+        }
+        ReportFormat::Text => {
+            // Without graphs, the channels are made as summaries, holding
+            // no profile of their frames.
+            let detail = if plotting { Detail::Full } else { Detail::Summary };
+            let mut channels = Vec::new();
+            let made = |c: ChannelReport| Ok((draw(&c)?, c.summary()));
+            let mut summary = report::report_each(&asset, &options, detail, made, &mut |(graph, c)| {
+                channels.push(c);
+                add(graph)
+            })
+            .map_err(|e| match e.kind {
+                ErrorKind::Io(_) => e.to_string(),
+                _ => refused(e),
+            })?;
+            summary.channels = channels;
+            summary
+        }
+    };
+    let text = match args.format {
+        ReportFormat::Text => Some(report::to_text(&file, &summary)),
+        ReportFormat::Json => None,
+    };
+    if let Some(plots) = plots {
+        plots.finish(&title, summary).map_err(|e| e.to_string())?;
     }
-    match args.format {
-        ReportFormat::Text => emit(&report::to_text(&file, &rep))?,
-        ReportFormat::Json => emit(&report::to_json(&file, &rep))?,
+    if let Some(text) = text {
+        emit(&text)?;
     }
     Ok(0)
 }
