@@ -286,10 +286,10 @@ pub fn report_each<T: Send>(
 }
 
 /// Makes every rotation channel's report of the checked `model`, in
-/// `detail`, and hands it to `make` on one of the threads, at most two per thread ahead of the
-/// one handed to `each`, which takes what `make` gives in document order.
-/// An animation of over [`PARALLEL_FRAMES`] frames has its channels made
-/// one at a time.
+/// `detail`, and hands it to `make` on one of the threads, at most two per
+/// thread ahead of the one handed to `each`, which takes what `make` gives
+/// in document order. An animation of over [`PARALLEL_FRAMES`] frames has
+/// its channels made one at a time.
 fn channels_in_order<T: Send>(
     model: &Model,
     options: &ReportOptions,

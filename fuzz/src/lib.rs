@@ -107,6 +107,19 @@ pub fn exercise(asset: &Asset) {
             }
             (r, p) => panic!("resample {:?} but report {:?}", r.as_ref().err(), p.as_ref().err()),
         }
+        if let Ok(whole) = &reported {
+            // Made as summaries, without the frames' profiles: the same text.
+            let options = ReportOptions {
+                resample: options,
+                compare: true,
+            };
+            let summary = keyslerp::report::summary(asset, &options).expect("what report makes, summary makes");
+            assert_eq!(
+                keyslerp::report::to_text("fuzz", &summary),
+                keyslerp::report::to_text("fuzz", whole),
+                "the summaries' text differs from the whole report's"
+            );
+        }
         if let Ok(out) = resampled {
             // Written while evaluated, as the command line writes it: the
             // same bytes and summaries (image URIs resolve from the same
