@@ -67,8 +67,15 @@ fn draw(root: &DrawingArea<SVGBackend, plotters::coord::Shift>, space: &str, c: 
         .y_desc("angular speed (°/s)")
         .light_line_style(RGBColor(235, 235, 235))
         .draw()?;
+    // A key's line lands on a pixel column: keys that share one would draw
+    // the same line over it again (thousands of them in a long clip's
+    // graph), so each column's line is drawn once.
+    let mut column = None;
     for &t in &c.key_times {
-        chart.draw_series(LineSeries::new([(t, 0.0), (t, ymax)], KEY.stroke_width(1)))?;
+        let x = chart.backend_coord(&(t, 0.0)).0;
+        if column.replace(x) != Some(x) {
+            chart.draw_series(LineSeries::new([(t, 0.0), (t, ymax)], KEY.stroke_width(1)))?;
+        }
     }
     let primary = if space == "minkowski" {
         format!("Minkowski (axis {})", c.minkowski.as_ref().map_or("-", |m| m.axis))
@@ -294,6 +301,67 @@ impl Plots {
 #[allow(clippy::disallowed_methods)]
 mod tests {
     use super::*;
+
+    /// A LINEAR channel whose graph has `keys` keys spread over 10 s, and
+    /// frames at 30 fps with a made-up speed.
+    fn channel(keys: usize) -> ChannelReport {
+        let key_times: Vec<f64> = (0..keys).map(|i| 10.0 * i as f64 / (keys - 1) as f64).collect();
+        let times: Vec<f64> = (0..=300).map(|i| i as f64 / 30.0).collect();
+        let speed: Vec<f64> = times.iter().map(|t| 90.0 + 30.0 * t.sin()).collect();
+        ChannelReport {
+            animation: 0,
+            animation_name: None,
+            channel: 0,
+            pointer: crate::json_path::JsonPath::item("animations", 0)
+                .field("channels")
+                .index(0),
+            node: 0,
+            node_name: None,
+            sampler: 0,
+            interpolation: "LINEAR",
+            keys,
+            time_range: [0.0, 10.0],
+            key_times,
+            sign_flips: 0,
+            max_key_step_deg: 1.0,
+            half_turn_segments: 0,
+            frames: times.len(),
+            times: times.into(),
+            velocity: vec![0.1; speed.len()],
+            velocity_stats: crate::analysis::Stats::of(&vec![0.1; speed.len()]),
+            speed_stats: crate::analysis::Stats::of(&speed),
+            speed_deg_per_s: speed,
+            minkowski: None,
+            compare: None,
+        }
+    }
+
+    /// The x of every key line of a graph, in order.
+    fn key_lines(svg: &str) -> Vec<i64> {
+        svg.lines()
+            .filter(|l| l.contains("<polyline") && l.contains(r##"stroke="#AAAAAA""##))
+            .map(|l| {
+                let points = l.split("points=\"").nth(1).unwrap();
+                let (x, _) = points.split_once(',').unwrap();
+                x.parse().unwrap()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_key_line_is_drawn_once_per_pixel_column() {
+        // Few keys: one line each, as far apart as their times.
+        let few = key_lines(&svg_in("euclidean", &channel(6)).unwrap());
+        assert_eq!(few.len(), 6, "{few:?}");
+        let gaps: Vec<i64> = few.windows(2).map(|w| w[1] - w[0]).collect();
+        assert!(gaps.iter().all(|g| (g - gaps[0]).abs() <= 1), "{gaps:?}");
+        // Many more keys than columns: every column from the first key's
+        // to the last key's has its line, once.
+        let many = key_lines(&svg_in("euclidean", &channel(20_000)).unwrap());
+        let span = (few[5] - few[0] + 1) as usize;
+        assert!(span > 500 && span < WIDTH as usize, "{span} columns");
+        assert_eq!(many, (few[0]..=few[5]).collect::<Vec<_>>(), "one line per column");
+    }
 
     #[test]
     fn envelope_keeps_small_series_and_every_column_extreme() {
