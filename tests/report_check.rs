@@ -658,6 +658,40 @@ fn long_clips_are_written_as_the_whole_report_is() {
 }
 
 #[test]
+fn graphs_are_all_written_when_the_documents_reader_goes_away() {
+    // `report --format json --plot DIR | head`: the document stops where
+    // the pipe closed, the graphs and their page are all written, and the
+    // run succeeds.
+    use std::io::Read as _;
+    let tmp = tempfile::tempdir().unwrap();
+    let clip = tmp.path().join("clip.gltf");
+    let keys = [[0.0f32, 1.0, 7.0], [0.0, 5.5, 7.0]];
+    std::fs::write(&clip, serde_json::to_vec(&rotation_clip(&keys)).unwrap()).unwrap();
+    let plots = tmp.path().join("plots");
+    let args = ["report", clip.to_str().unwrap(), "--fps", "10000", "--format", "json"];
+    let mut child = keyslerp()
+        .args(args)
+        .args(["--plot", plots.to_str().unwrap()])
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut start = [0u8; 64];
+    child.stdout.take().unwrap().read_exact(&mut start).unwrap();
+    assert!(child.wait().unwrap().success());
+    let mut names: Vec<_> = std::fs::read_dir(&plots)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["anim0-channel0.svg", "anim0-channel1.svg", "index.html"]);
+    // Whole: the document, read to its end, is far larger than a pipe holds.
+    let (code, whole, err) = run(&args);
+    assert_eq!(code, 0, "{err}");
+    assert!(whole.len() > 1 << 20, "{} bytes", whole.len());
+    assert!(whole.as_bytes().starts_with(&start));
+}
+
+#[test]
 fn text_reports_and_graphs_are_those_of_the_whole_report() {
     // The text report and the graphs are made a channel at a time, each
     // channel drawn on the thread that made it and kept only as its

@@ -376,7 +376,6 @@ fn one_line(message: &str) -> String {
     lines.join(" ").trim_start_matches("error: ").to_string()
 }
 
-/// Writes to standard output; a closed pipe (`| head`) is not an error.
 /// Makes Ctrl-C and SIGTERM remove every temporary file being written
 /// before the process exits: an interrupted run leaves no temporary file
 /// and no partial output.
@@ -388,6 +387,44 @@ fn remove_temporaries_when_interrupted() {
     });
 }
 
+/// A writer that drops what is written once its reader has gone (a closed
+/// pipe), for output that is not all a run makes.
+struct UntilClosed<W> {
+    out: W,
+    closed: bool,
+}
+
+impl<W: std::io::Write> UntilClosed<W> {
+    fn unless_closed(&mut self, result: std::io::Result<()>) -> std::io::Result<()> {
+        match result {
+            Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => {
+                self.closed = true;
+                Ok(())
+            }
+            result => result,
+        }
+    }
+}
+
+impl<W: std::io::Write> std::io::Write for UntilClosed<W> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        if !self.closed {
+            let written = self.out.write_all(buf);
+            self.unless_closed(written)?;
+        }
+        Ok(buf.len())
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        if self.closed {
+            return Ok(());
+        }
+        let flushed = self.out.flush();
+        self.unless_closed(flushed)
+    }
+}
+
+/// Writes to standard output; a closed pipe (`| head`) is not an error.
 fn emit(text: &str) -> Result<(), String> {
     let mut out = std::io::stdout().lock();
     match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
@@ -447,7 +484,13 @@ fn report(args: ReportArgs) -> Result<u8, String> {
     // A channel at a time, never the whole report.
     let summary = match args.format {
         ReportFormat::Json => {
-            let mut out = std::io::BufWriter::new(std::io::stdout().lock());
+            let out = std::io::BufWriter::new(std::io::stdout().lock());
+            // With graphs, a reader that goes away stops only the document.
+            let mut out: Box<dyn std::io::Write> = if plotting {
+                Box::new(UntilClosed { out, closed: false })
+            } else {
+                Box::new(out)
+            };
             match report::write_json_each(&file, &asset, &options, &mut out, draw, &mut add) {
                 // Standard output's errors name no file; a graph's do.
                 Err(keyslerp::Error {
