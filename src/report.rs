@@ -581,7 +581,8 @@ pub fn write_json(file: &str, asset: &Asset, options: &ReportOptions, out: &mut 
 
 /// [`write_json`], with each channel's report also handed to `make` on the
 /// thread that made it, and what `make` gives handed to `each`, in
-/// document order, once the channel is written (as [`report_each`] does).
+/// document order, just before the channel is written (as [`report_each`]
+/// does).
 /// Returns the report without its channels.
 pub fn write_json_each<T: Send>(
     file: &str,
@@ -600,8 +601,10 @@ pub fn write_json_each<T: Send>(
         Ok((made, JsonDoc::serialise_to_vec(c)?))
     };
     channels_in_order(&model, options, Detail::Full, serialised, &mut |(made, channel)| {
-        doc.serialised_channel(&channel)?;
-        each(made)
+        // Before the channel: a first `each` that fails leaves the
+        // document unwritten.
+        each(made)?;
+        doc.serialised_channel(&channel)
     })?;
     SeriesCache::forget();
     let report = Report {

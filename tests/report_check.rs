@@ -692,6 +692,30 @@ fn graphs_are_all_written_when_the_documents_reader_goes_away() {
 }
 
 #[test]
+fn a_graph_folder_that_cannot_be_made_is_an_error_before_any_output() {
+    // `--plot` naming a file: one line naming it, exit 2, and nothing on
+    // standard output, in either format.
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("not-a-folder");
+    std::fs::write(&file, "x").unwrap();
+    for format in ["text", "json"] {
+        let (code, out, err) = run(&[
+            "report",
+            "samples/sign-flips.gltf",
+            "--format",
+            format,
+            "--plot",
+            file.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 2, "{format}: {err}");
+        assert!(out.is_empty(), "{format}: {out}");
+        assert_eq!(err.lines().count(), 1, "{format}: {err}");
+        assert!(err.contains(file.to_str().unwrap()), "{format}: {err}");
+        assert_eq!(std::fs::read(&file).unwrap(), b"x");
+    }
+}
+
+#[test]
 fn text_reports_and_graphs_are_those_of_the_whole_report() {
     // The text report and the graphs are made a channel at a time, each
     // channel drawn on the thread that made it and kept only as its
