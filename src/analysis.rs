@@ -40,10 +40,12 @@ impl Stats {
     }
 }
 
-/// [`Stats`] of a series given one value at a time, in O(1) memory: the
-/// same folds in the same order as over the whole series (the smallest and
-/// largest by `f64::min` and `f64::max`, the sum from the first value on),
-/// so the same bits.
+/// [`Stats`] of a series given one value at a time, in O(1) memory. The
+/// smallest and largest value are the first of those that compare equal
+/// (so of a series holding both zeros, the sign of the first one; NaN is
+/// passed over, as `f64::min` passes it over), not `f64::min`, whose sign
+/// for two zeros depends on how the compiler lowered it; the sum runs from
+/// the first value on, as the standard library's does.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StatsScan {
     min: f64,
@@ -68,8 +70,12 @@ impl StatsScan {
     /// Adds the next value.
     #[inline]
     pub fn push(&mut self, v: f64) {
-        self.min = self.min.min(v);
-        self.max = self.max.max(v);
+        if v < self.min {
+            self.min = v;
+        }
+        if v > self.max {
+            self.max = v;
+        }
         self.sum += v;
         self.count += 1;
     }
@@ -238,7 +244,11 @@ pub fn key_stats(keys: &[DQuat]) -> KeyStats {
     // when the step flips: no branch on the signs, which are often random.
     let mut sign_flips = vec![0; steps];
     let mut flips = 0;
-    let mut largest = 0.0f64;
+    // The largest squared ratio so far, as a fraction: the ratios are
+    // compared by cross-multiplying (their denominators |a + b'|² are
+    // positive), which rounds within a few ulps as the quotients do, and
+    // spares a division per step.
+    let (mut largest_num, mut largest_den) = (0.0f64, 1.0f64);
     let mut squared_ratios = Vec::with_capacity(steps);
     for (i, w) in keys.windows(2).enumerate() {
         let flip = w[0].dot(w[1]) < 0.0;
@@ -246,17 +256,20 @@ pub fn key_stats(keys: &[DQuat]) -> KeyStats {
         flips += usize::from(flip);
         // −w[1] or w[1] by a factor of ±1, not by a branch.
         let b = w[1] * sign_factor(flip);
-        let r = (w[0] - b).length_squared() / (w[0] + b).length_squared();
-        largest = largest.max(r);
-        squared_ratios.push(r);
+        let (num, den) = ((w[0] - b).length_squared(), (w[0] + b).length_squared());
+        let larger = num * largest_den > largest_num * den;
+        (largest_num, largest_den) = if larger { (num, den) } else { (largest_num, largest_den) };
+        squared_ratios.push((num, den));
     }
     sign_flips.truncate(flips);
     // What was reserved for every step goes back (glibc shrinks in place).
     sign_flips.shrink_to_fit();
+    let largest = largest_num / largest_den;
     let candidate = (largest * (1.0 - 2e-9)).min(HALF_TURN_RATIO * HALF_TURN_RATIO);
     let mut max_step_deg = 0.0f64;
     let mut half_turns = Vec::new();
-    for (i, _) in squared_ratios.iter().enumerate().filter(|&(_, &r)| r >= candidate) {
+    let candidates = squared_ratios.iter().enumerate();
+    for (i, _) in candidates.filter(|&(_, &(num, den))| num >= candidate * den) {
         let step = angle_between(keys[i], keys[i + 1]).to_degrees();
         max_step_deg = max_step_deg.max(step);
         if (180.0 - step).abs() <= HALF_TURN_TOLERANCE_DEG {
@@ -415,12 +428,20 @@ mod tests {
     }
 
     proptest::proptest! {
-        /// The statistics of a series given a value at a time are those of
-        /// the whole series by the standard library's folds, bit for bit.
+        /// The statistics of a series given a value at a time: the first
+        /// of the values equal to the smallest and to the largest (as the
+        /// standard library's folds find them, whose sign for two zeros
+        /// is not fixed), and the standard library's sum, bit for bit.
         #[test]
         fn streamed_statistics_are_those_of_the_series(
             values in proptest::collection::vec(
-                proptest::prop_oneof![-1e3f64..1e3, 0.0f64..1e-300, proptest::strategy::Just(0.0), proptest::strategy::Just(-0.0)],
+                proptest::prop_oneof![
+                    -1e3f64..1e3,
+                    0.0f64..1e-300,
+                    proptest::strategy::Just(0.0),
+                    proptest::strategy::Just(-0.0),
+                    proptest::strategy::Just(f64::NAN),
+                ],
                 0..200,
             ),
         ) {
@@ -428,8 +449,9 @@ mod tests {
             if values.is_empty() {
                 proptest::prop_assert_eq!(got, Stats { min: 0.0, mean: 0.0, max: 0.0, max_over_min: None });
             } else {
-                let min = values.iter().copied().fold(f64::INFINITY, f64::min);
-                let max = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                let first_equal = |m: f64| values.iter().copied().find(|&v| v == m).unwrap_or(m);
+                let min = first_equal(values.iter().copied().fold(f64::INFINITY, f64::min));
+                let max = first_equal(values.iter().copied().fold(f64::NEG_INFINITY, f64::max));
                 let mean = values.iter().sum::<f64>() / values.len() as f64;
                 proptest::prop_assert_eq!(got.min.to_bits(), min.to_bits());
                 proptest::prop_assert_eq!(got.max.to_bits(), max.to_bits());
