@@ -239,7 +239,9 @@ pub struct Graph {
 
 impl Graph {
     /// The graph of channel `c` of a report in `space` (`euclidean` or
-    /// `minkowski`, as [`Report::space`] names it): [`channel_svg`].
+    /// `minkowski`, as [`Report::space`] names it): [`channel_svg`]. The
+    /// channel must hold its profile ([`crate::report::Detail::Full`]): a
+    /// summary's graph has keys and axes but no curve.
     pub fn draw(space: &str, c: &ChannelReport) -> Result<Graph> {
         Ok(Graph {
             svg: svg_in(space, c)?,

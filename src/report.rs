@@ -234,8 +234,9 @@ pub fn report(asset: &Asset, options: &ReportOptions) -> Result<Report> {
 
 /// [`report`] with each channel as its [`ChannelReport::summary`]: what
 /// the text report and the summary table show, without a number per frame.
-/// Frames are scanned as they are made and never held, so its memory
-/// grows with the keys, not with the frames.
+/// Frames are scanned as they are made and no channel holds its profile;
+/// what grows with the frames is what the model holds (each animation's
+/// frame times, and with a reduction its dense frames).
 pub fn summary(asset: &Asset, options: &ReportOptions) -> Result<Report> {
     collect(asset, options, Detail::Summary)
 }

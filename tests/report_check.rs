@@ -179,7 +179,7 @@ fn golden_report_json_and_svg() {
     golden("sign-flips.report.json", &json_out);
     let dir = tempfile::tempdir().unwrap();
     let plot = dir.path().to_str().unwrap();
-    // With --plot the report is built whole, not streamed: the same JSON.
+    // With --plot the document waits for the graphs: the same JSON.
     let (code, json_whole, err) = run(&[
         "report",
         "samples/sign-flips.gltf",
@@ -194,6 +194,10 @@ fn golden_report_json_and_svg() {
     let (code, text, err) = run(&["report", "samples/sign-flips.gltf", "--compare", "--plot", plot]);
     assert_eq!(code, 0, "{err}");
     golden("sign-flips.report.txt", &text);
+    // Without graphs, the text is made from summaries: the same text.
+    let (code, summary_text, err) = run(&["report", "samples/sign-flips.gltf", "--compare"]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(summary_text, text, "the text reports with and without graphs differ");
     let svg = std::fs::read_to_string(dir.path().join("anim0-channel0.svg")).unwrap();
     golden("sign-flips.anim0-channel0.svg", &svg);
     // Byte-identical on a second run.
@@ -659,9 +663,9 @@ fn long_clips_are_written_as_the_whole_report_is() {
 
 #[test]
 fn graphs_are_all_written_when_the_documents_reader_goes_away() {
-    // `report --format json --plot DIR | head`: the document stops where
-    // the pipe closed, the graphs and their page are all written, and the
-    // run succeeds.
+    // `report --format json --plot DIR | head`: the graphs and their page
+    // are all written (the document waits for them), the document stops
+    // where the pipe closed, and the run succeeds.
     use std::io::Read as _;
     let tmp = tempfile::tempdir().unwrap();
     let clip = tmp.path().join("clip.gltf");
@@ -692,27 +696,57 @@ fn graphs_are_all_written_when_the_documents_reader_goes_away() {
 }
 
 #[test]
-fn a_graph_folder_that_cannot_be_made_is_an_error_before_any_output() {
-    // `--plot` naming a file: one line naming it, exit 2, and nothing on
-    // standard output, in either format.
+fn a_graph_folder_that_cannot_be_written_is_an_error_without_output() {
+    // `--plot` naming a file, or a folder where the page or a later graph
+    // cannot be written (a folder in the way), for an asset with
+    // rotation channels and one without: one line naming what could not
+    // be written, exit 2, and nothing on standard output, in either
+    // format.
     let tmp = tempfile::tempdir().unwrap();
     let file = tmp.path().join("not-a-folder");
     std::fs::write(&file, "x").unwrap();
-    for format in ["text", "json"] {
-        let (code, out, err) = run(&[
-            "report",
-            "samples/sign-flips.gltf",
-            "--format",
-            format,
-            "--plot",
-            file.to_str().unwrap(),
-        ]);
-        assert_eq!(code, 2, "{format}: {err}");
-        assert!(out.is_empty(), "{format}: {out}");
-        assert_eq!(err.lines().count(), 1, "{format}: {err}");
-        assert!(err.contains(file.to_str().unwrap()), "{format}: {err}");
-        assert_eq!(std::fs::read(&file).unwrap(), b"x");
+    let in_the_way = |name: &str| {
+        let dir = tmp.path().join(format!("blocked-{name}"));
+        std::fs::create_dir_all(dir.join(name)).unwrap();
+        (dir.clone(), dir.join(name))
+    };
+    let no_rotations = tmp.path().join("no-rotations.gltf");
+    let mut doc = rotation_clip(&[[0.0, 1.0, 2.0]]);
+    doc["animations"][0]["channels"][0]["target"]["path"] = json!("scale");
+    doc["accessors"][1]["type"] = json!("VEC3");
+    std::fs::write(&no_rotations, serde_json::to_vec(&doc).unwrap()).unwrap();
+    let two_channels = tmp.path().join("two-channels.gltf");
+    std::fs::write(
+        &two_channels,
+        serde_json::to_vec(&rotation_clip(&[[0.0, 1.0, 2.0], [0.0, 0.5, 2.0]])).unwrap(),
+    )
+    .unwrap();
+    let (page, page_path) = in_the_way("index.html");
+    let (second, second_path) = in_the_way("anim0-channel1.svg");
+    let cases = [
+        (&two_channels, file.clone(), file.clone()),
+        (&no_rotations, file.clone(), file.clone()),
+        (&two_channels, page, page_path),
+        (&two_channels, second, second_path),
+    ];
+    for (input, plot, named) in &cases {
+        for format in ["text", "json"] {
+            let what = format!("{} into {}, {format}", input.display(), plot.display());
+            let (code, out, err) = run(&[
+                "report",
+                input.to_str().unwrap(),
+                "--format",
+                format,
+                "--plot",
+                plot.to_str().unwrap(),
+            ]);
+            assert_eq!(code, 2, "{what}: {err}");
+            assert!(out.is_empty(), "{what}: {out}");
+            assert_eq!(err.lines().count(), 1, "{what}: {err}");
+            assert!(err.contains(named.to_str().unwrap()), "{what}: {err}");
+        }
     }
+    assert_eq!(std::fs::read(&file).unwrap(), b"x");
 }
 
 #[test]
@@ -735,29 +769,53 @@ fn text_reports_and_graphs_are_those_of_the_whole_report() {
     if let Some(dir) = shared_assets() {
         inputs.extend(gltf_files(&dir).into_iter().map(|f| (f, "30")));
     }
+    let shared = inputs.len() > 3;
     let mut graphs = 0;
     for (path, fps) in &inputs {
         let asset = keyslerp::Asset::open(path).unwrap();
         let input = path.to_str().unwrap();
         let title = path.file_name().unwrap().to_str().unwrap();
-        for (minkowski, threads) in [(false, "1"), (true, "3")] {
-            let options = report_options(fps, minkowski, true);
-            let what = format!("{input} (Minkowski {minkowski})");
+        for (minkowski, compare, threads) in [(false, true, "1"), (true, true, "3"), (false, false, "3")] {
+            let options = report_options(fps, minkowski, compare);
+            let what = format!("{input} (Minkowski {minkowski}, compare {compare})");
             let whole = keyslerp::report::report(&asset, &options).unwrap();
             let text = keyslerp::report::to_text(input, &whole);
+            // Every field of each summary, bit for bit (Debug writes each
+            // float's shortest form and the sign of zeros).
             let summary = keyslerp::report::summary(&asset, &options).unwrap();
-            assert_eq!(keyslerp::report::to_text(input, &summary), text, "{what}: summary");
-            assert!(
-                summary
-                    .channels
-                    .iter()
-                    .all(|c| c.velocity.is_empty() && c.times.is_empty())
+            let want: Vec<_> = whole.channels.iter().map(|c| c.summary()).collect();
+            assert_eq!(
+                format!("{:?}", summary.channels),
+                format!("{want:?}"),
+                "{what}: summaries"
             );
+            let empty = |c: &keyslerp::report::ChannelReport| {
+                c.velocity.is_empty()
+                    && c.speed_deg_per_s.is_empty()
+                    && c.times.is_empty()
+                    && c.key_times.is_empty()
+                    && c.compare
+                        .as_ref()
+                        .is_none_or(|k| k.velocity.is_empty() && k.speed_deg_per_s.is_empty())
+            };
+            assert!(summary.channels.iter().all(empty), "{what}: lists left in a summary");
+            assert_eq!(keyslerp::report::to_text(input, &summary), text, "{what}: summary");
             let want = tmp.path().join("want");
             let _ = std::fs::remove_dir_all(&want);
             graphs += keyslerp::plot::write_plots(title, &whole, &want).unwrap();
-            let flags = report_flags(fps, minkowski, true);
+            let flags = report_flags(fps, minkowski, compare);
             let flags: Vec<&str> = flags.iter().map(String::as_str).collect();
+            // The text report without graphs, made from summaries.
+            let out = keyslerp()
+                .env("RAYON_NUM_THREADS", threads)
+                .args([&["report", input][..], &flags].concat())
+                .output()
+                .unwrap();
+            assert!(out.status.success(), "{what}: {}", String::from_utf8_lossy(&out.stderr));
+            assert!(
+                out.stdout == text.as_bytes(),
+                "{what}: the text report without graphs differs"
+            );
             for format in ["text", "json"] {
                 let got = tmp.path().join(format);
                 let _ = std::fs::remove_dir_all(&got);
@@ -794,7 +852,7 @@ fn text_reports_and_graphs_are_those_of_the_whole_report() {
             }
         }
     }
-    assert!(graphs > 100, "{graphs} graphs compared");
+    assert!(graphs > if shared { 100 } else { 5 }, "{graphs} graphs compared");
 }
 
 #[test]

@@ -387,43 +387,6 @@ fn remove_temporaries_when_interrupted() {
     });
 }
 
-/// A writer that drops what is written once its reader has gone (a closed
-/// pipe), for output that is not all a run makes.
-struct UntilClosed<W> {
-    out: W,
-    closed: bool,
-}
-
-impl<W: std::io::Write> UntilClosed<W> {
-    fn unless_closed(&mut self, result: std::io::Result<()>) -> std::io::Result<()> {
-        match result {
-            Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => {
-                self.closed = true;
-                Ok(())
-            }
-            result => result,
-        }
-    }
-}
-
-impl<W: std::io::Write> std::io::Write for UntilClosed<W> {
-    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
-        if !self.closed {
-            let written = self.out.write_all(buf);
-            self.unless_closed(written)?;
-        }
-        Ok(buf.len())
-    }
-
-    fn flush(&mut self) -> std::io::Result<()> {
-        if self.closed {
-            return Ok(());
-        }
-        let flushed = self.out.flush();
-        self.unless_closed(flushed)
-    }
-}
-
 /// Writes to standard output; a closed pipe (`| head`) is not an error.
 fn emit(text: &str) -> Result<(), String> {
     let mut out = std::io::stdout().lock();
@@ -481,38 +444,39 @@ fn report(args: ReportArgs) -> Result<u8, String> {
         (Some(plots), Some(graph)) => plots.add(graph),
         _ => Ok(()),
     };
-    // A channel at a time, never the whole report.
+    // A channel at a time, never the whole report. With graphs, the JSON
+    // document waits in a temporary file until every graph and the page
+    // are written, so that an error leaves nothing on standard output.
+    let mut spooled = None;
     let summary = match args.format {
+        ReportFormat::Json if plotting => {
+            let cannot = |e: std::io::Error| format!("cannot write a temporary copy of the report: {e}");
+            let mut out = std::io::BufWriter::new(tempfile::tempfile().map_err(cannot)?);
+            let summary = report::write_json_each(&file, &asset, &options, &mut out, draw, &mut add).map_err(|e| {
+                match (&e.kind, &e.file) {
+                    // The temporary copy's errors name no file; a graph's do.
+                    (ErrorKind::Io(_), None) => format!("cannot write a temporary copy of the report: {e}"),
+                    (ErrorKind::Io(_), Some(_)) => e.to_string(),
+                    _ => refused(e),
+                }
+            })?;
+            spooled = Some(out.into_inner().map_err(|e| cannot(e.into_error()))?);
+            summary
+        }
         ReportFormat::Json => {
-            let out = std::io::BufWriter::new(std::io::stdout().lock());
-            // With graphs, a reader that goes away stops only the document.
-            let mut out: Box<dyn std::io::Write> = if plotting {
-                Box::new(UntilClosed { out, closed: false })
-            } else {
-                Box::new(out)
-            };
-            match report::write_json_each(&file, &asset, &options, &mut out, draw, &mut add) {
-                // Standard output's errors name no file; a graph's do.
+            let mut out = std::io::BufWriter::new(std::io::stdout().lock());
+            return match report::write_json(&file, &asset, &options, &mut out) {
                 Err(keyslerp::Error {
-                    kind: ErrorKind::Io(e),
-                    file: None,
-                    ..
-                }) if e.kind() == std::io::ErrorKind::BrokenPipe => return Ok(0),
-                Err(
-                    e @ keyslerp::Error {
-                        kind: ErrorKind::Io(_),
-                        file: None,
-                        ..
-                    },
-                ) => return Err(format!("cannot write to standard output: {e}")),
+                    kind: ErrorKind::Io(e), ..
+                }) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(0),
                 Err(
                     e @ keyslerp::Error {
                         kind: ErrorKind::Io(_), ..
                     },
-                ) => return Err(e.to_string()),
-                Err(e) => return Err(refused(e)),
-                Ok(summary) => summary,
-            }
+                ) => Err(format!("cannot write to standard output: {e}")),
+                Err(e) => Err(refused(e)),
+                Ok(()) => Ok(0),
+            };
         }
         ReportFormat::Text => {
             // Without graphs, the channels are made as summaries, holding
@@ -541,6 +505,20 @@ fn report(args: ReportArgs) -> Result<u8, String> {
     }
     if let Some(text) = text {
         emit(&text)?;
+    }
+    if let Some(mut document) = spooled {
+        use std::io::Seek as _;
+        let mut out = std::io::stdout().lock();
+        let copied = document
+            .rewind()
+            .and_then(|()| std::io::copy(&mut document, &mut out))
+            .and_then(|_| out.flush());
+        match copied {
+            Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+                return Err(format!("cannot write to standard output: {e}"));
+            }
+            _ => {}
+        }
     }
     Ok(0)
 }
