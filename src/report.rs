@@ -306,15 +306,9 @@ fn channels_in_order<T: Send>(
                 .map(&make)
                 .transpose()
         };
-        if model.frames(a).is_some_and(|f| f.times.len() > PARALLEL_FRAMES) {
-            for i in 0..channels.len() {
-                if let Some(made) = made(i)? {
-                    each(made)?;
-                }
-            }
-            continue;
-        }
-        crate::ordered::in_order(channels.len(), threads, 2 * threads, made, |next| {
+        let long = model.frames(a).is_some_and(|f| f.times.len() > PARALLEL_FRAMES);
+        let (threads, window) = if long { (1, 1) } else { (threads, 2 * threads) };
+        crate::ordered::in_order(channels.len(), threads, window, made, |next| {
             while let Some(made) = next() {
                 if let Some(made) = made? {
                     each(made)?;

@@ -572,6 +572,13 @@ fn rotation_clip(key_times: &[[f32; 3]]) -> Value {
     })
 }
 
+/// Writes [`rotation_clip`] of `key_times` to `dir/name`.
+fn write_clip(dir: &Path, name: &str, key_times: &[[f32; 3]]) -> PathBuf {
+    let path = dir.join(name);
+    std::fs::write(&path, serde_json::to_vec(&rotation_clip(key_times)).unwrap()).unwrap();
+    path
+}
+
 /// The report options of `--fps fps` (in Minkowski space with
 /// `--timelike-axis auto --on-invalid euclidean` if `minkowski`), with
 /// `--compare` if `compare`.
@@ -634,8 +641,7 @@ fn long_clips_are_written_as_the_whole_report_is() {
         ),
         ("one-channel-1050001-frames", vec![[0.0, 60.0, 105.0]], false),
     ] {
-        let path = tmp.path().join(format!("{name}.gltf"));
-        std::fs::write(&path, serde_json::to_vec(&rotation_clip(&key_times)).unwrap()).unwrap();
+        let path = write_clip(tmp.path(), &format!("{name}.gltf"), &key_times);
         let input = path.to_str().unwrap();
         let plots = tmp.path().join(name);
         let flags = report_flags("10000", false, compare);
@@ -668,9 +674,7 @@ fn graphs_are_all_written_when_the_documents_reader_goes_away() {
     // where the pipe closed, and the run succeeds.
     use std::io::Read as _;
     let tmp = tempfile::tempdir().unwrap();
-    let clip = tmp.path().join("clip.gltf");
-    let keys = [[0.0f32, 1.0, 7.0], [0.0, 5.5, 7.0]];
-    std::fs::write(&clip, serde_json::to_vec(&rotation_clip(&keys)).unwrap()).unwrap();
+    let clip = write_clip(tmp.path(), "clip.gltf", &[[0.0, 1.0, 7.0], [0.0, 5.5, 7.0]]);
     let plots = tmp.path().join("plots");
     let args = ["report", clip.to_str().unwrap(), "--fps", "10000", "--format", "json"];
     let mut child = keyslerp()
@@ -715,12 +719,7 @@ fn a_graph_folder_that_cannot_be_written_is_an_error_without_output() {
     doc["animations"][0]["channels"][0]["target"]["path"] = json!("scale");
     doc["accessors"][1]["type"] = json!("VEC3");
     std::fs::write(&no_rotations, serde_json::to_vec(&doc).unwrap()).unwrap();
-    let two_channels = tmp.path().join("two-channels.gltf");
-    std::fs::write(
-        &two_channels,
-        serde_json::to_vec(&rotation_clip(&[[0.0, 1.0, 2.0], [0.0, 0.5, 2.0]])).unwrap(),
-    )
-    .unwrap();
+    let two_channels = write_clip(tmp.path(), "two-channels.gltf", &[[0.0, 1.0, 2.0], [0.0, 0.5, 2.0]]);
     let (page, page_path) = in_the_way("index.html");
     let (second, second_path) = in_the_way("anim0-channel1.svg");
     let cases = [
@@ -758,9 +757,11 @@ fn text_reports_and_graphs_are_those_of_the_whole_report() {
     // both spaces, compared, on one thread and on three, and the summary
     // report's text the same (`report::summary`).
     let tmp = tempfile::tempdir().unwrap();
-    let clip = tmp.path().join("two-channels-70001-frames.gltf");
-    let keys = [[0.0f32, 1.0, 7.0], [0.0, 5.5, 7.0]];
-    std::fs::write(&clip, serde_json::to_vec(&rotation_clip(&keys)).unwrap()).unwrap();
+    let clip = write_clip(
+        tmp.path(),
+        "two-channels-70001-frames.gltf",
+        &[[0.0, 1.0, 7.0], [0.0, 5.5, 7.0]],
+    );
     let mut inputs = vec![
         (clip, "10000"),
         (root().join("samples/sign-flips.gltf"), "30"),

@@ -387,10 +387,11 @@ fn remove_temporaries_when_interrupted() {
     });
 }
 
-/// Writes to standard output; a closed pipe (`| head`) is not an error.
-fn emit(text: &str) -> Result<(), String> {
+/// Copies `text` to standard output; a closed pipe (`| head`) is not an
+/// error.
+fn emit(text: &mut dyn std::io::Read) -> Result<(), String> {
     let mut out = std::io::stdout().lock();
-    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+    match std::io::copy(text, &mut out).and_then(|_| out.flush()) {
         Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(format!("cannot write to standard output: {e}")),
         _ => Ok(()),
     }
@@ -450,17 +451,17 @@ fn report(args: ReportArgs) -> Result<u8, String> {
     let mut spooled = None;
     let summary = match args.format {
         ReportFormat::Json if plotting => {
-            let cannot = |e: std::io::Error| format!("cannot write a temporary copy of the report: {e}");
-            let mut out = std::io::BufWriter::new(tempfile::tempfile().map_err(cannot)?);
+            let cannot = |e: &dyn std::fmt::Display| format!("cannot write a temporary copy of the report: {e}");
+            let mut out = std::io::BufWriter::new(tempfile::tempfile().map_err(|e| cannot(&e))?);
             let summary = report::write_json_each(&file, &asset, &options, &mut out, draw, &mut add).map_err(|e| {
                 match (&e.kind, &e.file) {
                     // The temporary copy's errors name no file; a graph's do.
-                    (ErrorKind::Io(_), None) => format!("cannot write a temporary copy of the report: {e}"),
+                    (ErrorKind::Io(_), None) => cannot(&e),
                     (ErrorKind::Io(_), Some(_)) => e.to_string(),
                     _ => refused(e),
                 }
             })?;
-            spooled = Some(out.into_inner().map_err(|e| cannot(e.into_error()))?);
+            spooled = Some(out.into_inner().map_err(|e| cannot(e.error()))?);
             summary
         }
         ReportFormat::Json => {
@@ -480,12 +481,12 @@ fn report(args: ReportArgs) -> Result<u8, String> {
         }
         ReportFormat::Text => {
             // Without graphs, the channels are made as summaries, holding
-            // no profile of their frames.
+            // no profile of their frames; with graphs, the graphs keep them.
             let detail = if plotting { Detail::Full } else { Detail::Summary };
             let mut channels = Vec::new();
-            let made = |c: ChannelReport| Ok((draw(&c)?, c.summary()));
+            let made = |c: ChannelReport| Ok((draw(&c)?, (!plotting).then_some(c)));
             let mut summary = report::report_each(&asset, &options, detail, made, &mut |(graph, c)| {
-                channels.push(c);
+                channels.extend(c);
                 add(graph)
             })
             .map_err(|e| match e.kind {
@@ -496,29 +497,20 @@ fn report(args: ReportArgs) -> Result<u8, String> {
             summary
         }
     };
-    let text = match args.format {
-        ReportFormat::Text => Some(report::to_text(&file, &summary)),
-        ReportFormat::Json => None,
+    let summary = match plots {
+        Some(plots) => plots.finish(&title, summary).map_err(|e| e.to_string())?,
+        None => summary,
     };
-    if let Some(plots) = plots {
-        plots.finish(&title, summary).map_err(|e| e.to_string())?;
-    }
-    if let Some(text) = text {
-        emit(&text)?;
-    }
-    if let Some(mut document) = spooled {
-        use std::io::Seek as _;
-        let mut out = std::io::stdout().lock();
-        let copied = document
-            .rewind()
-            .and_then(|()| std::io::copy(&mut document, &mut out))
-            .and_then(|_| out.flush());
-        match copied {
-            Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
-                return Err(format!("cannot write to standard output: {e}"));
-            }
-            _ => {}
+    match (args.format, spooled) {
+        (ReportFormat::Text, _) => emit(&mut report::to_text(&file, &summary).as_bytes())?,
+        (ReportFormat::Json, Some(mut document)) => {
+            use std::io::Seek as _;
+            document
+                .rewind()
+                .map_err(|e| format!("cannot write to standard output: {e}"))?;
+            emit(&mut document)?;
         }
+        (ReportFormat::Json, None) => {}
     }
     Ok(0)
 }
@@ -584,7 +576,7 @@ fn print_results(results: &[check::FileResult], format: CheckFormat) -> Result<u
         CheckFormat::Json => check::to_json(results),
         CheckFormat::Junit => check::to_junit(results),
     };
-    emit(&text)?;
+    emit(&mut text.as_bytes())?;
     Ok(check::exit_status(&check::summarize(results)))
 }
 
