@@ -244,26 +244,21 @@ pub fn key_stats(keys: &[DQuat]) -> KeyStats {
     // when the step flips: no branch on the signs, which are often random.
     let mut sign_flips = vec![0; steps];
     let mut flips = 0;
-    // The largest squared ratio so far, as a fraction: the ratios are
-    // compared by cross-multiplying (their denominators |a + b'|² are
-    // positive), which rounds within a few ulps as the quotients do, and
-    // spares a division per step.
-    let (mut largest_num, mut largest_den) = (0.0f64, 1.0f64);
-    let mut squared_ratios = Vec::with_capacity(steps);
-    for (i, w) in keys.windows(2).enumerate() {
+    // The steps' squared ratios first, then the largest of them: one pass
+    // doing both would wait, at every step, on the comparison before it.
+    let mut squared_ratios = vec![(0.0, 0.0); steps];
+    for (i, (w, ratio)) in keys.windows(2).zip(&mut squared_ratios).enumerate() {
         let flip = w[0].dot(w[1]) < 0.0;
         sign_flips[flips] = i;
         flips += usize::from(flip);
         // −w[1] or w[1] by a factor of ±1, not by a branch.
         let b = w[1] * sign_factor(flip);
-        let (num, den) = ((w[0] - b).length_squared(), (w[0] + b).length_squared());
-        let larger = num * largest_den > largest_num * den;
-        (largest_num, largest_den) = if larger { (num, den) } else { (largest_num, largest_den) };
-        squared_ratios.push((num, den));
+        *ratio = ((w[0] - b).length_squared(), (w[0] + b).length_squared());
     }
     sign_flips.truncate(flips);
     // What was reserved for every step goes back (glibc shrinks in place).
     sign_flips.shrink_to_fit();
+    let (largest_num, largest_den) = largest_fraction(&squared_ratios);
     let largest = largest_num / largest_den;
     let candidate = (largest * (1.0 - 2e-9)).min(HALF_TURN_RATIO * HALF_TURN_RATIO);
     let mut max_step_deg = 0.0f64;
@@ -281,6 +276,24 @@ pub fn key_stats(keys: &[DQuat]) -> KeyStats {
         max_step_deg,
         half_turns,
     }
+}
+
+/// The largest of the fractions `num/den` (positive `den`), within a few
+/// ulps: compared by cross-multiplying, which rounds as the quotients do
+/// and spares a division per fraction, in four lanes that wait on none of
+/// the others; `(0, 1)` for none, or when every one is 0.
+fn largest_fraction(fractions: &[(f64, f64)]) -> (f64, f64) {
+    let mut lanes = [(0.0f64, 1.0f64); 4];
+    let keep_larger = |(ln, ld): (f64, f64), (num, den): (f64, f64)| {
+        if num * ld > ln * den { (num, den) } else { (ln, ld) }
+    };
+    let (chunks, rest) = fractions.as_chunks::<4>();
+    for chunk in chunks {
+        for (lane, &f) in lanes.iter_mut().zip(chunk) {
+            *lane = keep_larger(*lane, f);
+        }
+    }
+    rest.iter().chain(&lanes).fold((0.0, 1.0), |l, &f| keep_larger(l, f))
 }
 
 /// |N| of each key for timelike `axis`.
@@ -457,6 +470,35 @@ mod tests {
                 proptest::prop_assert_eq!(got.max.to_bits(), max.to_bits());
                 proptest::prop_assert_eq!(got.mean.to_bits(), mean.to_bits());
                 proptest::prop_assert_eq!(got.max_over_min.map(f64::to_bits), (min > 0.0).then(|| (max / min).to_bits()));
+            }
+        }
+    }
+
+    proptest::proptest! {
+        /// The fraction kept is one of those given (or `(0, 1)` when every
+        /// quotient is 0), and no quotient is larger than its own by more
+        /// than the rounding of the cross-multiplied comparison, for any
+        /// count (each lane and the remainder), with ties and zeros.
+        #[test]
+        fn the_largest_fraction_is_found_in_every_lane(
+            fractions in proptest::collection::vec((0.0f64..4.0, 1e-6f64..4.0, 0u8..4), 0..40),
+        ) {
+            let fractions: Vec<(f64, f64)> = fractions
+                .iter()
+                .map(|&(num, den, kind)| match kind {
+                    0 => (0.0, den),
+                    1 => (2.0, 1.0),
+                    _ => (num, den),
+                })
+                .collect();
+            let got = largest_fraction(&fractions);
+            let quotient = |(num, den): (f64, f64)| num / den;
+            if fractions.is_empty() {
+                proptest::prop_assert_eq!(got, (0.0, 1.0));
+            } else {
+                let largest = fractions.iter().copied().map(quotient).fold(0.0, f64::max);
+                proptest::prop_assert!(fractions.contains(&got) || (got == (0.0, 1.0) && largest == 0.0), "{got:?}");
+                proptest::prop_assert!(quotient(got) >= largest * (1.0 - 4.0 * f64::EPSILON), "{got:?} {largest}");
             }
         }
     }

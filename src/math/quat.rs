@@ -32,7 +32,9 @@ pub fn normalize(q: DQuat) -> Result<DQuat, MathError> {
 /// at random, which no branch predictor foresees).
 #[inline(always)]
 pub fn sign_factor(negative: bool) -> f64 {
-    1.0 - 2.0 * f64::from(u8::from(negative))
+    // The sign bit set by a shift, not chosen: a choice between −1 and 1
+    // may be compiled into a branch.
+    f64::from_bits(1.0f64.to_bits() | (u64::from(negative) << 63))
 }
 
 /// The representative of `q` (of `q` and `−q`) whose dot product with
@@ -214,6 +216,12 @@ mod tests {
     use super::*;
     use glam::DVec3;
     use proptest::prelude::*;
+
+    #[test]
+    fn a_sign_factor_is_one_with_the_sign_asked_for() {
+        assert_eq!(sign_factor(false).to_bits(), 1.0f64.to_bits());
+        assert_eq!(sign_factor(true).to_bits(), (-1.0f64).to_bits());
+    }
 
     fn axis_angle(axis: DVec3, deg: f64) -> DQuat {
         DQuat::from_axis_angle(axis.normalize(), deg.to_radians())
