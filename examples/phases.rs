@@ -1,7 +1,7 @@
 //! Times the phases of `resample` in one process, the fastest of many
 //! repetitions each (robust to a noisy machine), for profiling:
 //!
-//!     cargo run --release --example phases -- ASSET [REPEATS] [--minkowski]
+//!     cargo run --release --example phases -- ASSET [REPEATS] [--minkowski] [--fps RATE]
 //!
 //! Prints the fastest open (read and parse), model (checks) and evaluation
 //! (dense frames, in parallel, assembled into the output) times.
@@ -23,9 +23,15 @@ fn fastest<T>(repeats: usize, mut f: impl FnMut() -> T) -> (Duration, T) {
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let path = args.first().expect("usage: phases ASSET [REPEATS] [--minkowski]");
+    let path = args
+        .first()
+        .expect("usage: phases ASSET [REPEATS] [--minkowski] [--fps RATE]");
     let repeats = args.get(1).and_then(|r| r.parse().ok()).unwrap_or(20);
     let mut options = ResampleOptions::default();
+    if let Some(i) = args.iter().position(|a| a == "--fps") {
+        let rate = args.get(i + 1).expect("--fps takes a rate");
+        options.rate = rate.parse().expect("a frame rate, as the command line takes it");
+    }
     if args.iter().any(|a| a == "--minkowski") {
         options.space = Space::Minkowski(MinkowskiOptions {
             axis: AxisChoice::Auto,

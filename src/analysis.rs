@@ -14,7 +14,7 @@ use glam::DQuat;
 use serde::Serialize;
 
 use crate::math::minkowski::{Axis, split_norm};
-use crate::math::{angle_between, sign_factor};
+use crate::math::{angle_between, negate_if};
 
 /// min, mean and max of a series, and max/min (`None` when min is 0).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -251,8 +251,8 @@ pub fn key_stats(keys: &[DQuat]) -> KeyStats {
         let flip = w[0].dot(w[1]) < 0.0;
         sign_flips[flips] = i;
         flips += usize::from(flip);
-        // −w[1] or w[1] by a factor of ±1, not by a branch.
-        let b = w[1] * sign_factor(flip);
+        // −w[1] or w[1], not by a branch.
+        let b = DQuat::from_array(negate_if(flip, w[1].to_array()));
         *ratio = ((w[0] - b).length_squared(), (w[0] + b).length_squared());
     }
     sign_flips.truncate(flips);

@@ -1087,16 +1087,15 @@ impl SignContinuity {
     /// of those before it.
     ///
     /// Without a branch on the signs, which may flip at random from one
-    /// segment to the next: the flip is counted and the quaternion
-    /// multiplied by ±1 (exact).
+    /// segment to the next: the flip is counted and the sign bits flipped
+    /// ([`crate::math::negate_if`]).
     #[inline]
     pub fn next(&mut self, raw: [f64; 4]) -> [f64; 4] {
         let flip = raw.iter().zip(&self.prev).map(|(a, b)| a * b).sum::<f64>() < 0.0;
         self.negate ^= flip;
         self.discontinuities += usize::from(flip);
         self.prev = raw;
-        let sign = crate::math::sign_factor(self.negate);
-        raw.map(|c| c * sign)
+        crate::math::negate_if(self.negate, raw)
     }
 }
 

@@ -27,14 +27,14 @@ pub fn normalize(q: DQuat) -> Result<DQuat, MathError> {
     Ok(DQuat::from_array(q.to_array().map(|c| c / len)))
 }
 
-/// −1 if `negative`, else 1: a factor that negates a value exactly, or
-/// leaves it as it is, without a branch on `negative` (for signs that flip
-/// at random, which no branch predictor foresees).
+/// `−q` if `negative`, else `q`, exactly, by flipping the sign bits:
+/// without a branch on `negative` (for signs that flip at random, which no
+/// branch predictor foresees). A choice between `−q` and `q`, or between
+/// the factors −1 and 1, may be compiled into one.
 #[inline(always)]
-pub fn sign_factor(negative: bool) -> f64 {
-    // The sign bit set by a shift, not chosen: a choice between −1 and 1
-    // may be compiled into a branch.
-    f64::from_bits(1.0f64.to_bits() | (u64::from(negative) << 63))
+pub fn negate_if(negative: bool, q: [f64; 4]) -> [f64; 4] {
+    let sign = u64::from(negative) << 63;
+    q.map(|c| f64::from_bits(c.to_bits() ^ sign))
 }
 
 /// The representative of `q` (of `q` and `−q`) whose dot product with
@@ -218,9 +218,11 @@ mod tests {
     use proptest::prelude::*;
 
     #[test]
-    fn a_sign_factor_is_one_with_the_sign_asked_for() {
-        assert_eq!(sign_factor(false).to_bits(), 1.0f64.to_bits());
-        assert_eq!(sign_factor(true).to_bits(), (-1.0f64).to_bits());
+    fn negating_flips_every_sign_and_nothing_else() {
+        let q = [0.5, -0.0, f64::MIN_POSITIVE / 4.0, -1.0];
+        let bits = |q: [f64; 4]| q.map(f64::to_bits);
+        assert_eq!(bits(negate_if(false, q)), bits(q));
+        assert_eq!(bits(negate_if(true, q)), bits(q.map(|c| -c)));
     }
 
     fn axis_angle(axis: DVec3, deg: f64) -> DQuat {
