@@ -252,7 +252,7 @@ pub fn key_stats(keys: &[DQuat]) -> KeyStats {
         sign_flips[flips] = i;
         flips += usize::from(flip);
         // −w[1] or w[1], not by a branch.
-        let b = DQuat::from_array(negate_if(flip, w[1].to_array()));
+        let b = DQuat::from_array(w[1].to_array().map(|c| negate_if(flip, c)));
         *ratio = ((w[0] - b).length_squared(), (w[0] + b).length_squared());
     }
     sign_flips.truncate(flips);

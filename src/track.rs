@@ -1095,7 +1095,7 @@ impl SignContinuity {
         self.negate ^= flip;
         self.discontinuities += usize::from(flip);
         self.prev = raw;
-        crate::math::negate_if(self.negate, raw)
+        raw.map(|c| crate::math::negate_if(self.negate, c))
     }
 }
 

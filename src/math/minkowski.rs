@@ -22,7 +22,7 @@ use std::borrow::Cow;
 
 use glam::DQuat;
 
-use super::quat::{Segment, align_sign, normalize};
+use super::quat::{Segment, align_sign, negate_if, normalize};
 use super::split::{SplitHemisphere, SplitQuat, TOL_ANTI, rescale_pair};
 use super::{MathError, kernel};
 
@@ -315,9 +315,9 @@ fn cosine(
 ) -> (f64, Outcome) {
     let b = p.bilinear(q);
     let negated = opposite && hemisphere == Hemisphere::Euclidean;
-    let c = n0.signum() * if negated { -b } else { b };
+    let c = n0.signum() * negate_if(negated, b);
     let flipped = hemisphere == Hemisphere::Lorentz && c < 0.0;
-    let c = if flipped { -c } else { c };
+    let c = negate_if(flipped, c);
     let path = if negated != flipped {
         Outcome::Negated
     } else {
@@ -499,7 +499,7 @@ impl<'a> SplitKeys<'a> {
             let on_one_sheet = k[0].valid[A] & k[1].valid[A] & (nn >= 0.0);
             let opposite = h[0].dot(h[1]) < 0.0;
             let b = to_split(h[0], axis).bilinear(to_split(h[1], axis));
-            let b = n0.signum() * if opposite { -b } else { b };
+            let b = n0.signum() * negate_if(opposite, b);
             let (b2, bound) = (b * b, T2 * nn);
             let near = on_one_sheet & (b < 0.0) & ((b2 - bound).abs() <= MARGIN * bound);
             // (Rare, so the branch is predicted: everything else is decided
@@ -673,12 +673,13 @@ impl PreparedSegments {
     pub fn segment(&self, keys: &[DQuat], i: usize) -> Option<Segment> {
         debug_assert_eq!(keys.len(), self.inv_sqrt_n.len(), "segments planned from these keys");
         let Planned { c, outcome } = self.planned[i];
-        let h1 = keys[i + 1];
-        let q = match outcome {
-            Outcome::Path => h1,
-            Outcome::Negated => -h1,
-            _ => return None,
-        };
+        if !matches!(outcome, Outcome::Path | Outcome::Negated) {
+            return None;
+        }
+        // The representative without a branch on it, which random keys
+        // choose at random.
+        let negated = outcome == Outcome::Negated;
+        let q = DQuat::from_array(keys[i + 1].to_array().map(|c| negate_if(negated, c)));
         Some(Segment::new(keys[i], q, c, self.inv_sqrt_n[i], self.inv_sqrt_n[i + 1]))
     }
 

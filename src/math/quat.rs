@@ -27,14 +27,13 @@ pub fn normalize(q: DQuat) -> Result<DQuat, MathError> {
     Ok(DQuat::from_array(q.to_array().map(|c| c / len)))
 }
 
-/// `−q` if `negative`, else `q`, exactly, by flipping the sign bits:
+/// `−x` if `negative`, else `x`, exactly, by flipping the sign bit:
 /// without a branch on `negative` (for signs that flip at random, which no
-/// branch predictor foresees). A choice between `−q` and `q`, or between
+/// branch predictor foresees). A choice between `−x` and `x`, or between
 /// the factors −1 and 1, may be compiled into one.
 #[inline(always)]
-pub fn negate_if(negative: bool, q: [f64; 4]) -> [f64; 4] {
-    let sign = u64::from(negative) << 63;
-    q.map(|c| f64::from_bits(c.to_bits() ^ sign))
+pub fn negate_if(negative: bool, x: f64) -> f64 {
+    f64::from_bits(x.to_bits() ^ (u64::from(negative) << 63))
 }
 
 /// The representative of `q` (of `q` and `−q`) whose dot product with
@@ -218,11 +217,11 @@ mod tests {
     use proptest::prelude::*;
 
     #[test]
-    fn negating_flips_every_sign_and_nothing_else() {
-        let q = [0.5, -0.0, f64::MIN_POSITIVE / 4.0, -1.0];
-        let bits = |q: [f64; 4]| q.map(f64::to_bits);
-        assert_eq!(bits(negate_if(false, q)), bits(q));
-        assert_eq!(bits(negate_if(true, q)), bits(q.map(|c| -c)));
+    fn negating_flips_the_sign_and_nothing_else() {
+        for x in [0.5, 0.0, -0.0, f64::MIN_POSITIVE / 4.0, -1.0, f64::INFINITY] {
+            assert_eq!(negate_if(false, x).to_bits(), x.to_bits());
+            assert_eq!(negate_if(true, x).to_bits(), (-x).to_bits());
+        }
     }
 
     fn axis_angle(axis: DVec3, deg: f64) -> DQuat {
