@@ -145,9 +145,15 @@ impl Segment {
     /// rounding), which are used as they are: no normalisation, no failure.
     #[inline(always)]
     pub fn euclidean_unit(p: DQuat, q: DQuat) -> Segment {
-        let q = align_sign(p, q);
+        // The representative of q closer to p without a branch on it, which
+        // keys stored with random signs would mispredict: −q's dot product
+        // with p is exactly the negated one (each product negated, and the
+        // sum rounds symmetrically), so it is not computed again.
+        let dot = p.dot(q);
+        let flip = dot < 0.0;
+        let q = DQuat::from_array(q.to_array().map(|x| negate_if(flip, x)));
         // Rounding can push the dot product of unit vectors past 1.
-        let c = p.dot(q).min(1.0);
+        let c = negate_if(flip, dot).min(1.0);
         // Made here rather than by `Segment::new`, so that the kernel is
         // prepared inline where a loop over frames makes segments.
         Segment {
