@@ -14,7 +14,7 @@ use glam::DQuat;
 use serde::Serialize;
 
 use crate::math::minkowski::{Axis, split_norm};
-use crate::math::{angle_between, negate_if};
+use crate::math::{angle_between, negate_quat_if};
 
 /// min, mean and max of a series, and max/min (`None` when min is 0).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -252,7 +252,7 @@ pub fn key_stats(keys: &[DQuat]) -> KeyStats {
         sign_flips[flips] = i;
         flips += usize::from(flip);
         // −w[1] or w[1], not by a branch.
-        let b = DQuat::from_array(w[1].to_array().map(|c| negate_if(flip, c)));
+        let b = negate_quat_if(flip, w[1]);
         *ratio = ((w[0] - b).length_squared(), (w[0] + b).length_squared());
     }
     sign_flips.truncate(flips);

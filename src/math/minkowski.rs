@@ -22,7 +22,7 @@ use std::borrow::Cow;
 
 use glam::DQuat;
 
-use super::quat::{Segment, align_sign, negate_if, normalize};
+use super::quat::{Segment, align_sign, negate_if, negate_quat_if, normalize};
 use super::split::{SplitHemisphere, SplitQuat, TOL_ANTI, rescale_pair};
 use super::{MathError, kernel};
 
@@ -679,7 +679,7 @@ impl PreparedSegments {
         // The representative without a branch on it, which random keys
         // choose at random.
         let negated = outcome == Outcome::Negated;
-        let q = DQuat::from_array(keys[i + 1].to_array().map(|c| negate_if(negated, c)));
+        let q = negate_quat_if(negated, keys[i + 1]);
         Some(Segment::new(keys[i], q, c, self.inv_sqrt_n[i], self.inv_sqrt_n[i + 1]))
     }
 

@@ -36,6 +36,12 @@ pub fn negate_if(negative: bool, x: f64) -> f64 {
     f64::from_bits(x.to_bits() ^ (u64::from(negative) << 63))
 }
 
+/// `−q` if `negative`, else `q`: [`negate_if`] on each component.
+#[inline(always)]
+pub fn negate_quat_if(negative: bool, q: DQuat) -> DQuat {
+    DQuat::from_array(q.to_array().map(|x| negate_if(negative, x)))
+}
+
 /// The representative of `q` (of `q` and `−q`) whose dot product with
 /// `reference` is non-negative.
 pub fn align_sign(reference: DQuat, q: DQuat) -> DQuat {
@@ -151,7 +157,7 @@ impl Segment {
         // sum rounds symmetrically), so it is not computed again.
         let dot = p.dot(q);
         let flip = dot < 0.0;
-        let q = DQuat::from_array(q.to_array().map(|x| negate_if(flip, x)));
+        let q = negate_quat_if(flip, q);
         // Rounding can push the dot product of unit vectors past 1.
         let c = negate_if(flip, dot).min(1.0);
         // Made here rather than by `Segment::new`, so that the kernel is
@@ -228,6 +234,10 @@ mod tests {
             assert_eq!(negate_if(false, x).to_bits(), x.to_bits());
             assert_eq!(negate_if(true, x).to_bits(), (-x).to_bits());
         }
+        let q = DQuat::from_xyzw(0.5, -0.0, -0.5, 0.75);
+        let bits = |q: DQuat| q.to_array().map(f64::to_bits);
+        assert_eq!(bits(negate_quat_if(false, q)), bits(q));
+        assert_eq!(bits(negate_quat_if(true, q)), bits(-q));
     }
 
     fn axis_angle(axis: DVec3, deg: f64) -> DQuat {
