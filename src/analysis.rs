@@ -14,7 +14,7 @@ use glam::DQuat;
 use serde::Serialize;
 
 use crate::math::minkowski::{Axis, split_norm};
-use crate::math::{angle_between, negate_quat_if};
+use crate::math::{angle_between, chords_and_angles, negate_quat_if};
 
 /// min, mean and max of a series, and max/min (`None` when min is 0).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -162,12 +162,45 @@ impl ProfileScan {
     /// scalars, as the file stores them), normalised as [`unit_frames`]
     /// does; `times` holds the times of every frame, of this run and the
     /// ones before.
-    pub fn push_float32(&mut self, times: &[f64], run: &[f32], put: &mut impl FnMut(f64, f64)) {
-        for q in run.chunks_exact(4) {
-            let q = DQuat::from_xyzw(q[0] as f64, q[1] as f64, q[2] as f64, q[3] as f64).normalize();
-            self.push(times[self.frames], q, put);
+    ///
+    /// The frames are taken [`ProfileScan::BLOCK`] at a time, each pass of
+    /// the arithmetic over the whole block ([`chords_and_angles`]), with the
+    /// same operations, in the same order, for every frame as
+    /// [`ProfileScan::push`].
+    pub fn push_float32(&mut self, times: &[f64], mut run: &[f32], put: &mut impl FnMut(f64, f64)) {
+        const BLOCK: usize = ProfileScan::BLOCK;
+        run = &run[..run.len() / 4 * 4];
+        let unit = |q: &[f32]| DQuat::from_xyzw(q[0] as f64, q[1] as f64, q[2] as f64, q[3] as f64).normalize();
+        if self.last.is_none() && run.len() >= 4 {
+            self.push(times[self.frames], unit(&run[..4]), put);
+            run = &run[4..];
+        }
+        let (mut frames, mut chords, mut angles) = ([DQuat::IDENTITY; BLOCK], [0.0; BLOCK], [0.0; BLOCK]);
+        for block in run.chunks(4 * BLOCK) {
+            let Some((mut t0, q0)) = self.last else { break };
+            let n = block.len() / 4;
+            for (frame, q) in frames.iter_mut().zip(block.chunks_exact(4)) {
+                *frame = unit(q);
+            }
+            chords_and_angles(q0, &frames[..n], &mut chords, &mut angles);
+            let t = &times[self.frames..self.frames + n];
+            for ((&t, &chord), &angle) in t.iter().zip(&chords).zip(&angles) {
+                let step = (chord, angle.to_degrees() / (t - t0));
+                let (v, s) = match self.before {
+                    Some((chord, rate)) => (0.5 * (chord + step.0), 0.5 * (rate + step.1)),
+                    None => step,
+                };
+                put(v, s);
+                self.before = Some(step);
+                t0 = t;
+            }
+            self.last = Some((t0, frames[n - 1]));
+            self.frames += n;
         }
     }
+
+    /// Frames [`ProfileScan::push_float32`] takes at a time.
+    const BLOCK: usize = 64;
 
     /// Adds frame `q` at time `t` (unit, sign-aligned with the frame
     /// before, later than it), handing the previous frame's V and speed to

@@ -11,7 +11,7 @@ pub mod quat;
 pub mod split;
 
 pub use minkowski::{Axis, Hemisphere};
-pub use quat::{Segment, align_sign, angle_between, negate_if, negate_quat_if, slerp};
+pub use quat::{Segment, align_sign, angle_between, chords_and_angles, negate_if, negate_quat_if, slerp};
 pub use split::SplitQuat;
 
 /// For tests: a fixed stream of numbers uniform in [0, 1) from `seed`

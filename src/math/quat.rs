@@ -98,6 +98,102 @@ pub fn chord_and_angle(a: DQuat, b: DQuat) -> (f64, f64) {
     (chord, 4.0 * atan2_of_chords(chord, sum))
 }
 
+/// [`chord_and_angle`] of each frame in `frames` and the frame before it
+/// (`first` before `frames[0]`), into `chords` and `angles`, bit for bit.
+/// Computed [`CHORD_BLOCK`] frames at a time, a pass over them at a time
+/// (the squared chords, their square roots, the ratios of the chords, the
+/// arc tangents, [`atan_near_zero`]), so that the arithmetic of
+/// neighbouring frames, which does not depend on each other, overlaps, and
+/// the compiler makes each pass vector instructions.
+///
+/// # Panics
+/// If `chords` or `angles` is shorter than `frames`.
+pub fn chords_and_angles(first: DQuat, frames: &[DQuat], chords: &mut [f64], angles: &mut [f64]) {
+    let (chords, angles) = (&mut chords[..frames.len()], &mut angles[..frames.len()]);
+    let mut before = first;
+    let (mut opposite, mut ratios, mut near_zero) = ([false; CHORD_BLOCK], [0.0; CHORD_BLOCK], [0.0; CHORD_BLOCK]);
+    for ((frames, chords), sums) in frames
+        .chunks(CHORD_BLOCK)
+        .zip(chords.chunks_mut(CHORD_BLOCK))
+        .zip(angles.chunks_mut(CHORD_BLOCK))
+    {
+        let pairs = || std::iter::once(&before).chain(frames).zip(frames);
+        // The squared chords |a − b|² in `chords`, |a + b|² in `sums`.
+        for ((((a, b), chord), sum), opposite) in pairs().zip(&mut *chords).zip(&mut *sums).zip(&mut opposite) {
+            let (d, s) = (*a - *b, *a + *b);
+            (*chord, *sum, *opposite) = (d.dot(d), s.dot(s), a.dot(*b) < 0.0);
+        }
+        for list in [&mut *chords, &mut *sums] {
+            for v in list.iter_mut() {
+                *v = v.sqrt();
+            }
+        }
+        for ((ratio, &chord), &sum) in ratios.iter_mut().zip(&*chords).zip(&*sums) {
+            *ratio = chord / sum;
+        }
+        let n = frames.len();
+        atan_near_zero(&ratios[..n], &mut near_zero[..n]);
+        for (i, (a, b)) in pairs().enumerate() {
+            let (chord, sum) = (chords[i], sums[i]);
+            sums[i] = if opposite[i] {
+                angle_between(*a, *b)
+            } else if sum > 0.0 && chord <= sum {
+                // atan2_of_chords(chord, sum), which is atan(chord / sum) here.
+                4.0 * if is_near_zero(ratios[i]) {
+                    near_zero[i]
+                } else {
+                    libm::atan(ratios[i])
+                }
+            } else {
+                4.0 * libm::atan2(chord, sum)
+            };
+        }
+        before = frames[n - 1];
+    }
+}
+
+/// Frames [`chords_and_angles`] takes at a time.
+const CHORD_BLOCK: usize = 64;
+
+/// Whether `x` is where [`atan_near_zero`] is libm's `atan`:
+/// `2⁻²⁷ ≤ |x| < 0.4375`.
+#[inline]
+fn is_near_zero(x: f64) -> bool {
+    let high = (x.to_bits() >> 32) as u32 & 0x7fff_ffff;
+    (0x3e40_0000..0x3fdc_0000).contains(&high)
+}
+
+/// libm's `atan(x)` of each `x` in `xs` into `out`, bit for bit, where
+/// [`is_near_zero`]`(x)`: libm's polynomial for that range, the same
+/// operations in the same order (`x − x·(s1 + s2)`, with `s1` and `s2` its
+/// odd and even terms in `x²`), with no branch, so that a pass over many
+/// values is vector instructions. Elsewhere the values are of no use (libm
+/// reduces the argument first there, or returns `x` itself). The
+/// coefficients are libm's (from FreeBSD's `s_atan.c`), as their bits.
+fn atan_near_zero(xs: &[f64], out: &mut [f64]) {
+    const AT: [u64; 11] = [
+        0x3FD5_5555_5555_550D,
+        0xBFC9_9999_9998_EBC4,
+        0x3FC2_4924_9200_83FF,
+        0xBFBC_71C6_FE23_1671,
+        0x3FB7_45CD_C54C_206E,
+        0xBFB3_B0F2_AF74_9A6D,
+        0x3FB1_0D66_A0D0_3D51,
+        0xBFAD_DE2D_52DE_FD9A,
+        0x3FA9_7B4B_2476_0DEB,
+        0xBFA2_B444_2C6A_6C2F,
+        0x3F90_AD3A_E322_DA11,
+    ];
+    let at = AT.map(f64::from_bits);
+    for (&x, out) in xs.iter().zip(out) {
+        let z = x * x;
+        let w = z * z;
+        let s1 = z * (at[0] + w * (at[2] + w * (at[4] + w * (at[6] + w * (at[8] + w * at[10])))));
+        let s2 = w * (at[1] + w * (at[3] + w * (at[5] + w * (at[7] + w * at[9]))));
+        *out = x - x * (s1 + s2);
+    }
+}
+
 /// One slerp segment between two keys: the keys plus the cosine of the pair.
 ///
 /// `eval(t)` is `normalize(s0·b(1 − t; c)·p + s1·b(t; c)·q)`. For Euclidean
@@ -429,6 +525,56 @@ mod tests {
             let x = x * 2f64.powi(scale);
             for (y, x) in [(r * x, x), (0.0, x), (r, 1.0), (x, x), (0.0, 0.0), (r * x, f64::NAN)] {
                 prop_assert_eq!(atan2_of_chords(y, x).to_bits(), libm::atan2(y, x).to_bits(), "{} {}", y, x);
+            }
+        }
+
+        #[test]
+        fn chords_and_angles_are_chord_and_angle_bit_for_bit(
+            first in unit_quat(),
+            steps in proptest::collection::vec((unit_quat(), 0u8..6, 0.0f64..1.0), 0..200),
+        ) {
+            // Frames a step from the one before: of every size from none to
+            // a half turn and past it, some of them negated (the far
+            // representative), across several blocks.
+            let mut frames = Vec::new();
+            let mut q = first;
+            for (axis, kind, u) in steps {
+                let radians = match kind {
+                    0 => 0.0,
+                    1 => 1e-9 * u,
+                    2 => 0.05 * u,
+                    3 => std::f64::consts::PI * u,
+                    _ => 2.0 * std::f64::consts::PI * u,
+                };
+                let axis = DVec3::new(axis.x, axis.y, axis.z + 1e-3).normalize();
+                q = (q * DQuat::from_axis_angle(axis, radians)).normalize();
+                frames.push(if kind == 5 { -q } else { q });
+            }
+            let (mut chords, mut angles) = (vec![f64::NAN; frames.len()], vec![f64::NAN; frames.len()]);
+            chords_and_angles(first, &frames, &mut chords, &mut angles);
+            let mut before = first;
+            for (i, &q) in frames.iter().enumerate() {
+                let (chord, angle) = chord_and_angle(before, q);
+                prop_assert_eq!(chords[i].to_bits(), chord.to_bits(), "chord {}", i);
+                prop_assert_eq!(angles[i].to_bits(), angle.to_bits(), "angle {}", i);
+                before = q;
+            }
+        }
+
+        #[test]
+        fn atan_near_zero_is_libm_atan_bit_for_bit(m in 1.0f64..2.0, scale in -27i32..=-2, negative: bool) {
+            // Every magnitude from 2⁻²⁷ to just under 0.4375, and the values
+            // at and beside the range's ends.
+            let x = negate_if(negative, (m * 2f64.powi(scale)).min(0.4375f64.next_down()));
+            let edges = [2f64.powi(-27), 2f64.powi(-27).next_down(), 0.4375f64.next_down(), 0.4375];
+            for x in std::iter::once(x).chain(edges.map(|e| negate_if(negative, e))) {
+                let mut got = [f64::NAN];
+                atan_near_zero(&[x], &mut got);
+                let inside = 2f64.powi(-27) <= x.abs() && x.abs() < 0.4375;
+                prop_assert_eq!(is_near_zero(x), inside, "{}", x);
+                if inside {
+                    prop_assert_eq!(got[0].to_bits(), libm::atan(x).to_bits(), "{}", x);
+                }
             }
         }
 
