@@ -700,6 +700,33 @@ fn graphs_are_all_written_when_the_documents_reader_goes_away() {
 }
 
 #[test]
+fn a_full_standard_output_is_one_error_line() {
+    // Linux's /dev/full refuses every write. The text report, the JSON
+    // report (streamed, and spooled behind graphs) and check each fail
+    // with one line naming standard output, exit status 2; the graphs
+    // behind a spooled document are still written.
+    let tmp = tempfile::tempdir().unwrap();
+    let clip = write_clip(tmp.path(), "clip.gltf", &[[0.0, 1.0, 7.0], [0.0, 5.5, 7.0]]);
+    let clip = clip.to_str().unwrap();
+    let plots = tmp.path().join("plots");
+    let runs: [&[&str]; 4] = [
+        &["report", clip],
+        &["report", clip, "--format", "json"],
+        &["report", clip, "--format", "json", "--plot", plots.to_str().unwrap()],
+        &["check", clip, "--format", "json"],
+    ];
+    for args in runs {
+        let full = std::fs::OpenOptions::new().write(true).open("/dev/full").unwrap();
+        let out = keyslerp().args(args).stdout(full).output().unwrap();
+        let err = String::from_utf8(out.stderr).unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
+        assert!(err.contains("cannot write to standard output: "), "{args:?}: {err}");
+    }
+    assert!(plots.join("index.html").is_file());
+}
+
+#[test]
 fn a_graph_folder_that_cannot_be_written_is_an_error_without_output() {
     // `--plot` naming a file, or a folder where the page or a later graph
     // cannot be written (a folder in the way), for an asset with

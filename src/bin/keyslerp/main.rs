@@ -387,11 +387,38 @@ fn remove_temporaries_when_interrupted() {
     });
 }
 
-/// Copies `text` to standard output; a closed pipe (`| head`) is not an
+/// Writes `text` to standard output; a closed pipe (`| head`) is not an
 /// error.
-fn emit(text: &mut dyn std::io::Read) -> Result<(), String> {
+fn emit(text: &[u8]) -> Result<(), String> {
     let mut out = std::io::stdout().lock();
-    match std::io::copy(text, &mut out).and_then(|_| out.flush()) {
+    stdout_result(out.write_all(text).and_then(|()| out.flush()))
+}
+
+/// Copies the temporary copy of a report (`document`, from its start) to
+/// standard output, as [`emit`] writes: an error reading it back is told
+/// apart from one writing.
+fn emit_spooled(document: &mut std::fs::File) -> Result<(), String> {
+    use std::io::{Read as _, Seek as _};
+    let cannot_read = |e: std::io::Error| format!("cannot read back the temporary copy of the report: {e}");
+    document.rewind().map_err(cannot_read)?;
+    let mut out = std::io::stdout().lock();
+    let mut buffer = vec![0; 1 << 16];
+    loop {
+        let n = match document.read(&mut buffer) {
+            Ok(0) => return stdout_result(out.flush()),
+            Ok(n) => n,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+            Err(e) => return Err(cannot_read(e)),
+        };
+        if let Err(e) = out.write_all(&buffer[..n]) {
+            return stdout_result(Err(e));
+        }
+    }
+}
+
+/// What writing to standard output came to: a closed pipe is not an error.
+fn stdout_result(written: std::io::Result<()>) -> Result<(), String> {
+    match written {
         Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(format!("cannot write to standard output: {e}")),
         _ => Ok(()),
     }
@@ -502,14 +529,8 @@ fn report(args: ReportArgs) -> Result<u8, String> {
         None => summary,
     };
     match (args.format, spooled) {
-        (ReportFormat::Text, _) => emit(&mut report::to_text(&file, &summary).as_bytes())?,
-        (ReportFormat::Json, Some(mut document)) => {
-            use std::io::Seek as _;
-            document
-                .rewind()
-                .map_err(|e| format!("cannot write to standard output: {e}"))?;
-            emit(&mut document)?;
-        }
+        (ReportFormat::Text, _) => emit(report::to_text(&file, &summary).as_bytes())?,
+        (ReportFormat::Json, Some(mut document)) => emit_spooled(&mut document)?,
         (ReportFormat::Json, None) => {}
     }
     Ok(0)
@@ -576,7 +597,7 @@ fn print_results(results: &[check::FileResult], format: CheckFormat) -> Result<u
         CheckFormat::Json => check::to_json(results),
         CheckFormat::Junit => check::to_junit(results),
     };
-    emit(&mut text.as_bytes())?;
+    emit(text.as_bytes())?;
     Ok(check::exit_status(&check::summarize(results)))
 }
 
