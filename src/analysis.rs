@@ -163,10 +163,9 @@ impl ProfileScan {
     /// does; `times` holds the times of every frame, of this run and the
     /// ones before.
     ///
-    /// The frames are taken [`ProfileScan::BLOCK`] at a time, each pass of
-    /// the arithmetic over the whole block ([`chords_and_angles`]), with the
-    /// same operations, in the same order, for every frame as
-    /// [`ProfileScan::push`].
+    /// The frames are taken 64 at a time, each pass of the arithmetic over
+    /// the whole block ([`chords_and_angles`]), with the same operations,
+    /// in the same order, for every frame as [`ProfileScan::push`].
     pub fn push_float32(&mut self, times: &[f64], mut run: &[f32], put: &mut impl FnMut(f64, f64)) {
         const BLOCK: usize = ProfileScan::BLOCK;
         run = &run[..run.len() / 4 * 4];

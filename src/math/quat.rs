@@ -100,11 +100,12 @@ pub fn chord_and_angle(a: DQuat, b: DQuat) -> (f64, f64) {
 
 /// [`chord_and_angle`] of each frame in `frames` and the frame before it
 /// (`first` before `frames[0]`), into `chords` and `angles`, bit for bit.
-/// Computed [`CHORD_BLOCK`] frames at a time, a pass over them at a time
-/// (the squared chords, their square roots, the ratios of the chords, the
-/// arc tangents, [`atan_near_zero`]), so that the arithmetic of
-/// neighbouring frames, which does not depend on each other, overlaps, and
-/// the compiler makes each pass vector instructions.
+/// Computed 64 frames at a time, a pass over them at a time (the squared
+/// chords, their square roots, the ratios of the chords, the arc tangents:
+/// for ratios in [2⁻²⁷, 0.4375), libm's polynomial for that range with no
+/// branch), so that the arithmetic of neighbouring frames, which does not
+/// depend on each other, overlaps, and the compiler makes each pass vector
+/// instructions.
 ///
 /// # Panics
 /// If `chords` or `angles` is shorter than `frames`.
