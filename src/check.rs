@@ -15,7 +15,8 @@ use crate::analysis::{ProfileScan, key_stats};
 pub use crate::code::{Code, Severity};
 use crate::error::Result;
 use crate::gltf_io::{
-    Asset, ChannelInfo, MAX_SEGMENTS_LISTED, Model, Problem, ReadRoots, ResampleOptions, SamplerData, more_segments,
+    Asset, ChannelInfo, MAX_SEGMENTS_LISTED, Model, Problem, ReadRoots, ResampleOptions, SamplerData, TrackSource,
+    more_segments,
 };
 use crate::json_path::JsonPath;
 use crate::reduce::Reduction;
@@ -91,13 +92,22 @@ pub struct CheckOptions {
 }
 
 /// Checks every animation of `asset`: the model's problems as error
-/// findings, then warnings and speed limits per animation.
+/// findings, then warnings and speed limits per animation. The samplers and
+/// channels are checked on every thread ([`crate::available_threads`]), and
+/// their findings taken in order: they do not depend on the threads.
 pub fn check_asset(asset: &Asset, options: &CheckOptions) -> Vec<Finding> {
-    check_model(&Model::new(asset, &options.resample), options)
+    check_asset_on(asset, options, crate::ordered::available_threads())
 }
 
-/// [`check_asset`] on the asset's model, made with `options.resample`.
-fn check_model(model: &Model, options: &CheckOptions) -> Vec<Finding> {
+/// [`check_asset`] on `threads` threads (at least one), for a caller that
+/// checks several files at once and shares the cores among them.
+pub fn check_asset_on(asset: &Asset, options: &CheckOptions, threads: usize) -> Vec<Finding> {
+    check_model(&Model::new(asset, &options.resample), options, threads)
+}
+
+/// [`check_asset_on`] on the asset's model, made with `options.resample`.
+fn check_model(model: &Model, options: &CheckOptions, threads: usize) -> Vec<Finding> {
+    let threads = threads.max(1);
     let asset = model.asset();
     let mut findings: Vec<Finding> = model.problems().iter().map(Finding::of_problem).collect();
     for (a, anim) in model.animations().iter().enumerate() {
@@ -112,10 +122,24 @@ fn check_model(model: &Model, options: &CheckOptions) -> Vec<Finding> {
                 ));
             }
         }
-        for sampler in &anim.samplers {
-            key_findings(&mut findings, model, a, sampler);
-        }
-        frame_findings(&mut findings, model, a, options);
+        // The keys of each sampler, then the frames of each resampled
+        // rotation, each item's findings made on a thread and taken in
+        // order, at most two per thread ahead.
+        let rotations: Vec<_> = anim.resampled_rotations().collect();
+        let samplers = anim.samplers.len();
+        let made = |i: usize| {
+            let mut found = Vec::new();
+            match i.checked_sub(samplers) {
+                None => key_findings(&mut found, model, a, &anim.samplers[i]),
+                Some(r) => frame_findings(&mut found, model, a, rotations[r], options),
+            }
+            found
+        };
+        crate::ordered::in_order(samplers + rotations.len(), threads, 2 * threads, made, |next| {
+            while let Some(found) = next() {
+                findings.extend(found);
+            }
+        });
     }
     if let Some(allow) = asset
         .json()
@@ -195,78 +219,83 @@ fn key_findings(findings: &mut Vec<Finding>, model: &Model, a: usize, sampler: &
     }
 }
 
-/// Findings about the frames `resample` writes for animation `a`.
-fn frame_findings(findings: &mut Vec<Finding>, model: &Model, a: usize, options: &CheckOptions) {
-    let anim = &model.animations()[a];
+/// Findings about the frames `resample` writes for a resampled rotation
+/// channel of animation `a`, as [`crate::gltf_io::AnimationData::resampled_rotations`]
+/// gives it.
+fn frame_findings(
+    findings: &mut Vec<Finding>,
+    model: &Model,
+    a: usize,
+    (info, sampler, source): (&ChannelInfo, &SamplerData, &TrackSource),
+    options: &CheckOptions,
+) {
     let minkowski = matches!(options.resample.space, Space::Minkowski(_));
-    for (info, sampler, source) in anim.resampled_rotations() {
-        if !minkowski && options.max_deg_per_s.is_none() {
-            continue;
-        }
-        // Read once for both kinds of finding; a track that cannot be read
-        // again is an error finding already.
-        let Ok(track) = source.load(model.asset()) else {
-            continue;
-        };
-        // With a speed limit the frames are made anyway, and with them the
-        // segments' report; they are scanned as they are made, never held.
-        // A track that cannot be evaluated is an error finding already.
-        let frames = model.frames(a);
-        let speed = options.max_deg_per_s.zip(frames).and_then(|(limit, frames)| {
-            let mut over = OverSpeed::new(limit);
-            let mut scan = ProfileScan::default();
-            let mut put = |_, speed| over.add(speed);
-            let scanned = model.scan(a, sampler.index, &track, |run| {
-                scan.push_float32(&frames.seconds, run, &mut put)
-            });
-            scan.finish(&mut put);
-            Some((scanned?.ok()?.0, over))
+    if !minkowski && options.max_deg_per_s.is_none() {
+        return;
+    }
+    // Read once for both kinds of finding; a track that cannot be read
+    // again is an error finding already.
+    let Ok(track) = source.load(model.asset()) else {
+        return;
+    };
+    // With a speed limit the frames are made anyway, and with them the
+    // segments' report; they are scanned as they are made, never held.
+    // A track that cannot be evaluated is an error finding already.
+    let frames = model.frames(a);
+    let speed = options.max_deg_per_s.zip(frames).and_then(|(limit, frames)| {
+        let mut over = OverSpeed::new(limit);
+        let mut scan = ProfileScan::default();
+        let mut put = |_, speed| over.add(speed);
+        let scanned = model.scan(a, sampler.index, &track, |run| {
+            scan.push_float32(&frames.seconds, run, &mut put)
         });
-        let report = match &speed {
-            Some((report, _)) => Some(report.clone()),
-            None => model.rotation_report(a, sampler.index, &track),
-        };
-        if let Some(report) = report
-            && report.euclidean_fallbacks > 0
-        {
-            let invalid = &report.invalid_segments;
-            for seg in invalid.iter().take(MAX_SEGMENTS_LISTED) {
-                findings.push(Finding::new(
-                    Code::EuclideanFallback,
-                    info.pointer(),
-                    Some(info),
-                    Some(seg.t0),
-                    format!("{}; interpolated by Euclidean slerp", track.no_path_error(seg)),
-                ));
-            }
-            if let Some(seg) = invalid.get(MAX_SEGMENTS_LISTED) {
-                findings.push(Finding::new(
-                    Code::EuclideanFallback,
-                    info.pointer(),
-                    Some(info),
-                    Some(seg.t0),
-                    more_segments(
-                        invalid.len() - MAX_SEGMENTS_LISTED,
-                        "with no Minkowski path, interpolated by Euclidean slerp",
-                    ),
-                ));
-            }
-        }
-        let (Some((_, over)), Some(frames)) = (speed, frames) else {
-            continue;
-        };
-        if let Some(first) = over.first {
+        scan.finish(&mut put);
+        Some((scanned?.ok()?.0, over))
+    });
+    let report = match &speed {
+        Some((report, _)) => Some(report.clone()),
+        None => model.rotation_report(a, sampler.index, &track),
+    };
+    if let Some(report) = report
+        && report.euclidean_fallbacks > 0
+    {
+        let invalid = &report.invalid_segments;
+        for seg in invalid.iter().take(MAX_SEGMENTS_LISTED) {
             findings.push(Finding::new(
-                Code::OverSpeed,
+                Code::EuclideanFallback,
                 info.pointer(),
                 Some(info),
-                Some(frames.seconds[first]),
-                format!(
-                    "angular speed reaches {:.1}°/s (limit {}°/s) at {} of {} frames",
-                    over.max, over.limit, over.count, over.frames
+                Some(seg.t0),
+                format!("{}; interpolated by Euclidean slerp", track.no_path_error(seg)),
+            ));
+        }
+        if let Some(seg) = invalid.get(MAX_SEGMENTS_LISTED) {
+            findings.push(Finding::new(
+                Code::EuclideanFallback,
+                info.pointer(),
+                Some(info),
+                Some(seg.t0),
+                more_segments(
+                    invalid.len() - MAX_SEGMENTS_LISTED,
+                    "with no Minkowski path, interpolated by Euclidean slerp",
                 ),
             ));
         }
+    }
+    let (Some((_, over)), Some(frames)) = (speed, frames) else {
+        return;
+    };
+    if let Some(first) = over.first {
+        findings.push(Finding::new(
+            Code::OverSpeed,
+            info.pointer(),
+            Some(info),
+            Some(frames.seconds[first]),
+            format!(
+                "angular speed reaches {:.1}°/s (limit {}°/s) at {} of {} frames",
+                over.max, over.limit, over.count, over.frames
+            ),
+        ));
     }
 }
 
@@ -373,7 +402,26 @@ pub fn check_file_within(
     allow: &[Allow],
     fail_on: Severity,
 ) -> FileResult {
-    let findings = Asset::open_within(path, roots).map(|asset| check_asset(&asset, options));
+    check_file_within_on(
+        path,
+        roots,
+        options,
+        allow,
+        fail_on,
+        crate::ordered::available_threads(),
+    )
+}
+
+/// [`check_file_within`] on `threads` threads ([`check_asset_on`]).
+pub fn check_file_within_on(
+    path: &Path,
+    roots: &ReadRoots,
+    options: &CheckOptions,
+    allow: &[Allow],
+    fail_on: Severity,
+    threads: usize,
+) -> FileResult {
+    let findings = Asset::open_within(path, roots).map(|asset| check_asset_on(&asset, options, threads));
     file_result(path, findings, allow, fail_on)
 }
 
@@ -434,7 +482,7 @@ pub fn check_reduced_file(
     };
     let findings = Asset::open_within(path, roots).map(|asset| {
         let model = Model::new(&asset, &own.resample);
-        let mut findings = check_model(&model, &own);
+        let mut findings = check_model(&model, &own, crate::ordered::available_threads());
         match source_model.verify_reduced(&model, reduction) {
             Ok(exceeded) => findings.extend(
                 exceeded

@@ -1003,3 +1003,58 @@ fn samplers_sharing_bad_key_times_are_each_reported() {
         );
     }
 }
+
+#[test]
+fn check_findings_do_not_depend_on_the_threads() {
+    // The samplers and channels of a file are checked on several threads,
+    // their findings taken in order: on one thread they are made one after
+    // the other, in document order. A large asset with random key signs
+    // (sign flips on every sampler), the samples and every shared asset,
+    // with the frame-level checks (a speed limit, Minkowski fallbacks and
+    // paths) on.
+    let dir = tempfile::tempdir().unwrap();
+    let large = dir.path().join("large.glb");
+    std::fs::write(&large, make_large::large_glb(40, 300)).unwrap();
+    let mut files = vec![large];
+    files.extend(gltf_files(&Path::new(env!("CARGO_MANIFEST_DIR")).join("samples")));
+    if let Some(assets) = shared_assets() {
+        files.extend(gltf_files(&assets));
+    }
+    let minkowski = |axis, on_invalid| {
+        keyslerp::Space::Minkowski(keyslerp::MinkowskiOptions {
+            axis,
+            on_invalid,
+            ..Default::default()
+        })
+    };
+    let spaces = [
+        keyslerp::Space::Euclidean,
+        minkowski(keyslerp::AxisChoice::Auto, keyslerp::OnInvalid::Euclidean),
+        minkowski(
+            keyslerp::AxisChoice::Fixed(keyslerp::Axis::Z),
+            keyslerp::OnInvalid::Error,
+        ),
+    ];
+    let mut findings = 0;
+    for file in &files {
+        let Ok(asset) = keyslerp::Asset::open(file) else {
+            continue;
+        };
+        for space in spaces {
+            let options = keyslerp::check::CheckOptions {
+                resample: keyslerp::ResampleOptions {
+                    space,
+                    ..Default::default()
+                },
+                max_deg_per_s: Some(200.0),
+            };
+            let one = keyslerp::check::check_asset_on(&asset, &options, 1);
+            for threads in [2, 3] {
+                let several = keyslerp::check::check_asset_on(&asset, &options, threads);
+                assert_eq!(several, one, "{}: {space:?}, {threads} threads", file.display());
+            }
+            findings += one.len();
+        }
+    }
+    assert!(findings > 1000, "{findings} findings");
+}

@@ -567,17 +567,20 @@ fn check(args: CheckArgs) -> Result<u8, String> {
         return print_results(&[result], args.format);
     }
     let inputs = check::collect_inputs(&args.inputs);
-    // The files on the workers of `resample`, their results in order.
+    // The files on the workers of `resample`, their results in order; the
+    // threads that check a file's channels shared among the files in hand.
     let mut results = Vec::with_capacity(inputs.len());
     let progress = batch::Progress::new(inputs.len(), inputs.len() > 1);
+    let workers = batch::workers(args.jobs, inputs.len());
+    let threads = (keyslerp::available_threads() / workers).max(1);
     batch::run(
         inputs.len(),
-        batch::workers(args.jobs, inputs.len()),
+        workers,
         false,
         |i| {
             progress.started(&inputs[i]);
             (
-                check::check_file_within(&inputs[i], &roots, &options, &args.allow, fail_on),
+                check::check_file_within_on(&inputs[i], &roots, &options, &args.allow, fail_on, threads),
                 false,
             )
         },
