@@ -21,7 +21,7 @@ use crate::gltf_io::{
 use crate::json_path::JsonPath;
 use crate::reduce::Reduction;
 use crate::resample::KeyTimes;
-use crate::track::{Interpolation, Property, Space};
+use crate::track::{Interpolation, OnInvalid, Property, Space};
 
 /// Tolerance on |q| − 1 for `non-unit-key`.
 pub const UNIT_TOLERANCE: f64 = 1e-3;
@@ -102,7 +102,7 @@ pub fn check_asset(asset: &Asset, options: &CheckOptions) -> Vec<Finding> {
 /// [`check_asset`] on `threads` threads (at least one), for a caller that
 /// checks several files at once and shares the cores among them.
 pub fn check_asset_on(asset: &Asset, options: &CheckOptions, threads: usize) -> Vec<Finding> {
-    check_model(&Model::new(asset, &options.resample), options, threads)
+    check_model(&Model::new_on(asset, &options.resample, threads), options, threads)
 }
 
 /// [`check_asset_on`] on the asset's model, made with `options.resample`.
@@ -124,7 +124,7 @@ fn check_model(model: &Model, options: &CheckOptions, threads: usize) -> Vec<Fin
         }
         // The keys of each sampler, then the frames of each resampled
         // rotation, each item's findings made on a thread and taken in
-        // order, at most two per thread ahead.
+        // order.
         let rotations: Vec<_> = anim.resampled_rotations().collect();
         let samplers = anim.samplers.len();
         let made = |i: usize| {
@@ -135,10 +135,8 @@ fn check_model(model: &Model, options: &CheckOptions, threads: usize) -> Vec<Fin
             }
             found
         };
-        crate::ordered::in_order(samplers + rotations.len(), threads, 2 * threads, made, |next| {
-            while let Some(found) = next() {
-                findings.extend(found);
-            }
+        crate::ordered::each_in_order(samplers + rotations.len(), threads, made, |found| {
+            findings.extend(found)
         });
     }
     if let Some(allow) = asset
@@ -229,8 +227,10 @@ fn frame_findings(
     (info, sampler, source): (&ChannelInfo, &SamplerData, &TrackSource),
     options: &CheckOptions,
 ) {
-    let minkowski = matches!(options.resample.space, Space::Minkowski(_));
-    if !minkowski && options.max_deg_per_s.is_none() {
+    // Segments interpolated by Euclidean slerp: only where the options
+    // allow them (where they refuse, the model's problems name them).
+    let fallbacks = matches!(options.resample.space, Space::Minkowski(m) if m.on_invalid == OnInvalid::Euclidean);
+    if !fallbacks && options.max_deg_per_s.is_none() {
         return;
     }
     // Read once for both kinds of finding; a track that cannot be read
@@ -254,7 +254,8 @@ fn frame_findings(
     });
     let report = match &speed {
         Some((report, _)) => Some(report.clone()),
-        None => model.rotation_report(a, sampler.index, &track),
+        None if fallbacks => model.rotation_report(a, sampler.index, &track),
+        None => None,
     };
     if let Some(report) = report
         && report.euclidean_fallbacks > 0

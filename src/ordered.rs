@@ -206,10 +206,48 @@ pub(crate) fn in_order<T: Send, R>(
     })
 }
 
+/// `make(i)` for `i` in `0..count`, each handed to `each` in order of `i`,
+/// made on `threads` threads ([`in_order`]) in runs of consecutive items,
+/// about [`RUNS_PER_THREAD`] runs per thread: for many small items (the
+/// samplers of a file) a hand-over per item would cost as much as the item.
+/// With one thread, or one run, everything is made on the calling thread.
+pub(crate) fn each_in_order<T: Send>(
+    count: usize,
+    threads: usize,
+    make: impl Fn(usize) -> T + Sync,
+    mut each: impl FnMut(T),
+) {
+    let threads = threads.max(1);
+    let run = count.div_ceil(RUNS_PER_THREAD * threads).max(1);
+    let made = |r: usize| (r * run..count.min((r + 1) * run)).map(&make).collect::<Vec<T>>();
+    in_order(count.div_ceil(run), threads, 2 * threads, made, |next| {
+        while let Some(made) = next() {
+            made.into_iter().for_each(&mut each);
+        }
+    });
+}
+
+/// How many runs [`each_in_order`] makes per thread: enough that a thread
+/// that finishes early finds more, few enough that handing them over costs
+/// little.
+const RUNS_PER_THREAD: usize = 8;
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use std::sync::atomic::{AtomicUsize, Ordering};
+
+    #[test]
+    fn each_in_order_hands_every_item_on_once_in_order() {
+        for threads in [1, 2, 3, 7] {
+            for count in [0, 1, 2, 15, 16, 17, 100, 1001] {
+                let mut seen = Vec::new();
+                each_in_order(count, threads, |i| 3 * i + 1, |v| seen.push(v));
+                let want: Vec<usize> = (0..count).map(|i| 3 * i + 1).collect();
+                assert_eq!(seen, want, "{count} items on {threads} threads");
+            }
+        }
+    }
 
     #[test]
     fn available_threads_are_the_pools_inside_one() {

@@ -1007,11 +1007,12 @@ fn samplers_sharing_bad_key_times_are_each_reported() {
 #[test]
 fn check_findings_do_not_depend_on_the_threads() {
     // The samplers and channels of a file are checked on several threads,
-    // their findings taken in order: on one thread they are made one after
-    // the other, in document order. A large asset with random key signs
-    // (sign flips on every sampler), the samples and every shared asset,
-    // with the frame-level checks (a speed limit, Minkowski fallbacks and
-    // paths) on.
+    // and so are the model's checks that evaluate samplers (cubic splines,
+    // refused Minkowski segments), their findings and problems taken in
+    // order: on one thread they are made one after the other, in document
+    // order. A large asset with random key signs (sign flips on every
+    // sampler), the samples and every shared asset, with the frame-level
+    // checks (a speed limit, Minkowski fallbacks and refusals) on.
     let dir = tempfile::tempdir().unwrap();
     let large = dir.path().join("large.glb");
     std::fs::write(&large, make_large::large_glb(40, 300)).unwrap();

@@ -156,8 +156,18 @@ pub struct ReducedKeys {
 
 impl<'a> Model<'a> {
     /// Reads and checks `asset` for resampling with `options`. Never fails:
-    /// what is wrong is in [`Model::problems`].
+    /// what is wrong is in [`Model::problems`]. The samplers whose checks
+    /// evaluate them (cubic splines, and Minkowski segments refused without
+    /// a path) are checked on every thread ([`crate::available_threads`]),
+    /// their problems taken in order.
     pub fn new(asset: &'a Asset, options: &ResampleOptions) -> Model<'a> {
+        Model::new_on(asset, options, crate::ordered::available_threads())
+    }
+
+    /// [`Model::new`] checking on `threads` threads (at least one), for a
+    /// caller that reads several assets at once and shares the cores among
+    /// them.
+    pub fn new_on(asset: &'a Asset, options: &ResampleOptions, threads: usize) -> Model<'a> {
         let mut problems = Problems::default();
         check_extensions(asset, &mut problems);
         check_references(asset, &mut problems);
@@ -175,7 +185,7 @@ impl<'a> Model<'a> {
         };
         if model.check_output_size(&mut problems) {
             for a in 0..model.animations.len() {
-                model.plan_animation(a, &mut problems);
+                model.plan_animation(a, threads.max(1), &mut problems);
                 // Nothing is reduced once the asset is refused: the
                 // reduction is the costliest step, and no output could use it
                 // (a 13 KB file with a broken sampler beside a clip of a
@@ -364,8 +374,8 @@ impl<'a> Model<'a> {
     }
 
     /// The grid of animation `a`, and what evaluating its samplers on it
-    /// would refuse.
-    fn plan_animation(&mut self, a: usize, problems: &mut Problems) {
+    /// would refuse, found on `threads` threads.
+    fn plan_animation(&mut self, a: usize, threads: usize, problems: &mut Problems) {
         let anim = &self.animations[a];
         if anim.samplers.iter().all(|s| s.resampled().is_none()) {
             return;
@@ -407,55 +417,95 @@ impl<'a> Model<'a> {
             seconds: times.iter().map(|&t| t as f64).collect(),
             times,
         };
-        for sampler in &anim.samplers {
-            let Some(source) = sampler.resampled() else { continue };
-            let minkowski_refusals = matches!(self.options.space, Space::Minkowski(m) if m.on_invalid == OnInvalid::Error)
-                && source.is_slerp();
-            // Only cubic splines can fail at frames; only refused Minkowski
-            // segments can fail otherwise. Other tracks need no reading here.
-            if source.interpolation() != Interpolation::CubicSpline && !minkowski_refusals {
-                continue;
+        // Only cubic splines can fail at frames; only refused Minkowski
+        // segments can fail otherwise. Other tracks need no reading here;
+        // those that do are read and checked on every thread, their problems
+        // taken in order.
+        let refusing = matches!(self.options.space, Space::Minkowski(m) if m.on_invalid == OnInvalid::Error);
+        let checked: Vec<usize> = anim
+            .samplers
+            .iter()
+            .enumerate()
+            .filter(|(_, sampler)| {
+                sampler.resampled().is_some_and(|source| {
+                    source.interpolation() == Interpolation::CubicSpline || (refusing && source.is_slerp())
+                })
+            })
+            .map(|(s, _)| s)
+            .collect();
+        let check = |k: usize| self.check_sampler(a, checked[k], &frames.seconds, refusing);
+        let mut axes = Vec::with_capacity(checked.len());
+        crate::ordered::each_in_order(checked.len(), threads, check, |(found, axis)| {
+            for problem in found {
+                problems.push(problem);
             }
-            let track = match source.load(self.asset) {
-                Ok(track) => track,
-                Err(e) => {
-                    problems.push(Problem::new(Code::InvalidAccessor, e));
-                    continue;
-                }
-            };
-            let channel = anim.channel_of(sampler.index);
-            let refuse = |e: TrackError, code: Code, time: Option<f64>| {
-                Problem::new(code, sampler_error(anim, sampler.index, e))
-                    .on(channel)
-                    .at_time(time)
-            };
-            if let Err(e) = track.check_frames(&frames.seconds) {
-                let (code, time) = match e {
-                    TrackError::DegenerateSpline { time } => (Code::DegenerateSpline, Some(time)),
-                    TrackError::OutOfRange { time } => (Code::Float32Overflow, Some(time)),
-                    _ => (Code::InvalidAccessor, None),
-                };
-                problems.push(refuse(e, code, time));
-            }
-            if minkowski_refusals {
-                let (_, report) = track.rotation_plan(self.options.space);
-                let invalid = &report.invalid_segments;
-                for seg in invalid.iter().take(MAX_SEGMENTS_LISTED) {
-                    problems.push(refuse(track.no_path_error(seg), Code::NoMinkowskiPath, Some(seg.t0)));
-                }
-                if let Some(seg) = invalid.get(MAX_SEGMENTS_LISTED) {
-                    let more = more_segments(invalid.len() - MAX_SEGMENTS_LISTED, "with no Minkowski path");
-                    let error = Error::new(ErrorKind::Invalid(more)).at(sampler_pointer(anim, sampler.index));
-                    problems.push(
-                        Problem::new(Code::NoMinkowskiPath, error)
-                            .on(channel)
-                            .at_time(Some(seg.t0)),
-                    );
-                }
-                self.axes[a][sampler.index] = report.axis;
+            axes.push(axis);
+        });
+        for (s, axis) in checked.into_iter().zip(axes) {
+            if let Some(axis) = axis {
+                self.axes[a][s] = axis;
             }
         }
         self.frames[a] = Some(frames);
+    }
+}
+
+impl Model<'_> {
+    /// What evaluating sampler `s` of animation `a` (resampled) at `frames`
+    /// would refuse: a cubic spline that leaves float32 or passes through
+    /// zero, and, when `refusing`, a slerp track's Minkowski segments
+    /// without a path; with the Minkowski axis the plan chose (`None` when
+    /// the track was not planned).
+    fn check_sampler(
+        &self,
+        a: usize,
+        s: usize,
+        frames: &[f64],
+        refusing: bool,
+    ) -> (Vec<Problem>, Option<Option<crate::math::Axis>>) {
+        let anim = &self.animations[a];
+        let sampler = &anim.samplers[s];
+        let mut problems = Vec::new();
+        let Some(source) = sampler.resampled() else {
+            return (problems, None);
+        };
+        let track = match source.load(self.asset) {
+            Ok(track) => track,
+            Err(e) => {
+                problems.push(Problem::new(Code::InvalidAccessor, e));
+                return (problems, None);
+            }
+        };
+        let channel = anim.channel_of(s);
+        let refuse = |e: TrackError, code: Code, time: Option<f64>| {
+            Problem::new(code, sampler_error(anim, s, e)).on(channel).at_time(time)
+        };
+        if let Err(e) = track.check_frames(frames) {
+            let (code, time) = match e {
+                TrackError::DegenerateSpline { time } => (Code::DegenerateSpline, Some(time)),
+                TrackError::OutOfRange { time } => (Code::Float32Overflow, Some(time)),
+                _ => (Code::InvalidAccessor, None),
+            };
+            problems.push(refuse(e, code, time));
+        }
+        if !(refusing && source.is_slerp()) {
+            return (problems, None);
+        }
+        let (_, report) = track.rotation_plan(self.options.space);
+        let invalid = &report.invalid_segments;
+        for seg in invalid.iter().take(MAX_SEGMENTS_LISTED) {
+            problems.push(refuse(track.no_path_error(seg), Code::NoMinkowskiPath, Some(seg.t0)));
+        }
+        if let Some(seg) = invalid.get(MAX_SEGMENTS_LISTED) {
+            let more = more_segments(invalid.len() - MAX_SEGMENTS_LISTED, "with no Minkowski path");
+            let error = Error::new(ErrorKind::Invalid(more)).at(sampler_pointer(anim, s));
+            problems.push(
+                Problem::new(Code::NoMinkowskiPath, error)
+                    .on(channel)
+                    .at_time(Some(seg.t0)),
+            );
+        }
+        (problems, Some(report.axis))
     }
 }
 

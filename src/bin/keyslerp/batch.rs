@@ -254,7 +254,7 @@ fn resample_one(
     threads: usize,
 ) -> Result<Written, String> {
     let asset = Asset::open_within(&job.input, roots).map_err(with_hint)?;
-    let model = keyslerp::Model::new(&asset, options);
+    let model = keyslerp::Model::new_on(&asset, options, threads);
     model.ensure_ok().map_err(|e| with_hint(e.in_file(&job.input)))?;
     if batch
         && let Some(dir) = job.output.parent()
