@@ -184,13 +184,7 @@ impl ProfileScan {
             chords_and_angles(q0, &frames[..n], &mut chords, &mut angles);
             let t = &times[self.frames..self.frames + n];
             for ((&t, &chord), &angle) in t.iter().zip(&chords).zip(&angles) {
-                let step = (chord, angle.to_degrees() / (t - t0));
-                let (v, s) = match self.before {
-                    Some((chord, rate)) => (0.5 * (chord + step.0), 0.5 * (rate + step.1)),
-                    None => step,
-                };
-                put(v, s);
-                self.before = Some(step);
+                self.step(chord, angle, t - t0, put);
                 t0 = t;
             }
             self.last = Some((t0, frames[n - 1]));
@@ -207,16 +201,23 @@ impl ProfileScan {
     pub fn push(&mut self, t: f64, q: DQuat, put: &mut impl FnMut(f64, f64)) {
         if let Some((t0, q0)) = self.last {
             let (chord, angle) = crate::math::quat::chord_and_angle(q0, q);
-            let step = (chord, angle.to_degrees() / (t - t0));
-            let (v, s) = match self.before {
-                Some((chord, rate)) => (0.5 * (chord + step.0), 0.5 * (rate + step.1)),
-                None => step,
-            };
-            put(v, s);
-            self.before = Some(step);
+            self.step(chord, angle, t - t0, put);
         }
         self.last = Some((t, q));
         self.frames += 1;
+    }
+
+    /// The step to the next frame, its `chord` and rotation `angle`
+    /// (radians) over `dt` seconds: hands the frame before it its V and
+    /// speed, the mean of its two steps (or this one, for the first frame).
+    fn step(&mut self, chord: f64, angle: f64, dt: f64, put: &mut impl FnMut(f64, f64)) {
+        let step = (chord, angle.to_degrees() / dt);
+        let (v, s) = match self.before {
+            Some((chord, rate)) => (0.5 * (chord + step.0), 0.5 * (rate + step.1)),
+            None => step,
+        };
+        put(v, s);
+        self.before = Some(step);
     }
 
     /// Hands the last frame's V and speed to `put` (zero for a single frame).

@@ -442,9 +442,7 @@ impl<'a> Model<'a> {
             axes.push(axis);
         });
         for (s, axis) in checked.into_iter().zip(axes) {
-            if let Some(axis) = axis {
-                self.axes[a][s] = axis;
-            }
+            self.axes[a][s] = axis;
         }
         self.frames[a] = Some(frames);
     }
@@ -455,14 +453,14 @@ impl Model<'_> {
     /// would refuse: a cubic spline that leaves float32 or passes through
     /// zero, and, when `refusing`, a slerp track's Minkowski segments
     /// without a path; with the Minkowski axis the plan chose (`None` when
-    /// the track was not planned).
+    /// the track was not planned, as for every track not checked here).
     fn check_sampler(
         &self,
         a: usize,
         s: usize,
         frames: &[f64],
         refusing: bool,
-    ) -> (Vec<Problem>, Option<Option<crate::math::Axis>>) {
+    ) -> (Vec<Problem>, Option<crate::math::Axis>) {
         let anim = &self.animations[a];
         let sampler = &anim.samplers[s];
         let mut problems = Vec::new();
@@ -505,7 +503,7 @@ impl Model<'_> {
                     .at_time(Some(seg.t0)),
             );
         }
-        (problems, Some(report.axis))
+        (problems, report.axis)
     }
 }
 
