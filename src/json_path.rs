@@ -1,5 +1,6 @@
 //! Paths to places inside a glTF document, as errors and findings name them.
 
+use std::borrow::Cow;
 use std::fmt;
 
 /// A path from the document root to a member, such as
@@ -8,12 +9,16 @@ use std::fmt;
 /// Built from the root with [`JsonPath::field`] and [`JsonPath::index`];
 /// displays in the dotted form above and converts to an RFC 6901 JSON
 /// pointer (`/animations/0/samplers/2/output`) for [`serde_json::Value::pointer`].
+///
+/// Paths are made on every read of an object, not only for errors, so they
+/// are cheap: a member name known when the program is built (`"output"`) is
+/// borrowed, not copied, and each step makes one allocation of the exact size.
 #[derive(Debug, Clone, Default, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct JsonPath(Vec<Step>);
 
 #[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord)]
 enum Step {
-    Field(String),
+    Field(Cow<'static, str>),
     Index(usize),
 }
 
@@ -23,23 +28,27 @@ impl JsonPath {
         JsonPath(Vec::new())
     }
 
-    /// The member `name` of the object at this path.
-    pub fn field(&self, name: &str) -> JsonPath {
-        let mut steps = self.0.clone();
-        steps.push(Step::Field(name.to_string()));
-        JsonPath(steps)
+    /// The member `name` of the object at this path. A `&'static str` is
+    /// kept as it is; a name read from a document is given as a `String`.
+    pub fn field(&self, name: impl Into<Cow<'static, str>>) -> JsonPath {
+        self.then(Step::Field(name.into()))
     }
 
     /// Element `i` of the array at this path.
     pub fn index(&self, i: usize) -> JsonPath {
-        let mut steps = self.0.clone();
-        steps.push(Step::Index(i));
-        JsonPath(steps)
+        self.then(Step::Index(i))
     }
 
     /// `root[i]`: element `i` of the top-level array `array`.
-    pub fn item(array: &str, i: usize) -> JsonPath {
-        JsonPath::root().field(array).index(i)
+    pub fn item(array: &'static str, i: usize) -> JsonPath {
+        JsonPath(vec![Step::Field(Cow::Borrowed(array)), Step::Index(i)])
+    }
+
+    fn then(&self, step: Step) -> JsonPath {
+        let mut steps = Vec::with_capacity(self.0.len() + 1);
+        steps.extend_from_slice(&self.0);
+        steps.push(step);
+        JsonPath(steps)
     }
 
     /// The RFC 6901 JSON pointer to the same place.
@@ -81,8 +90,8 @@ impl serde::Serialize for JsonPath {
 }
 
 /// A top-level member, e.g. `"extensionsUsed".into()`.
-impl From<&str> for JsonPath {
-    fn from(name: &str) -> JsonPath {
+impl From<&'static str> for JsonPath {
+    fn from(name: &'static str) -> JsonPath {
         JsonPath::root().field(name)
     }
 }

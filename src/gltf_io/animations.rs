@@ -6,6 +6,7 @@
 //! the part concerned is left out or marked, so that a checker sees every
 //! problem and a resampler refuses the first.
 
+use super::member::Member;
 use serde_json::{Map, Value};
 
 use std::collections::HashMap;
@@ -262,13 +263,19 @@ pub(crate) fn read_animations(asset: &Asset, budget: &mut DecodeBudget, problems
         ) else {
             continue;
         };
-        let name = anim.get("name").and_then(Value::as_str).map(str::to_string);
+        let name = anim.member("name").and_then(Value::as_str).map(str::to_string);
         let channels = read_channels(a, &name, channel_values, samplers.len(), root, &apath, problems);
+        let mut users: Vec<Vec<&ChannelInfo>> = vec![Vec::new(); samplers.len()];
+        for c in &channels {
+            if let Some(u) = users.get_mut(c.sampler) {
+                u.push(c);
+            }
+        }
         let mut data = Vec::with_capacity(samplers.len());
         for (s, sampler) in samplers.iter().enumerate() {
             let reader = SamplerReader {
                 asset,
-                channels: &channels,
+                channels: &users[s],
                 index: s,
                 path: apath.field("samplers").index(s),
                 n_accessors,
@@ -312,7 +319,7 @@ fn read_channels(
             continue;
         }
         let tpath = cpath.field("target");
-        let Some(target) = channel.get("target").filter(|t| t.is_object()) else {
+        let Some(target) = channel.member("target").filter(|t| t.is_object()) else {
             problems.push(Problem::new(Code::InvalidDocument, Error::invalid(tpath, "missing")));
             continue;
         };
@@ -331,7 +338,7 @@ fn read_channels(
             ));
             continue;
         }
-        let path = target.get("path").and_then(Value::as_str).unwrap_or("").to_string();
+        let path = target.member("path").and_then(Value::as_str).unwrap_or("").to_string();
         let mut node = node;
         let mut unknown_pointer = None;
         let mut mesh = None;
@@ -380,11 +387,11 @@ fn read_channels(
         };
         if property == Some(Property::Weights) && mesh.is_none() {
             mesh = node
-                .and_then(|n| nodes[n].get("mesh")?.as_u64())
+                .and_then(|n| nodes[n].member("mesh")?.as_u64())
                 .and_then(|m| usize::try_from(m).ok());
         }
         let node_name = node
-            .and_then(|n| nodes[n].get("name"))
+            .and_then(|n| nodes[n].member("name"))
             .and_then(Value::as_str)
             .map(str::to_string);
         out.push(ChannelInfo {
@@ -409,7 +416,8 @@ type KeyProblem = (TrackError, Option<f64>);
 /// Reads one sampler.
 struct SamplerReader<'a> {
     asset: &'a Asset,
-    channels: &'a [ChannelInfo],
+    /// The channels that use this sampler, in order.
+    channels: &'a [&'a ChannelInfo],
     index: usize,
     path: JsonPath,
     n_accessors: usize,
@@ -433,18 +441,14 @@ struct Reads<'b> {
 
 impl SamplerReader<'_> {
     fn read(&self, sampler: &Value, reads: &mut Reads, problems: &mut Problems) -> SamplerData {
-        let channel = self.channels.iter().find(|c| c.sampler == self.index);
+        let channel = self.channels.first().copied();
         let mut data = SamplerData {
             index: self.index,
             interpolation: Interpolation::Linear,
             span: None,
             state: SamplerState::Unreadable,
         };
-        let mut uses = self
-            .channels
-            .iter()
-            .filter(|c| c.sampler == self.index)
-            .map(|c| c.property);
+        let mut uses = self.channels.iter().map(|c| c.property);
         let property = match uses.next() {
             Some(Some(p)) if uses.all(|q| q == Some(p)) => Some(p),
             _ => None,
@@ -482,7 +486,7 @@ impl SamplerReader<'_> {
         data.interpolation = interpolation(sampler, spath).map_err(doc)?;
         // An index that is present but invalid is a reference problem,
         // already reported; only a missing one is reported here.
-        let index = |key: &str| match sampler.get(key) {
+        let index = |key: &'static str| match sampler.member(key) {
             None => Err(doc(Error::invalid(spath.field(key), "missing"))),
             Some(v) => v
                 .as_u64()
@@ -654,8 +658,8 @@ impl SamplerReader<'_> {
     /// For weights: the number of values per key must match the morph
     /// target count of the animated node's mesh, when it has one.
     fn check_morph_targets(&self, targets: usize, opath: &JsonPath) -> Result<(), Error> {
-        let meshes = self.asset.root.get("meshes").and_then(Value::as_array);
-        for channel in self.channels.iter().filter(|c| c.sampler == self.index) {
+        let meshes = self.asset.root.member("meshes").and_then(Value::as_array);
+        for channel in self.channels {
             let mesh_targets = channel.mesh.and_then(|m| {
                 meshes?
                     .get(m)?
@@ -676,20 +680,20 @@ impl SamplerReader<'_> {
     }
 }
 
-fn member_array<'a>(obj: &'a Value, key: &str, path: &JsonPath) -> Result<&'a [Value], Error> {
-    match obj.get(key) {
+fn member_array<'a>(obj: &'a Value, key: &'static str, path: &JsonPath) -> Result<&'a [Value], Error> {
+    match obj.member(key) {
         None => Ok(&[]),
         Some(Value::Array(a)) => Ok(a),
         Some(_) => Err(Error::invalid(path.field(key), "must be an array")),
     }
 }
 
-fn required_index(obj: &Value, key: &str, path: &JsonPath) -> Result<usize, Error> {
+fn required_index(obj: &Value, key: &'static str, path: &JsonPath) -> Result<usize, Error> {
     opt_index(obj, key, path)?.ok_or_else(|| Error::invalid(path.field(key), "missing"))
 }
 
 fn interpolation(sampler: &Value, spath: &JsonPath) -> Result<Interpolation, Error> {
-    match sampler.get("interpolation") {
+    match sampler.member("interpolation") {
         None => Ok(Interpolation::Linear),
         Some(Value::String(s)) => s
             .parse()

@@ -4,6 +4,7 @@
 //! input: it fails, or produces garbage, but never reads or writes out of
 //! bounds.
 
+use super::member::Member;
 use serde_json::Value;
 
 use crate::error::{Error, Result};
@@ -73,15 +74,16 @@ impl Compressed {
     /// fails when the extension object is malformed or does not fit the
     /// view's own `byteLength`.
     pub fn of_view(view: &Value, path: &JsonPath) -> Result<Option<Compressed>> {
-        let Some((extension, ext)) = EXTENSIONS
-            .iter()
-            .find_map(|&name| view.get("extensions").and_then(|e| e.get(name)).map(|ext| (name, ext)))
-        else {
+        let Some((extension, ext)) = EXTENSIONS.iter().find_map(|&name| {
+            view.member("extensions")
+                .and_then(|e| e.get(name))
+                .map(|ext| (name, ext))
+        }) else {
             return Ok(None);
         };
         let path = path.field("extensions").field(extension);
-        let uint = |key: &str| -> Result<u64> {
-            match ext.get(key) {
+        let uint = |key: &'static str| -> Result<u64> {
+            match ext.member(key) {
                 None if key == "byteOffset" => Ok(0),
                 Some(v) => v
                     .as_u64()
@@ -89,7 +91,7 @@ impl Compressed {
                 None => Err(Error::invalid(path.field(key), "missing")),
             }
         };
-        let word = |key: &str| ext.get(key).and_then(Value::as_str);
+        let word = |key: &str| ext.member(key).and_then(Value::as_str);
         let mode = match word("mode") {
             Some("ATTRIBUTES") => Mode::Attributes,
             Some("TRIANGLES") => Mode::Triangles,
@@ -149,7 +151,7 @@ impl Compressed {
             ));
         }
         let decoded = c.count.saturating_mul(c.stride);
-        let view_length = view.get("byteLength").and_then(Value::as_u64).unwrap_or(0);
+        let view_length = view.member("byteLength").and_then(Value::as_u64).unwrap_or(0);
         if decoded > (MAX_RATIO * c.length).max(1 << 20) {
             return Err(Error::invalid(
                 path.field("count"),

@@ -16,6 +16,7 @@
 
 mod animations;
 mod compression;
+mod member;
 mod model;
 mod pointer;
 mod read;

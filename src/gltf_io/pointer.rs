@@ -1,6 +1,7 @@
 //! `KHR_animation_pointer` targets: what a channel's JSON pointer animates,
 //! from the extension's list of animatable properties.
 
+use super::member::Member;
 use serde_json::{Map, Value};
 
 use crate::track::Property;
@@ -104,7 +105,7 @@ pub fn resolve(pointer: &str, root: &Map<String, Value>) -> Result<PointerTarget
     let element = |parent: Option<&Value>, collection: &str, index: &str| -> Result<usize, String> {
         let array = match parent {
             Some(p) => p.get(collection),
-            None => root.get(collection),
+            None => root.member(collection),
         }
         .and_then(Value::as_array);
         let i = index
@@ -175,7 +176,7 @@ pub fn resolve(pointer: &str, root: &Map<String, Value>) -> Result<PointerTarget
                 _ => return Ok(PointerTarget::Unknown),
             };
             element(
-                root.get("extensions").and_then(|e| e.get("KHR_lights_punctual")),
+                root.member("extensions").and_then(|e| e.member("KHR_lights_punctual")),
                 "lights",
                 l,
             )?;

@@ -7,6 +7,7 @@
 //! with every count and range checked against the bytes behind it before
 //! anything is allocated.
 
+use super::member::Member;
 use std::borrow::Cow;
 use std::path::{Path, PathBuf};
 
@@ -224,8 +225,8 @@ impl Asset {
     fn check_version(&self) -> Result<()> {
         let version = self
             .root
-            .get("asset")
-            .and_then(|a| a.get("version"))
+            .member("asset")
+            .and_then(|a| a.member("version"))
             .and_then(Value::as_str)
             .ok_or_else(|| {
                 Error::invalid(
@@ -263,11 +264,11 @@ impl Asset {
                     .and_then(Value::as_bool)
                     == Some(true)
             });
-            if fallback && buffer.get("uri").is_none() {
+            if fallback && buffer.member("uri").is_none() {
                 loaded.push(Buffer::Fallback(byte_length));
                 continue;
             }
-            let data = match buffer.get("uri") {
+            let data = match buffer.member("uri") {
                 None => match (i, bin.take()) {
                     (0, Some(range)) if range.end <= file_len => {
                         let len = range.len() as u64;
@@ -380,7 +381,7 @@ impl Asset {
         let component = ComponentType::from_code(req_u64(acc, "componentType", path)?)
             .ok_or_else(|| Error::invalid(path.field("componentType"), "is not a glTF component type"))?;
         let type_name = acc
-            .get("type")
+            .member("type")
             .and_then(Value::as_str)
             .ok_or_else(|| Error::invalid(path.field("type"), "missing or not a string"))?;
         let components = match type_name {
@@ -405,7 +406,7 @@ impl Asset {
         if count == 0 {
             return Err(Error::invalid(path.field("count"), "must be at least 1"));
         }
-        let normalized = acc.get("normalized").and_then(Value::as_bool).unwrap_or(false);
+        let normalized = acc.member("normalized").and_then(Value::as_bool).unwrap_or(false);
         if normalized && matches!(component, ComponentType::F32 | ComponentType::U32) {
             return Err(Error::invalid(
                 path.field("normalized"),
@@ -453,7 +454,7 @@ impl Asset {
                     // Tightly packed floats, the common case.
                     let data = &bytes[offset as usize..(offset + count * elem_size) as usize];
                     let (packed, _) = data.as_chunks::<4>();
-                    if view_floats && acc.get("sparse").is_none() {
+                    if view_floats && acc.member("sparse").is_none() {
                         floats = Some(packed);
                     } else {
                         out.reserve_exact(packed.len());
@@ -476,7 +477,7 @@ impl Asset {
                 vec![0.0; count as usize * components]
             }
         };
-        if let Some(sparse) = acc.get("sparse") {
+        if let Some(sparse) = acc.member("sparse") {
             let element = Element {
                 count,
                 components,
@@ -510,7 +511,9 @@ impl Asset {
             ));
         }
         let ipath = path.field("indices");
-        let indices = sparse.get("indices").ok_or_else(|| Error::invalid(&ipath, "missing"))?;
+        let indices = sparse
+            .member("indices")
+            .ok_or_else(|| Error::invalid(&ipath, "missing"))?;
         let itype = ComponentType::from_code(req_u64(indices, "componentType", &ipath)?)
             .filter(|t| matches!(t, ComponentType::U8 | ComponentType::U16 | ComponentType::U32))
             .ok_or_else(|| {
@@ -521,7 +524,9 @@ impl Asset {
             })?;
         let ibytes = self.sparse_bytes(indices, &ipath, n * itype.size())?;
         let vpath = path.field("values");
-        let vals = sparse.get("values").ok_or_else(|| Error::invalid(&vpath, "missing"))?;
+        let vals = sparse
+            .member("values")
+            .ok_or_else(|| Error::invalid(&vpath, "missing"))?;
         let elem = components as u64 * component.size();
         let vbytes = self.sparse_bytes(vals, &vpath, n * elem)?;
         let mut previous: Option<u64> = None;
@@ -1063,16 +1068,16 @@ pub(crate) fn resolve_relative_uri(uri: &str, base: Option<&Path>) -> Option<Pat
 }
 
 /// The array at `root[key]`; an absent member is an empty array.
-pub(crate) fn array<'a>(root: &'a Map<String, Value>, key: &str) -> Result<&'a [Value]> {
-    match root.get(key) {
+pub(crate) fn array<'a>(root: &'a Map<String, Value>, key: &'static str) -> Result<&'a [Value]> {
+    match root.member(key) {
         None => Ok(&[]),
         Some(Value::Array(a)) => Ok(a),
         Some(_) => Err(Error::invalid(key, "must be an array")),
     }
 }
 
-pub(crate) fn opt_u64(obj: &Value, key: &str, path: &JsonPath) -> Result<Option<u64>> {
-    match obj.get(key) {
+pub(crate) fn opt_u64(obj: &Value, key: &'static str, path: &JsonPath) -> Result<Option<u64>> {
+    match obj.member(key) {
         None => Ok(None),
         Some(v) => v
             .as_u64()
@@ -1081,11 +1086,11 @@ pub(crate) fn opt_u64(obj: &Value, key: &str, path: &JsonPath) -> Result<Option<
     }
 }
 
-pub(crate) fn req_u64(obj: &Value, key: &str, path: &JsonPath) -> Result<u64> {
+pub(crate) fn req_u64(obj: &Value, key: &'static str, path: &JsonPath) -> Result<u64> {
     opt_u64(obj, key, path)?.ok_or_else(|| Error::invalid(path.field(key), "missing"))
 }
 
-pub(crate) fn opt_index(obj: &Value, key: &str, path: &JsonPath) -> Result<Option<usize>> {
+pub(crate) fn opt_index(obj: &Value, key: &'static str, path: &JsonPath) -> Result<Option<usize>> {
     Ok(opt_u64(obj, key, path)?.map(|v| usize::try_from(v).unwrap_or(usize::MAX)))
 }
 

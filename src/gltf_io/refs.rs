@@ -2,6 +2,7 @@
 //! the places the resampler renumbers, and so the places that must hold
 //! valid indices before it may.
 
+use super::member::Member;
 use serde_json::{Map, Value};
 
 use crate::json_path::JsonPath;
@@ -70,35 +71,35 @@ pub(crate) fn sites(root: &Map<String, Value>, target: Target) -> Vec<Site<'_>> 
     }
     match target {
         Target::Accessor => {
-            for (m, mesh) in items(root.get("meshes")) {
-                for (p, prim) in items(mesh.get("primitives")) {
+            for (m, mesh) in items(root.member("meshes")) {
+                for (p, prim) in items(mesh.member("primitives")) {
                     let path = JsonPath::item("meshes", m).field("primitives").index(p);
-                    for (k, v) in members(prim.get("attributes")) {
-                        push(&mut out, || path.field("attributes").field(k), Some(v));
+                    for (k, v) in members(prim.member("attributes")) {
+                        push(&mut out, || path.field("attributes").field(k.clone()), Some(v));
                     }
-                    push(&mut out, || path.field("indices"), prim.get("indices"));
-                    for (t, target) in items(prim.get("targets")) {
+                    push(&mut out, || path.field("indices"), prim.member("indices"));
+                    for (t, target) in items(prim.member("targets")) {
                         for (k, v) in members(Some(target)) {
-                            push(&mut out, || path.field("targets").index(t).field(k), Some(v));
+                            push(&mut out, || path.field("targets").index(t).field(k.clone()), Some(v));
                         }
                     }
                 }
             }
-            for (i, skin) in items(root.get("skins")) {
+            for (i, skin) in items(root.member("skins")) {
                 push(
                     &mut out,
                     || JsonPath::item("skins", i).field("inverseBindMatrices"),
-                    skin.get("inverseBindMatrices"),
+                    skin.member("inverseBindMatrices"),
                 );
             }
-            for (a, anim) in items(root.get("animations")) {
-                for (s, sampler) in items(anim.get("samplers")) {
+            for (a, anim) in items(root.member("animations")) {
+                for (s, sampler) in items(anim.member("samplers")) {
                     let path = JsonPath::item("animations", a).field("samplers").index(s);
-                    push(&mut out, || path.field("input"), sampler.get("input"));
-                    push(&mut out, || path.field("output"), sampler.get("output"));
+                    push(&mut out, || path.field("input"), sampler.member("input"));
+                    push(&mut out, || path.field("output"), sampler.member("output"));
                 }
             }
-            for (n, node) in items(root.get("nodes")) {
+            for (n, node) in items(root.member("nodes")) {
                 let Some(attributes) = node.pointer("/extensions/EXT_mesh_gpu_instancing/attributes") else {
                     continue;
                 };
@@ -107,33 +108,33 @@ pub(crate) fn sites(root: &Map<String, Value>, target: Target) -> Vec<Site<'_>> 
                     .field("EXT_mesh_gpu_instancing")
                     .field("attributes");
                 for (k, v) in members(Some(attributes)) {
-                    push(&mut out, || path.field(k), Some(v));
+                    push(&mut out, || path.field(k.clone()), Some(v));
                 }
             }
         }
         Target::BufferView => {
-            for (i, acc) in items(root.get("accessors")) {
+            for (i, acc) in items(root.member("accessors")) {
                 let path = JsonPath::item("accessors", i);
-                push(&mut out, || path.field("bufferView"), acc.get("bufferView"));
-                if let Some(sparse) = acc.get("sparse") {
+                push(&mut out, || path.field("bufferView"), acc.member("bufferView"));
+                if let Some(sparse) = acc.member("sparse") {
                     for part in ["indices", "values"] {
                         push(
                             &mut out,
                             || path.field("sparse").field(part).field("bufferView"),
-                            sparse.get(part).and_then(|p| p.get("bufferView")),
+                            sparse.get(part).and_then(|p| p.member("bufferView")),
                         );
                     }
                 }
             }
-            for (i, image) in items(root.get("images")) {
+            for (i, image) in items(root.member("images")) {
                 push(
                     &mut out,
                     || JsonPath::item("images", i).field("bufferView"),
-                    image.get("bufferView"),
+                    image.member("bufferView"),
                 );
             }
-            for (m, mesh) in items(root.get("meshes")) {
-                for (p, prim) in items(mesh.get("primitives")) {
+            for (m, mesh) in items(root.member("meshes")) {
+                for (p, prim) in items(mesh.member("primitives")) {
                     push(
                         &mut out,
                         || {
@@ -167,10 +168,12 @@ pub(crate) fn used(root: &Map<String, Value>, target: Target, len: usize) -> Vec
 /// Replaces every valid reference `i` to `target` (below `new_index.len()`)
 /// by `new_index[i]`; references mapped to `None` are left as they are.
 pub(crate) fn renumber(root: &mut Map<String, Value>, target: Target, new_index: &[Option<usize>]) {
+    // A reference that keeps its index is left as it is: the same integer.
     let moves: Vec<(String, usize)> = sites(root, target)
         .into_iter()
         .filter_map(|site| {
-            let to = new_index[site.index(new_index.len())?]?;
+            let from = site.index(new_index.len())?;
+            let to = new_index[from].filter(|&to| to != from)?;
             Some((site.path.to_pointer(), to))
         })
         .collect();

@@ -21,6 +21,7 @@
 //! stretches and scale ratios are the largest over the animation's frames,
 //! taken 1% larger, and 2% of `E` is kept for second-order terms.
 
+use super::member::Member;
 use glam::{DMat3, DMat4, DQuat, DVec3};
 use serde_json::Value;
 
@@ -57,7 +58,7 @@ impl Forest {
     fn of(asset: &Asset) -> Forest {
         let nodes: &[Value] = asset
             .root
-            .get("nodes")
+            .member("nodes")
             .and_then(Value::as_array)
             .map_or(&[], Vec::as_slice);
         let n = nodes.len();
@@ -67,7 +68,7 @@ impl Forest {
             .iter()
             .enumerate()
             .map(|(i, node)| {
-                for c in node.get("children").and_then(Value::as_array).into_iter().flatten() {
+                for c in node.member("children").and_then(Value::as_array).into_iter().flatten() {
                     if let Some(c) = c.as_u64().map(|c| c as usize).filter(|&c| c < n && c != i)
                         && parent[c].is_none()
                     {
@@ -76,14 +77,14 @@ impl Forest {
                     }
                 }
                 let m: Option<Vec<f64>> = node
-                    .get("matrix")
+                    .member("matrix")
                     .and_then(Value::as_array)
                     .map(|a| a.iter().filter_map(Value::as_f64).collect());
                 match m {
                     Some(m) if m.len() == 16 => Local::Matrix(DMat4::from_cols_slice(&m)),
                     _ => {
                         let r: Option<Vec<f64>> = node
-                            .get("rotation")
+                            .member("rotation")
                             .and_then(Value::as_array)
                             .map(|a| a.iter().filter_map(Value::as_f64).collect());
                         let r = match r.as_deref() {
@@ -91,9 +92,9 @@ impl Forest {
                             _ => DQuat::IDENTITY,
                         };
                         Local::Trs(
-                            vec3(node.get("translation"), DVec3::ZERO),
+                            vec3(node.member("translation"), DVec3::ZERO),
                             r,
-                            vec3(node.get("scale"), DVec3::ONE),
+                            vec3(node.member("scale"), DVec3::ONE),
                         )
                     }
                 }

@@ -1,5 +1,6 @@
 //! Assembling the resampled document and writing `.glb` or `.gltf` + `.bin`.
 
+use super::member::Member;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -187,11 +188,23 @@ impl<'a> Builder<'a> {
     pub(crate) fn finish(self, summaries: Vec<AnimationSummary>) -> Result<Resampled<'a>> {
         let mut this = self;
         let asset = this.asset;
+        // The input's accessors and buffer views are copied further on, only
+        // those that are kept: the replaced samplers' accessors and views
+        // can be most of a document. Until then their arrays stand empty in
+        // their places, and nothing reads them.
+        let old_accessors = items_of(&asset.root, "accessors");
+        let old_views = items_of(&asset.root, "bufferViews");
         let mut root: Map<String, Value> = asset
             .root
             .iter()
             .filter(|(k, _)| *k != "buffers")
-            .map(|(k, v)| (k.clone(), v.clone()))
+            .map(|(k, v)| {
+                let v = match (k.as_str(), v) {
+                    ("accessors" | "bufferViews", Value::Array(_)) => Value::Array(Vec::new()),
+                    _ => v.clone(),
+                };
+                (k.clone(), v)
+            })
             .collect();
         // An extension this module does not know may refer to accessors or
         // buffer views by index: then nothing is removed or renumbered.
@@ -200,7 +213,7 @@ impl<'a> Builder<'a> {
 
         // Accessors: the replaced samplers' old ones go when nothing else
         // uses them; the new ones take their slots.
-        let n_old = array_len(&root, "accessors");
+        let n_old = old_accessors.len();
         let candidates = detach_samplers(&mut root, &this.replaced, n_old);
         let used = refs::used(&root, Target::Accessor, n_old);
         let removed: Vec<bool> = (0..n_old).map(|i| candidates[i] && !used[i] && !keep_all).collect();
@@ -208,13 +221,13 @@ impl<'a> Builder<'a> {
         refs::renumber(&mut root, Target::Accessor, &slots.old);
         attach_samplers(&mut root, &this.replaced, &slots);
         let new_json: Vec<Value> = this.accessors.iter_mut().map(|a| a.json.take()).collect();
-        let removed_accessors = place(&mut root, "accessors", "asset", &slots, new_json);
+        let removed_accessors = place(&mut root, "accessors", "asset", &slots, old_accessors, new_json);
 
         // Buffer views: those only the removed accessors used go too, and
         // the new accessors' views take their slots.
-        let n_views = array_len(&root, "bufferViews");
+        let n_views = old_views.len();
         let mut view_candidates = vec![false; n_views];
-        for acc in &removed_accessors {
+        for &acc in &removed_accessors {
             for v in views_of(acc) {
                 if let Some(flag) = view_candidates.get_mut(v) {
                     *flag = true;
@@ -264,7 +277,7 @@ impl<'a> Builder<'a> {
             })
             .collect()
         };
-        let (bin, fallback) = pack(&mut root, asset, &view_slots, new_data, this.decode_meshopt)?;
+        let (bin, fallback) = pack(&mut root, asset, old_views, &view_slots, new_data, this.decode_meshopt)?;
 
         if bin.len > 0 || fallback.is_some() {
             let mut buffer = match array_first(&asset.root, "buffers") {
@@ -303,10 +316,6 @@ impl<'a> Builder<'a> {
             summaries,
         })
     }
-}
-
-fn array_len(root: &Map<String, Value>, key: &str) -> usize {
-    root.get(key).and_then(Value::as_array).map_or(0, Vec::len)
 }
 
 /// Sampler `s` of animation `a`, when it is an object.
@@ -352,16 +361,23 @@ fn attach_samplers(root: &mut Map<String, Value>, replaced: &[Replacement], slot
     }
 }
 
-/// Rebuilds the array `key` by `slots`: kept entries at their new index,
-/// `new` entries in theirs. Returns the removed entries. An array that
-/// was absent is inserted after `after`; one left empty is dropped.
-fn place(root: &mut Map<String, Value>, key: &str, after: &str, slots: &SlotPlan, new: Vec<Value>) -> Vec<Value> {
-    let old = take_array(root, key);
+/// Builds the array `key` by `slots` from the input's entries `old`: kept
+/// entries (copied) at their new index, `new` entries in theirs. Returns
+/// the removed entries. An array that was absent is inserted after
+/// `after`; one left empty is dropped.
+fn place<'b>(
+    root: &mut Map<String, Value>,
+    key: &str,
+    after: &str,
+    slots: &SlotPlan,
+    old: &'b [Value],
+    new: Vec<Value>,
+) -> Vec<&'b Value> {
     let mut out: Vec<Option<Value>> = vec![None; slots.len];
     let mut removed = Vec::new();
-    for (i, item) in old.into_iter().enumerate() {
+    for (i, item) in old.iter().enumerate() {
         match slots.old[i] {
-            Some(to) => out[to] = Some(item),
+            Some(to) => out[to] = Some(item.clone()),
             None => removed.push(item),
         }
     }
@@ -375,14 +391,16 @@ fn place(root: &mut Map<String, Value>, key: &str, after: &str, slots: &SlotPlan
 /// The buffer views one accessor uses (its own and its sparse parts').
 fn views_of(acc: &Value) -> Vec<usize> {
     let mut out: Vec<usize> = acc
-        .get("bufferView")
+        .member("bufferView")
         .and_then(Value::as_u64)
         .map(|v| v as usize)
         .into_iter()
         .collect();
     for part in ["indices", "values"] {
         if let Some(v) = acc
-            .pointer(&format!("/sparse/{part}/bufferView"))
+            .member("sparse")
+            .and_then(|s| s.member(part))
+            .and_then(|p| p.member("bufferView"))
             .and_then(Value::as_u64)
         {
             out.push(v as usize);
@@ -404,6 +422,7 @@ fn views_of(acc: &Value) -> Vec<usize> {
 fn pack<'a>(
     root: &mut Map<String, Value>,
     asset: &'a Asset,
+    old_views: &[Value],
     view_slots: &SlotPlan,
     new_data: Vec<NewView>,
     decode_meshopt: bool,
@@ -414,9 +433,9 @@ fn pack<'a>(
         New(NewView),
     }
     let mut sources: Vec<Option<Source>> = (0..view_slots.len).map(|_| None).collect();
-    for (i, view) in take_array(root, "bufferViews").into_iter().enumerate() {
+    for (i, view) in old_views.iter().enumerate() {
         if let Some(to) = view_slots.old[i] {
-            sources[to] = Some(Source::Old(i, view));
+            sources[to] = Some(Source::Old(i, view.clone()));
         }
     }
     for (k, data) in new_data.into_iter().enumerate() {
@@ -438,7 +457,7 @@ fn pack<'a>(
                     Some((encoded, c)) if !decode_meshopt => {
                         bin.push(Piece::Input(encoded));
                         let (name, at) = fallback.get_or_insert((c.extension, 0));
-                        let length = obj.get("byteLength").and_then(Value::as_u64).unwrap_or(0) as usize;
+                        let length = obj.member("byteLength").and_then(Value::as_u64).unwrap_or(0) as usize;
                         obj.insert("buffer".into(), json!(1));
                         obj.insert("byteOffset".into(), json!(*at));
                         *at = (*at + length).next_multiple_of(4);
@@ -696,15 +715,14 @@ fn insert_at_original(
     insert_after(root, anchor, key, value);
 }
 
-fn take_array(root: &mut Map<String, Value>, key: &str) -> Vec<Value> {
-    match root.get_mut(key) {
-        Some(Value::Array(a)) => std::mem::take(a),
-        _ => Vec::new(),
-    }
+/// The entries of the array `root[key]`; none when it is absent or not an
+/// array.
+fn items_of<'b>(root: &'b Map<String, Value>, key: &str) -> &'b [Value] {
+    root.member(key).and_then(Value::as_array).map_or(&[], Vec::as_slice)
 }
 
 fn array_first<'b>(root: &'b Map<String, Value>, key: &str) -> Option<&'b Value> {
-    root.get(key)?.as_array()?.first()
+    root.member(key)?.as_array()?.first()
 }
 
 /// Puts `key: items` back where it was, or after `after`, or at the end;
@@ -756,7 +774,7 @@ const INDEX_SAFE_EXTENSIONS: &[&str] = &[
 /// buffer views by index (see [`INDEX_SAFE_EXTENSIONS`]; every
 /// `KHR_materials_*` extension is safe too).
 fn uses_index_unsafe_extension(root: &Map<String, Value>) -> bool {
-    root.get("extensionsUsed")
+    root.member("extensionsUsed")
         .and_then(Value::as_array)
         .into_iter()
         .flatten()
@@ -823,9 +841,14 @@ impl Resampled<'_> {
             let from = absolute(base)?;
             let to = absolute(out_dir)?;
             if from != to {
-                let images = self.root.get("images").and_then(Value::as_array).into_iter().flatten();
+                let images = self
+                    .root
+                    .member("images")
+                    .and_then(Value::as_array)
+                    .into_iter()
+                    .flatten();
                 for (i, image) in images.enumerate() {
-                    let Some(uri) = image.get("uri").and_then(Value::as_str) else {
+                    let Some(uri) = image.member("uri").and_then(Value::as_str) else {
                         continue;
                     };
                     let Some(file) = resolve_relative_uri(uri, Some(&from)) else {
@@ -1254,11 +1277,14 @@ mod tests {
 
     #[test]
     fn placing_keeps_old_entries_in_their_slots_and_returns_the_removed() {
-        let mut root = map(json!({ "asset": {}, "accessors": ["a", "b", "c", "d"] }));
+        // The array stands empty in its place until it is placed.
+        let mut root = map(json!({ "asset": {}, "accessors": [], "nodes": [] }));
+        let old = [json!("a"), json!("b"), json!("c"), json!("d")];
         let slots = SlotPlan::new(&[false, true, false, true], 1);
-        let removed = place(&mut root, "accessors", "asset", &slots, vec![json!("new")]);
-        assert_eq!(removed, [json!("b"), json!("d")]);
+        let removed = place(&mut root, "accessors", "asset", &slots, &old, vec![json!("new")]);
+        assert_eq!(removed, [&old[1], &old[3]]);
         assert_eq!(root["accessors"], json!(["a", "new", "c"]));
+        assert_eq!(root.keys().collect::<Vec<_>>(), ["asset", "accessors", "nodes"]);
         // An absent array is inserted after its anchor; an emptied one dropped.
         let mut root = map(json!({ "asset": {}, "nodes": [] }));
         place(
@@ -1266,10 +1292,19 @@ mod tests {
             "accessors",
             "asset",
             &SlotPlan::new(&[], 1),
+            &[],
             vec![json!("x")],
         );
         assert_eq!(root.keys().collect::<Vec<_>>(), ["asset", "accessors", "nodes"]);
-        place(&mut root, "accessors", "asset", &SlotPlan::new(&[true], 0), vec![]);
+        let old = [json!("x")];
+        place(
+            &mut root,
+            "accessors",
+            "asset",
+            &SlotPlan::new(&[true], 0),
+            &old,
+            vec![],
+        );
         assert!(!root.contains_key("accessors"));
     }
 
@@ -1305,7 +1340,8 @@ mod tests {
             parts: vec![Data::Bytes(vec![0xaa, 0xbb])],
             padded: false,
         };
-        let (bin, fallback) = pack(&mut root, &asset, &slots, vec![new], false).unwrap();
+        let old_views = items_of(&asset.root, "bufferViews");
+        let (bin, fallback) = pack(&mut root, &asset, old_views, &slots, vec![new], false).unwrap();
         assert_eq!(fallback, None);
         assert_eq!(bin.len, 12);
         let mut written = Vec::new();
@@ -1322,7 +1358,16 @@ mod tests {
         let mut bad = asset.clone();
         bad.root["bufferViews"][1]["byteLength"] = json!(600);
         let mut root = bad.root.clone();
-        let e = pack(&mut root, &bad, &SlotPlan::new(&[true, false], 0), Vec::new(), false).unwrap_err();
+        let old_views = items_of(&bad.root, "bufferViews");
+        let e = pack(
+            &mut root,
+            &bad,
+            old_views,
+            &SlotPlan::new(&[true, false], 0),
+            Vec::new(),
+            false,
+        )
+        .unwrap_err();
         assert_eq!(e.pointer.unwrap().to_string(), "bufferViews[1]");
     }
 
