@@ -6,11 +6,11 @@
 //! the part concerned is left out or marked, so that a checker sees every
 //! problem and a resampler refuses the first.
 
-use super::member::Member;
 use serde_json::{Map, Value};
 
 use std::collections::HashMap;
 
+use super::member::Member;
 use super::model::{Problem, Problems};
 use super::pointer::PointerTarget;
 use super::read::{AccessorData, Asset, ComponentType, DecodeBudget, array, opt_index};

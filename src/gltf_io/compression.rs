@@ -4,9 +4,9 @@
 //! input: it fails, or produces garbage, but never reads or writes out of
 //! bounds.
 
-use super::member::Member;
 use serde_json::Value;
 
+use super::member::Member;
 use crate::error::{Error, Result};
 use crate::json_path::JsonPath;
 
@@ -76,7 +76,7 @@ impl Compressed {
     pub fn of_view(view: &Value, path: &JsonPath) -> Result<Option<Compressed>> {
         let Some((extension, ext)) = EXTENSIONS.iter().find_map(|&name| {
             view.member("extensions")
-                .and_then(|e| e.get(name))
+                .and_then(|e| e.member(name))
                 .map(|ext| (name, ext))
         }) else {
             return Ok(None);

@@ -548,13 +548,12 @@ fn check_references(asset: &Asset, problems: &mut Problems) {
         };
         let len = items.len();
         let what = target.word();
-        for site in refs::sites(&asset.root, target) {
-            if site.index(len).is_none() {
-                let v: &Value = site.value;
-                let error = Error::invalid(site.path, format!("{v} is not a valid {what} index ({len} {what}s)"));
+        refs::each_site(&asset.root, target, |path, v| {
+            if refs::index_in(v, len).is_none() {
+                let error = Error::invalid(path(), format!("{v} is not a valid {what} index ({len} {what}s)"));
                 problems.push(Problem::new(Code::InvalidReference, error));
             }
-        }
+        });
     }
 }
 

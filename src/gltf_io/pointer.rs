@@ -1,9 +1,9 @@
 //! `KHR_animation_pointer` targets: what a channel's JSON pointer animates,
 //! from the extension's list of animatable properties.
 
-use super::member::Member;
 use serde_json::{Map, Value};
 
+use super::member::Member;
 use crate::track::Property;
 
 /// What a pointer channel animates.
@@ -104,7 +104,7 @@ pub fn resolve(pointer: &str, root: &Map<String, Value>) -> Result<PointerTarget
     // `collection` inside `parent`), which must exist.
     let element = |parent: Option<&Value>, collection: &str, index: &str| -> Result<usize, String> {
         let array = match parent {
-            Some(p) => p.get(collection),
+            Some(p) => p.member(collection),
             None => root.member(collection),
         }
         .and_then(Value::as_array);

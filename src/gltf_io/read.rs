@@ -7,13 +7,13 @@
 //! with every count and range checked against the bytes behind it before
 //! anything is allocated.
 
-use super::member::Member;
 use std::borrow::Cow;
 use std::path::{Path, PathBuf};
 
 use base64::Engine as _;
 use serde_json::{Map, Value};
 
+use super::member::Member;
 use crate::error::{Error, ErrorKind, Result};
 use crate::json_path::JsonPath;
 

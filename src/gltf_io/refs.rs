@@ -2,9 +2,9 @@
 //! the places the resampler renumbers, and so the places that must hold
 //! valid indices before it may.
 
-use super::member::Member;
 use serde_json::{Map, Value};
 
+use super::member::Member;
 use crate::json_path::JsonPath;
 
 /// What an index refers to.
@@ -34,24 +34,18 @@ impl Target {
     }
 }
 
-/// One index reference: where it is and the value found there.
-#[derive(Debug, Clone, PartialEq)]
-pub(crate) struct Site<'a> {
-    pub(crate) path: JsonPath,
-    pub(crate) value: &'a Value,
+/// `value` as an index, when it is one that fits `len`.
+pub(crate) fn index_in(value: &Value, len: usize) -> Option<usize> {
+    value
+        .as_u64()
+        .and_then(|i| usize::try_from(i).ok())
+        .filter(|&i| i < len)
 }
 
-impl Site<'_> {
-    /// The index, when the value is one that fits `len`.
-    pub(crate) fn index(&self, len: usize) -> Option<usize> {
-        self.value
-            .as_u64()
-            .and_then(|i| usize::try_from(i).ok())
-            .filter(|&i| i < len)
-    }
-}
-
-/// Every reference to `target` in the document, in document order:
+/// Hands every reference to `target` in the document to `visit`, in
+/// document order, with a function that makes its path (most callers need
+/// no path, or only a few, and a document of many objects has thousands
+/// of references):
 ///
 /// - accessors: mesh attributes, indices and morph targets, skins'
 ///   inverse bind matrices, animation samplers' input and output, and
@@ -61,42 +55,43 @@ impl Site<'_> {
 ///
 /// A member that is absent is no reference; a member of any other type
 /// than an array or object where one is expected holds none.
-pub(crate) fn sites(root: &Map<String, Value>, target: Target) -> Vec<Site<'_>> {
-    let mut out: Vec<(JsonPath, &Value)> = Vec::new();
-    // The path is made only for a reference that is there.
-    fn push<'a>(out: &mut Vec<(JsonPath, &'a Value)>, path: impl FnOnce() -> JsonPath, value: Option<&'a Value>) {
+pub(crate) fn each_site<'a>(
+    root: &'a Map<String, Value>,
+    target: Target,
+    mut visit: impl FnMut(&dyn Fn() -> JsonPath, &'a Value),
+) {
+    let mut push = |path: &dyn Fn() -> JsonPath, value: Option<&'a Value>| {
         if let Some(value) = value {
-            out.push((path(), value));
+            visit(path, value);
         }
-    }
+    };
     match target {
         Target::Accessor => {
             for (m, mesh) in items(root.member("meshes")) {
                 for (p, prim) in items(mesh.member("primitives")) {
                     let path = JsonPath::item("meshes", m).field("primitives").index(p);
                     for (k, v) in members(prim.member("attributes")) {
-                        push(&mut out, || path.field("attributes").field(k.clone()), Some(v));
+                        push(&|| path.field("attributes").field(k.clone()), Some(v));
                     }
-                    push(&mut out, || path.field("indices"), prim.member("indices"));
+                    push(&|| path.field("indices"), prim.member("indices"));
                     for (t, target) in items(prim.member("targets")) {
                         for (k, v) in members(Some(target)) {
-                            push(&mut out, || path.field("targets").index(t).field(k.clone()), Some(v));
+                            push(&|| path.field("targets").index(t).field(k.clone()), Some(v));
                         }
                     }
                 }
             }
             for (i, skin) in items(root.member("skins")) {
                 push(
-                    &mut out,
-                    || JsonPath::item("skins", i).field("inverseBindMatrices"),
+                    &|| JsonPath::item("skins", i).field("inverseBindMatrices"),
                     skin.member("inverseBindMatrices"),
                 );
             }
             for (a, anim) in items(root.member("animations")) {
                 for (s, sampler) in items(anim.member("samplers")) {
                     let path = JsonPath::item("animations", a).field("samplers").index(s);
-                    push(&mut out, || path.field("input"), sampler.member("input"));
-                    push(&mut out, || path.field("output"), sampler.member("output"));
+                    push(&|| path.field("input"), sampler.member("input"));
+                    push(&|| path.field("output"), sampler.member("output"));
                 }
             }
             for (n, node) in items(root.member("nodes")) {
@@ -108,36 +103,33 @@ pub(crate) fn sites(root: &Map<String, Value>, target: Target) -> Vec<Site<'_>> 
                     .field("EXT_mesh_gpu_instancing")
                     .field("attributes");
                 for (k, v) in members(Some(attributes)) {
-                    push(&mut out, || path.field(k.clone()), Some(v));
+                    push(&|| path.field(k.clone()), Some(v));
                 }
             }
         }
         Target::BufferView => {
             for (i, acc) in items(root.member("accessors")) {
                 let path = JsonPath::item("accessors", i);
-                push(&mut out, || path.field("bufferView"), acc.member("bufferView"));
+                push(&|| path.field("bufferView"), acc.member("bufferView"));
                 if let Some(sparse) = acc.member("sparse") {
                     for part in ["indices", "values"] {
                         push(
-                            &mut out,
-                            || path.field("sparse").field(part).field("bufferView"),
-                            sparse.get(part).and_then(|p| p.member("bufferView")),
+                            &|| path.field("sparse").field(part).field("bufferView"),
+                            sparse.member(part).and_then(|p| p.member("bufferView")),
                         );
                     }
                 }
             }
             for (i, image) in items(root.member("images")) {
                 push(
-                    &mut out,
-                    || JsonPath::item("images", i).field("bufferView"),
+                    &|| JsonPath::item("images", i).field("bufferView"),
                     image.member("bufferView"),
                 );
             }
             for (m, mesh) in items(root.member("meshes")) {
                 for (p, prim) in items(mesh.member("primitives")) {
                     push(
-                        &mut out,
-                        || {
+                        &|| {
                             JsonPath::item("meshes", m)
                                 .field("primitives")
                                 .index(p)
@@ -151,17 +143,16 @@ pub(crate) fn sites(root: &Map<String, Value>, target: Target) -> Vec<Site<'_>> 
             }
         }
     }
-    out.into_iter().map(|(path, value)| Site { path, value }).collect()
 }
 
 /// Which of the `len` elements of `target`'s array some reference uses.
 pub(crate) fn used(root: &Map<String, Value>, target: Target, len: usize) -> Vec<bool> {
     let mut used = vec![false; len];
-    for site in sites(root, target) {
-        if let Some(i) = site.index(len) {
+    each_site(root, target, |_, value| {
+        if let Some(i) = index_in(value, len) {
             used[i] = true;
         }
-    }
+    });
     used
 }
 
@@ -169,14 +160,14 @@ pub(crate) fn used(root: &Map<String, Value>, target: Target, len: usize) -> Vec
 /// by `new_index[i]`; references mapped to `None` are left as they are.
 pub(crate) fn renumber(root: &mut Map<String, Value>, target: Target, new_index: &[Option<usize>]) {
     // A reference that keeps its index is left as it is: the same integer.
-    let moves: Vec<(String, usize)> = sites(root, target)
-        .into_iter()
-        .filter_map(|site| {
-            let from = site.index(new_index.len())?;
-            let to = new_index[from].filter(|&to| to != from)?;
-            Some((site.path.to_pointer(), to))
-        })
-        .collect();
+    let mut moves: Vec<(String, usize)> = Vec::new();
+    each_site(root, target, |path, value| {
+        if let Some(from) = index_in(value, new_index.len())
+            && let Some(to) = new_index[from].filter(|&to| to != from)
+        {
+            moves.push((path().to_pointer(), to));
+        }
+    });
     let mut doc = Value::Object(std::mem::take(root));
     for (pointer, to) in moves {
         if let Some(v) = doc.pointer_mut(&pointer) {
@@ -221,7 +212,11 @@ mod tests {
     #[test]
     fn finds_every_reference_with_its_path() {
         let root = doc();
-        let paths = |t| sites(&root, t).iter().map(|s| s.path.to_string()).collect::<Vec<_>>();
+        let paths = |t| {
+            let mut paths = Vec::new();
+            each_site(&root, t, |path, _| paths.push(path().to_string()));
+            paths
+        };
         assert_eq!(
             paths(Target::Accessor),
             [

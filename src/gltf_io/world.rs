@@ -21,11 +21,11 @@
 //! stretches and scale ratios are the largest over the animation's frames,
 //! taken 1% larger, and 2% of `E` is kept for second-order terms.
 
-use super::member::Member;
 use glam::{DMat3, DMat4, DQuat, DVec3};
 use serde_json::Value;
 
 use super::animations::AnimationData;
+use super::member::Member;
 use super::read::Asset;
 use crate::track::Property;
 

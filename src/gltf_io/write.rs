@@ -1,12 +1,12 @@
 //! Assembling the resampled document and writing `.glb` or `.gltf` + `.bin`.
 
-use super::member::Member;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use serde_json::{Map, Value, json};
 
 use super::AnimationSummary;
+use super::member::Member;
 use super::read::{Asset, resolve_relative_uri};
 use super::refs::{self, Target};
 use crate::error::{Error, ErrorKind, Result};
@@ -337,7 +337,7 @@ fn detach_samplers(root: &mut Map<String, Value>, replaced: &[Replacement], n_ol
         };
         for key in ["input", "output"] {
             if let Some(flag) = sampler
-                .get(key)
+                .member(key)
                 .and_then(Value::as_u64)
                 .and_then(|i| candidates.get_mut(i as usize))
             {
