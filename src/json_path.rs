@@ -118,6 +118,13 @@ mod tests {
         let doc = serde_json::json!({ "meshes": [{ "primitives": [{}, { "attributes": { "a/b~c": 7 } }] }] });
         assert_eq!(doc.pointer(&p.to_pointer()), Some(&serde_json::json!(7)));
         assert_eq!(JsonPath::root().to_string(), "");
+        // A name read from a document is the same step as one the program holds.
+        let owned = JsonPath::root()
+            .field(String::from("meshes"))
+            .index(0)
+            .field("a/b~c".to_owned());
+        assert_eq!(owned, JsonPath::item("meshes", 0).field("a/b~c"));
+        assert_eq!(owned.to_pointer(), "/meshes/0/a~1b~0c");
         assert_eq!(
             JsonPath::from("extensionsUsed").index(2).to_string(),
             "extensionsUsed[2]"

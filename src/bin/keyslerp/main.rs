@@ -453,7 +453,10 @@ fn report(args: ReportArgs) -> Result<u8, String> {
         resample: options(&args.frames)?,
         compare: args.compare,
     };
-    let asset = Asset::open_within(&args.input, &args.read.roots()?).map_err(with_hint)?;
+    // The one document of the run: left for the system to take back at
+    // exit, all at once, rather than freed object by object (a tenth of
+    // the run for a document of many objects). It holds no file.
+    let asset = std::mem::ManuallyDrop::new(Asset::open_within(&args.input, &args.read.roots()?).map_err(with_hint)?);
     let file = args.input.display().to_string();
     let refused = |e: keyslerp::Error| with_hint(e.in_file(&args.input));
     let title = args
