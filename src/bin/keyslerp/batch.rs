@@ -147,6 +147,18 @@ pub fn run<T: Send>(
     work: impl Fn(usize) -> (T, bool) + Sync,
     done: impl FnMut(usize, T) + Send,
 ) {
+    // One worker works on this thread: one file starts no thread of its own.
+    if workers <= 1 {
+        let mut done = done;
+        for i in 0..count {
+            let (result, bad) = work(i);
+            done(i, result);
+            if bad && fail_fast {
+                break;
+            }
+        }
+        return;
+    }
     struct InOrder<T, F> {
         next: usize,
         waiting: BTreeMap<usize, Option<T>>,
