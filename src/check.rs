@@ -428,7 +428,8 @@ pub fn check_file_within_on(
 
 /// The outcome for `path` with `findings` (or the error that kept it from
 /// being checked): `allow` applied, the status decided by `fail_on`.
-fn file_result(path: &Path, findings: Result<Vec<Finding>>, allow: &[Allow], fail_on: Severity) -> FileResult {
+/// [`check_file_within_on`] is this of [`check_asset_on`] of the file read.
+pub fn file_result(path: &Path, findings: Result<Vec<Finding>>, allow: &[Allow], fail_on: Severity) -> FileResult {
     let file = path.display().to_string();
     match findings {
         Err(e) => FileResult {

@@ -582,10 +582,18 @@ fn check(args: CheckArgs) -> Result<u8, String> {
         false,
         |i| {
             progress.started(&inputs[i]);
-            (
-                check::check_file_within_on(&inputs[i], &roots, &options, &args.allow, fail_on, threads),
-                false,
-            )
+            // As check::check_file_within_on, keeping the document: the one
+            // document of a one-file run is left for the system to take
+            // back at exit, as `resample` and `report` leave theirs.
+            let asset = Asset::open_within(&inputs[i], &roots);
+            let findings = match &asset {
+                Ok(asset) => Ok(check::check_asset_on(asset, &options, threads)),
+                Err(e) => Err(e.clone()),
+            };
+            if inputs.len() == 1 {
+                std::mem::forget(asset);
+            }
+            (check::file_result(&inputs[i], findings, &args.allow, fail_on), false)
         },
         |_, result| {
             results.push(result);
