@@ -422,14 +422,29 @@ pub fn check_file_within_on(
     fail_on: Severity,
     threads: usize,
 ) -> FileResult {
-    let findings = Asset::open_within(path, roots).map(|asset| check_asset_on(&asset, options, threads));
+    check_opened_on(path, &Asset::open_within(path, roots), options, allow, fail_on, threads)
+}
+
+/// [`check_file_within_on`] of the file at `path` already opened, or of the
+/// error that opening it gave, for a caller that keeps the asset.
+pub fn check_opened_on(
+    path: &Path,
+    opened: &Result<Asset>,
+    options: &CheckOptions,
+    allow: &[Allow],
+    fail_on: Severity,
+    threads: usize,
+) -> FileResult {
+    let findings = match opened {
+        Ok(asset) => Ok(check_asset_on(asset, options, threads)),
+        Err(e) => Err(e.clone()),
+    };
     file_result(path, findings, allow, fail_on)
 }
 
 /// The outcome for `path` with `findings` (or the error that kept it from
 /// being checked): `allow` applied, the status decided by `fail_on`.
-/// [`check_file_within_on`] is this of [`check_asset_on`] of the file read.
-pub fn file_result(path: &Path, findings: Result<Vec<Finding>>, allow: &[Allow], fail_on: Severity) -> FileResult {
+fn file_result(path: &Path, findings: Result<Vec<Finding>>, allow: &[Allow], fail_on: Severity) -> FileResult {
     let file = path.display().to_string();
     match findings {
         Err(e) => FileResult {

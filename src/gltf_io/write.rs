@@ -7,7 +7,7 @@ use serde_json::{Map, Value, json};
 
 use super::AnimationSummary;
 use super::member::Member;
-use super::read::{Asset, resolve_relative_uri};
+use super::read::{Asset, array, resolve_relative_uri};
 use super::refs::{self, Target};
 use crate::error::{Error, ErrorKind, Result};
 use crate::track::Property;
@@ -192,8 +192,8 @@ impl<'a> Builder<'a> {
         // those that are kept: the replaced samplers' accessors and views
         // can be most of a document. Until then their arrays stand empty in
         // their places, and nothing reads them.
-        let old_accessors = items_of(&asset.root, "accessors");
-        let old_views = items_of(&asset.root, "bufferViews");
+        let old_accessors = array(&asset.root, "accessors").unwrap_or_default();
+        let old_views = array(&asset.root, "bufferViews").unwrap_or_default();
         let mut root: Map<String, Value> = asset
             .root
             .iter()
@@ -713,12 +713,6 @@ fn insert_at_original(
         .filter(|b| root.contains_key(*b))
         .unwrap_or(fallback);
     insert_after(root, anchor, key, value);
-}
-
-/// The entries of the array `root[key]`; none when it is absent or not an
-/// array.
-fn items_of<'b>(root: &'b Map<String, Value>, key: &str) -> &'b [Value] {
-    root.member(key).and_then(Value::as_array).map_or(&[], Vec::as_slice)
 }
 
 fn array_first<'b>(root: &'b Map<String, Value>, key: &str) -> Option<&'b Value> {
@@ -1340,7 +1334,7 @@ mod tests {
             parts: vec![Data::Bytes(vec![0xaa, 0xbb])],
             padded: false,
         };
-        let old_views = items_of(&asset.root, "bufferViews");
+        let old_views = array(&asset.root, "bufferViews").unwrap_or_default();
         let (bin, fallback) = pack(&mut root, &asset, old_views, &slots, vec![new], false).unwrap();
         assert_eq!(fallback, None);
         assert_eq!(bin.len, 12);
@@ -1358,7 +1352,7 @@ mod tests {
         let mut bad = asset.clone();
         bad.root["bufferViews"][1]["byteLength"] = json!(600);
         let mut root = bad.root.clone();
-        let old_views = items_of(&bad.root, "bufferViews");
+        let old_views = array(&bad.root, "bufferViews").unwrap_or_default();
         let e = pack(
             &mut root,
             &bad,

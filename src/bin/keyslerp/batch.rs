@@ -280,12 +280,8 @@ fn resample_one(
     let mut sources = vec![job.input.clone()];
     sources.extend(asset.buffer_files().iter().cloned());
     if !batch {
-        // A one-file run ends here, and the system takes its memory back at
-        // once: sooner than freeing the document's thousands of small
-        // allocations one by one (a tenth of the run for a document with
-        // many objects). Neither holds a file or anything else to release.
-        std::mem::forget(model);
-        std::mem::forget(asset);
+        crate::left_to_exit(model);
+        crate::left_to_exit(asset);
     }
     Ok(Written {
         warnings: warnings(&summaries, &job.input),

@@ -453,10 +453,7 @@ fn report(args: ReportArgs) -> Result<u8, String> {
         resample: options(&args.frames)?,
         compare: args.compare,
     };
-    // The one document of the run: left for the system to take back at
-    // exit, all at once, rather than freed object by object (a tenth of
-    // the run for a document of many objects). It holds no file.
-    let asset = std::mem::ManuallyDrop::new(Asset::open_within(&args.input, &args.read.roots()?).map_err(with_hint)?);
+    let asset = left_to_exit(Asset::open_within(&args.input, &args.read.roots()?).map_err(with_hint)?);
     let file = args.input.display().to_string();
     let refused = |e: keyslerp::Error| with_hint(e.in_file(&args.input));
     let title = args
@@ -483,7 +480,7 @@ fn report(args: ReportArgs) -> Result<u8, String> {
         ReportFormat::Json if plotting => {
             let cannot = |e: &dyn std::fmt::Display| format!("cannot write a temporary copy of the report: {e}");
             let mut out = std::io::BufWriter::new(tempfile::tempfile().map_err(|e| cannot(&e))?);
-            let summary = report::write_json_each(&file, &asset, &options, &mut out, draw, &mut add).map_err(|e| {
+            let summary = report::write_json_each(&file, asset, &options, &mut out, draw, &mut add).map_err(|e| {
                 match (&e.kind, &e.file) {
                     // The temporary copy's errors name no file; a graph's do.
                     (ErrorKind::Io(_), None) => cannot(&e),
@@ -496,7 +493,7 @@ fn report(args: ReportArgs) -> Result<u8, String> {
         }
         ReportFormat::Json => {
             let mut out = std::io::BufWriter::new(std::io::stdout().lock());
-            return match report::write_json(&file, &asset, &options, &mut out) {
+            return match report::write_json(&file, asset, &options, &mut out) {
                 Err(keyslerp::Error {
                     kind: ErrorKind::Io(e), ..
                 }) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(0),
@@ -515,7 +512,7 @@ fn report(args: ReportArgs) -> Result<u8, String> {
             let detail = if plotting { Detail::Full } else { Detail::Summary };
             let mut channels = Vec::new();
             let made = |c: ChannelReport| Ok((draw(&c)?, (!plotting).then_some(c)));
-            let mut summary = report::report_each(&asset, &options, detail, made, &mut |(graph, c)| {
+            let mut summary = report::report_each(asset, &options, detail, made, &mut |(graph, c)| {
                 channels.extend(c);
                 add(graph)
             })
@@ -582,18 +579,12 @@ fn check(args: CheckArgs) -> Result<u8, String> {
         false,
         |i| {
             progress.started(&inputs[i]);
-            // As check::check_file_within_on, keeping the document: the one
-            // document of a one-file run is left for the system to take
-            // back at exit, as `resample` and `report` leave theirs.
             let asset = Asset::open_within(&inputs[i], &roots);
-            let findings = match &asset {
-                Ok(asset) => Ok(check::check_asset_on(asset, &options, threads)),
-                Err(e) => Err(e.clone()),
-            };
+            let result = check::check_opened_on(&inputs[i], &asset, &options, &args.allow, fail_on, threads);
             if inputs.len() == 1 {
-                std::mem::forget(asset);
+                left_to_exit(asset);
             }
-            (check::file_result(&inputs[i], findings, &args.allow, fail_on), false)
+            (result, false)
         },
         |_, result| {
             results.push(result);
@@ -677,6 +668,15 @@ fn warnings(summaries: &[keyslerp::AnimationSummary], file: &Path) -> Vec<String
 
 /// The error as one line, with what the user can do about an output too
 /// large for the frame rate or a Minkowski segment that has no path.
+/// `value`, never freed: the system takes its memory back when the process
+/// exits, all at once. For the one document of a one-file run, whose
+/// thousands of small allocations took a tenth of the run to free one by
+/// one (a document of many objects). Only for values that hold no file or
+/// anything else that must be released.
+pub(crate) fn left_to_exit<'a, T: 'a>(value: T) -> &'a T {
+    Box::leak(Box::new(value))
+}
+
 fn with_hint(e: keyslerp::Error) -> String {
     let hint = match &e.kind {
         ErrorKind::OutputTooLarge(_) => " (use a lower --fps)".to_string(),
