@@ -18,9 +18,11 @@
 //!
 //! What a weight costs, once the kernel is prepared: the series, with its
 //! ratios' divisors precomputed; or an odd polynomial for sin on [0, π]
-//! (no range reduction, no branch); or, up to φ = 300, one `expm1` (both
-//! weights share it), beyond that the overflow-free exponential form. The
-//! angle itself (`acos`, `log1p`) is computed once per kernel.
+//! (no range reduction, no branch); or, up to φ = 300, one `e^x − 1` (both
+//! weights share it; a polynomial after an exact range reduction, no
+//! library call), beyond that the overflow-free exponential form. The
+//! angle itself (`acos`, or `ln(1 + y)` by a polynomial of its own) is
+//! computed once per kernel.
 
 /// Below this |1 − c| the kernel sums the hypergeometric series.
 const SERIES_SWITCH: f64 = 1e-2;
@@ -38,7 +40,8 @@ enum Form {
     Series { z: f64 },
     /// −1 < c < 1: sin(tθ)/sin θ, with `inv_sin` = 1/sin θ.
     Elliptic { theta: f64, inv_sin: f64 },
-    /// c > 1 with φ ≤ [`SINH_LIMIT`]: sinh(tφ)/sinh φ from `expm1`, with
+    /// c > 1 with φ ≤ [`SINH_LIMIT`]: sinh(tφ)/sinh φ from `e^{tφ} − 1`
+    /// ([`expm1_0_300`]), with
     /// `inv_sinh` = 1/sinh φ, `expm1_phi` = e^φ − 1 and `inv_exp` = e^−φ.
     Sinh {
         phi: f64,
@@ -86,7 +89,7 @@ impl Kernel {
             } else {
                 let cm1 = c - 1.0;
                 let expm1_phi = cm1 + (cm1 * (c + 1.0)).sqrt();
-                (libm::log1p(expm1_phi), expm1_phi)
+                (log1p_from_0_15(expm1_phi), expm1_phi)
             };
             if phi <= SINH_LIMIT {
                 Form::Sinh {
@@ -114,7 +117,7 @@ impl Kernel {
         match self.form {
             Form::Series { z } => t * series(t, z),
             Form::Elliptic { theta, inv_sin } => sin_0_pi(t * theta) * inv_sin,
-            Form::Sinh { phi, inv_sinh, .. } => sinh_of_expm1(libm::expm1(t * phi)) * inv_sinh,
+            Form::Sinh { phi, inv_sinh, .. } => sinh_of_expm1(expm1_of_exponent(t * phi)) * inv_sinh,
             // sinh(tφ)/sinh φ = e^{(t−1)φ} (1 − e^{−2tφ}) / (1 − e^{−2φ}).
             Form::Hyperbolic { phi, inv_denom } => libm::exp((t - 1.0) * phi) * libm::expm1(-2.0 * t * phi) * inv_denom,
             Form::Invalid => f64::NAN,
@@ -145,7 +148,7 @@ impl Kernel {
     /// normalised afterwards. For `c > 1` with φ up to 300, with
     /// `u = e^{tφ}` and `E = e^φ`, `λ = 2u·sinh φ`:
     /// `2u·sinh(tφ) = (u − 1)(u + 1)` and
-    /// `2u·sinh((1 − t)φ) = (E − u)(E + u)/E`, from one `expm1` and no
+    /// `2u·sinh((1 − t)φ) = (E − u)(E + u)/E`, from one `e^{tφ} − 1` and no
     /// division. Near t = 1, `E − u` cancels to an absolute error of about
     /// 2 ulp(E) in the first, against a second of about E²: a few parts in
     /// 10¹⁶ of the point. Otherwise the weights themselves.
@@ -160,7 +163,7 @@ impl Kernel {
             && t > 0.0
             && t < 1.0
         {
-            let e1 = libm::expm1(t * phi);
+            let e1 = expm1_0_300(t * phi);
             return ((expm1_phi - e1) * (expm1_phi + e1 + 2.0) * inv_exp, e1 * (e1 + 2.0));
         }
         self.weights(t)
@@ -183,7 +186,7 @@ impl Kernel {
                 expm1_phi,
                 ..
             } if t > 0.0 && t < 1.0 => {
-                let e1 = libm::expm1(t * phi);
+                let e1 = expm1_0_300(t * phi);
                 let e2 = (expm1_phi - e1) / (e1 + 1.0);
                 (sinh_of_expm1(e2) * inv_sinh, sinh_of_expm1(e1) * inv_sinh)
             }
@@ -215,6 +218,127 @@ const SINH_LIMIT: f64 = 300.0;
 #[inline]
 fn sinh_of_expm1(e: f64) -> f64 {
     e * (e + 2.0) / (2.0 * (e + 1.0))
+}
+
+/// `ln 2` split for exact range reduction: `LN2_HI` has 32 significant
+/// bits, so `k·LN2_HI` is exact for `|k| < 2²¹`, and `LN2_HI + LN2_LO` is
+/// `ln 2` within 1e−27.
+const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fef0_0000);
+const LN2_LO: f64 = f64::from_bits(0x3dd4_73de_6af2_78ed);
+
+/// Adding and then subtracting this rounds a number below 2⁵¹ in
+/// magnitude to the nearest integer (ties to even), in the default
+/// rounding mode, without a library call.
+const ROUNDER: f64 = 1.5 * 4_503_599_627_370_496.0;
+
+/// `e^x − 1` for `0 ≤ x ≤ SINH_LIMIT`, without branches or library calls
+/// (the Sinh form's weights call it once per frame).
+///
+/// `x = k·ln 2 + r` with `k` the nearest integer to `x/ln 2` and
+/// `|r| ≤ ln 2/2 + 1e−16`: `x − k·LN2_HI` is exact (Sterbenz, since `x` and
+/// `k·LN2_HI` are within a factor two of each other for `k ≥ 1`, and `r = x`
+/// for `k = 0`), so `r` is within half an ulp of its value. `e^r − 1` is
+/// its Taylor polynomial of degree 13 (truncation below 5e−18), written as
+/// `r + r²·q(r)` so that small `r` keeps full relative precision, and
+/// `e^x − 1 = 2^k·(e^r − 1) + (2^k − 1)`, both terms exact but the sum.
+/// The result is within 5 ulps of `e^x − 1` (against the library's
+/// `expm1`, tests compare them); near 0 it is `x` to the last bit or two.
+#[inline]
+fn expm1_0_300(x: f64) -> f64 {
+    // 1/n! for n = 2 … 13.
+    const C: [f64; 12] = [
+        1.0 / 2.0,
+        1.0 / 6.0,
+        1.0 / 24.0,
+        1.0 / 120.0,
+        1.0 / 720.0,
+        1.0 / 5040.0,
+        1.0 / 40_320.0,
+        1.0 / 362_880.0,
+        1.0 / 3_628_800.0,
+        1.0 / 39_916_800.0,
+        1.0 / 479_001_600.0,
+        1.0 / 6_227_020_800.0,
+    ];
+    let k = (x * std::f64::consts::LOG2_E + ROUNDER) - ROUNDER;
+    let r = (x - k * LN2_HI) - k * LN2_LO;
+    // Estrin's scheme, as for the sine.
+    let r2 = r * r;
+    let r4 = r2 * r2;
+    let r8 = r4 * r4;
+    let a0 = C[0] + C[1] * r;
+    let a1 = C[2] + C[3] * r;
+    let a2 = C[4] + C[5] * r;
+    let a3 = C[6] + C[7] * r;
+    let a4 = C[8] + C[9] * r;
+    let a5 = C[10] + C[11] * r;
+    let q = ((a0 + a1 * r2) + (a2 + a3 * r2) * r4) + (a4 + a5 * r2) * r8;
+    let em1 = r + r2 * q;
+    // 2^k, for 0 ≤ k ≤ 433.
+    let scale = f64::from_bits(((k as i64 + 1023) as u64) << 52);
+    scale * em1 + (scale - 1.0)
+}
+
+/// [`expm1_0_300`] where `x` is in its range, else the library's `expm1`
+/// (a coefficient asked for outside the arc).
+#[inline]
+fn expm1_of_exponent(x: f64) -> f64 {
+    if (0.0..=SINH_LIMIT).contains(&x) {
+        expm1_0_300(x)
+    } else {
+        libm::expm1(x)
+    }
+}
+
+/// `ln(1 + y)` for `y` from about 0.15 up to 2.1e8 (the Sinh form's φ,
+/// once per segment), without branches or library calls.
+///
+/// `E = 1 + y` is rounded, and its rounding error `y − (E − 1)` is exact
+/// (Sterbenz twice); it enters as `ln(1 + y) = ln E + err/E` to first
+/// order (the next term is below 1e−32). `E = m·2^e` with `m ∈ [√½, √2)`,
+/// `ln m = 2 atanh(s)` with `s = (m − 1)/(m + 1)`, `|s| ≤ 0.1716`, summed
+/// to `s²¹` (truncation below 3e−18 of the sum), and `e·LN2_HI` is exact.
+/// Within 4 ulps of `ln(1 + y)` (tests compare it with the library's
+/// `log1p`): the largest relative error comes where `e = 1` and `ln m`,
+/// near −0.35, is subtracted from ln 2.
+#[inline]
+fn log1p_from_0_15(y: f64) -> f64 {
+    // 2/(2k + 1) for k = 1 … 10.
+    const C: [f64; 10] = [
+        2.0 / 3.0,
+        2.0 / 5.0,
+        2.0 / 7.0,
+        2.0 / 9.0,
+        2.0 / 11.0,
+        2.0 / 13.0,
+        2.0 / 15.0,
+        2.0 / 17.0,
+        2.0 / 19.0,
+        2.0 / 21.0,
+    ];
+    let big = 1.0 + y;
+    let err = (y - (big - 1.0)) / big;
+    let bits = big.to_bits();
+    // The exponent that puts the mantissa in [√½, √2): adding the bits by
+    // which √2's mantissa falls short of 2 carries into the exponent
+    // exactly when the mantissa is at least √2.
+    const SQRT2_OFFSET: u64 = 0x0010_0000_0000_0000 - 0x0006_a09e_667f_3bcd;
+    let e = ((bits + SQRT2_OFFSET) >> 52) as i64 - 1023;
+    let m = f64::from_bits(bits - ((e as u64) << 52));
+    let s = (m - 1.0) / (m + 1.0);
+    let z = s * s;
+    let z2 = z * z;
+    let z4 = z2 * z2;
+    let z8 = z4 * z4;
+    let b0 = C[0] + C[1] * z;
+    let b1 = C[2] + C[3] * z;
+    let b2 = C[4] + C[5] * z;
+    let b3 = C[6] + C[7] * z;
+    let b4 = C[8] + C[9] * z;
+    let p = ((b0 + b1 * z2) + (b2 + b3 * z2) * z4) + b4 * z8;
+    let ln_m = 2.0 * s + s * z * p;
+    let e = e as f64;
+    e * LN2_HI + (ln_m + (e * LN2_LO + err))
 }
 
 /// Terms of the series after the first: with `|z| < 5e−3` each term is
@@ -408,6 +532,72 @@ mod tests {
         assert_eq!(sin_0_pi(0.0), 0.0);
     }
 
+    /// How many ulps of `want` apart `got` is.
+    fn ulps(got: f64, want: f64) -> f64 {
+        let ulp = f64::from_bits(want.abs().to_bits() + 1) - want.abs();
+        (got - want).abs() / ulp
+    }
+
+    /// Points across `[lo, hi]`, spaced evenly in the logarithm and,
+    /// between them, at irrational fractions, so that every binade and
+    /// every place in a binade is tried.
+    fn spread(lo: f64, hi: f64, n: usize) -> impl Iterator<Item = f64> {
+        let golden = 0.618_033_988_749_895;
+        let (a, b) = (lo.ln(), hi.ln());
+        (0..n).map(move |i| {
+            let f = (i as f64 * golden).fract();
+            (a + (b - a) * f).exp().clamp(lo, hi)
+        })
+    }
+
+    #[test]
+    fn polynomial_expm1_is_within_its_bound() {
+        // Across its range, near 0 (where it must keep relative precision),
+        // and on both sides of each switch of k, at (k + ½)·ln 2.
+        let mut points: Vec<f64> = spread(1e-300, SINH_LIMIT, 400_000).collect();
+        points.extend((0..2_000).map(|i| i as f64 * SINH_LIMIT / 2_000.0));
+        for k in 0..433 {
+            let at = (k as f64 + 0.5) * std::f64::consts::LN_2;
+            for d in [-1e-12, -1e-15, 0.0, 1e-15, 1e-12] {
+                points.push((at + d).clamp(0.0, SINH_LIMIT));
+            }
+        }
+        points.extend([0.0, f64::MIN_POSITIVE, 1e-20, 2f64.powi(-30), SINH_LIMIT]);
+        let mut worst: f64 = 0.0;
+        for x in points {
+            let (got, want) = (expm1_0_300(x), x.exp_m1());
+            worst = worst.max(ulps(got, want));
+        }
+        assert!(worst <= 3.0, "{worst} ulps");
+        assert_eq!(expm1_0_300(0.0), 0.0);
+    }
+
+    #[test]
+    fn polynomial_log1p_is_within_its_bound() {
+        // From the Sinh form's smallest argument (c = 1.01) to its largest
+        // (c = 1e8), and packed around each power of two times √2, where
+        // the mantissa is folded.
+        let lo = 0.01 + (0.01f64 * 2.01).sqrt();
+        let hi = 1e8 - 1.0 + ((1e8 - 1.0) * (1e8 + 1.0f64)).sqrt();
+        let mut points: Vec<f64> = spread(lo, hi, 400_000).collect();
+        for e in 0..29 {
+            let at = std::f64::consts::SQRT_2 * 2f64.powi(e) - 1.0;
+            for d in [-1e-9, -1e-15, 0.0, 1e-15, 1e-9] {
+                let y = at * (1.0 + d);
+                if (lo..=hi).contains(&y) {
+                    points.push(y);
+                }
+            }
+        }
+        points.extend([lo, hi, 1.0, 3.0]);
+        let mut worst: f64 = 0.0;
+        for y in points {
+            let (got, want) = (log1p_from_0_15(y), y.ln_1p());
+            worst = worst.max(ulps(got, want));
+        }
+        assert!(worst <= 3.0, "{worst} ulps");
+    }
+
     #[test]
     fn elliptic_weights_are_the_coefficients_bit_for_bit() {
         // The two sines side by side are the coefficients' own operations,
@@ -491,10 +681,15 @@ mod tests {
 
     #[test]
     fn both_hyperbolic_forms_agree() {
-        // One expm1 per weight up to φ = SINH_LIMIT, the overflow-free form
-        // beyond: the same function on both sides of the limit and near the
-        // series switch, against the library's sinh.
-        for &phi in &[0.1415f64, 0.2, 1.0, 7.0, 60.0, 299.0, 300.0, 300.5, 400.0] {
+        // One e^x − 1 per weight up to φ = SINH_LIMIT, the overflow-free
+        // form beyond: the same function on both sides of the limit, near
+        // the series switch and at thousands of φ between, against the
+        // library's sinh.
+        let dense = spread(0.1415, 300.0, 3_000);
+        for phi in [0.1415f64, 0.2, 1.0, 7.0, 60.0, 299.0, 300.0, 300.5, 400.0]
+            .into_iter()
+            .chain(dense)
+        {
             let k = Kernel::new(phi.cosh());
             for i in 1..64 {
                 let t = i as f64 / 64.0;
