@@ -89,12 +89,14 @@ impl Kernel {
             } else {
                 let cm1 = c - 1.0;
                 let expm1_phi = cm1 + (cm1 * (c + 1.0)).sqrt();
-                (log1p_from_0_15(expm1_phi), expm1_phi)
+                (log1p_from_0_15(expm1_phi, 1.0 / (1.0 + expm1_phi)), expm1_phi)
             };
             if phi <= SINH_LIMIT {
+                // 1/sinh φ = 2e^φ/(e^{2φ} − 1), with one division.
+                let e = expm1_phi;
                 Form::Sinh {
                     phi,
-                    inv_sinh: 1.0 / sinh_of_expm1(expm1_phi),
+                    inv_sinh: (2.0 * (e + 1.0)) / (e * (e + 2.0)),
                     expm1_phi,
                     inv_exp: 1.0 / (expm1_phi + 1.0),
                 }
@@ -291,7 +293,8 @@ fn expm1_of_exponent(x: f64) -> f64 {
 }
 
 /// `ln(1 + y)` for `y` from about 0.15 up to 2.1e8 (the Sinh form's φ,
-/// once per segment), without branches or library calls.
+/// once per segment), without branches or library calls, given
+/// `inv = 1/(1 + y)` as computed in f64 (the kernel needs it too).
 ///
 /// `E = 1 + y` is rounded, and its rounding error `y − (E − 1)` is exact
 /// (Sterbenz twice); it enters as `ln(1 + y) = ln E + err/E` to first
@@ -302,7 +305,7 @@ fn expm1_of_exponent(x: f64) -> f64 {
 /// `log1p`): the largest relative error comes where `e = 1` and `ln m`,
 /// near −0.35, is subtracted from ln 2.
 #[inline]
-fn log1p_from_0_15(y: f64) -> f64 {
+fn log1p_from_0_15(y: f64, inv: f64) -> f64 {
     // 2/(2k + 1) for k = 1 … 10.
     const C: [f64; 10] = [
         2.0 / 3.0,
@@ -317,7 +320,7 @@ fn log1p_from_0_15(y: f64) -> f64 {
         2.0 / 21.0,
     ];
     let big = 1.0 + y;
-    let err = (y - (big - 1.0)) / big;
+    let err = (y - (big - 1.0)) * inv;
     let bits = big.to_bits();
     // The exponent that puts the mantissa in [√½, √2): adding the bits by
     // which √2's mantissa falls short of 2 carries into the exponent
@@ -592,7 +595,7 @@ mod tests {
         points.extend([lo, hi, 1.0, 3.0]);
         let mut worst: f64 = 0.0;
         for y in points {
-            let (got, want) = (log1p_from_0_15(y), y.ln_1p());
+            let (got, want) = (log1p_from_0_15(y, 1.0 / (1.0 + y)), y.ln_1p());
             worst = worst.max(ulps(got, want));
         }
         assert!(worst <= 3.0, "{worst} ulps");
