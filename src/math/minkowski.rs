@@ -199,16 +199,57 @@ struct KeyNorms {
 }
 
 impl KeyNorms {
+    /// What a key that could not be normalised has.
+    const NOT_A_ROTATION: KeyNorms = KeyNorms {
+        n: [f64::NAN; 3],
+        valid: [false; 3],
+        rotation: false,
+    };
+
     /// The norms of a normalised key ([`checked_split_norms`]).
     #[inline]
     fn of(h: Result<DQuat, MathError>) -> KeyNorms {
-        let Ok(h) = h else {
-            return KeyNorms {
-                n: [f64::NAN; 3],
-                valid: [false; 3],
-                rotation: false,
-            };
-        };
+        match h {
+            Ok(h) => KeyNorms::of_key(h),
+            Err(_) => KeyNorms::NOT_A_ROTATION,
+        }
+    }
+
+    /// [`KeyNorms::of`] a key.
+    ///
+    /// The check compares each |N| with `TOL_NULL·(√s)²`, for the sum `s`
+    /// of the squares of that axis's split form. The three sums add the
+    /// same squares in different orders, and `(√s)²` is `s` within 3 ulps,
+    /// so all three bounds are within 1e−15 of `TOL_NULL` times the sum
+    /// in x order. A margin a million times that decides, from that one
+    /// sum and without square roots, every |N| clear of the bound; a key
+    /// with any |N| near it, or not finite, or of extreme length, takes
+    /// the exact test ([`KeyNorms::of_exactly`]).
+    #[inline(always)]
+    fn of_key(h: DQuat) -> KeyNorms {
+        let n = split_norms(h);
+        let (w, x, y, z) = (h.w * h.w, h.x * h.x, h.y * h.y, h.z * h.z);
+        let sum = w + x + y + z;
+        let tol = crate::math::split::TOL_NULL * sum;
+        let (above, below) = (tol * (1.0 + 1e-9), tol * (1.0 - 1e-9));
+        let m = n.map(f64::abs);
+        let clear = |m: f64| (m > above) | (m < below);
+        // (A finite key has a finite sum: the range also rejects the rest.)
+        let usual = (1e-300..=1e300).contains(&sum);
+        if !(usual & clear(m[0]) & clear(m[1]) & clear(m[2])) {
+            return KeyNorms::of_exactly(h);
+        }
+        KeyNorms {
+            n,
+            valid: m.map(|m| m > above),
+            rotation: true,
+        }
+    }
+
+    /// [`KeyNorms::of_key`] by the exact test on every axis.
+    #[cold]
+    #[inline(never)]
+    fn of_exactly(h: DQuat) -> KeyNorms {
         let finite = h.is_finite();
         let n = split_norms(h);
         let (w, x, y, z) = (h.w * h.w, h.x * h.x, h.y * h.y, h.z * h.z);
@@ -216,21 +257,8 @@ impl KeyNorms {
         // (w, y, z, x), (w, z, x, y), as `checked_norm` computes it.
         let sums = [w + x + y + z, w + y + z + x, w + z + x + y];
         let valid = std::array::from_fn(|a| {
-            let tol = crate::math::split::TOL_NULL * sums[a];
-            let m = n[a].abs();
-            // The check compares |N| with TOL_NULL·(√s)², for the sum s of
-            // squares: (√s)² is s within 3 ulps, the products within 2 more.
-            // A margin a million times that decides every |N| clear of the
-            // bound without the square root; the rest take the exact test.
-            let usual = finite && (1e-300..=1e300).contains(&sums[a]);
-            if usual && m > tol * (1.0 + 1e-9) {
-                true
-            } else if usual && m < tol * (1.0 - 1e-9) {
-                false
-            } else {
-                let e2 = sums[a].sqrt().powi(2);
-                !(!finite || e2 == 0.0 || m <= crate::math::split::TOL_NULL * e2)
-            }
+            let e2 = sums[a].sqrt().powi(2);
+            !(!finite || e2 == 0.0 || n[a].abs() <= crate::math::split::TOL_NULL * e2)
         });
         KeyNorms {
             n,
@@ -374,30 +402,28 @@ impl<'a> SplitKeys<'a> {
     /// The checks of unit `keys` (NaN marks those that could not be
     /// normalised).
     fn checked(keys: Cow<'a, [DQuat]>) -> SplitKeys<'a> {
-        let norms: Vec<KeyNorms> = keys
-            .iter()
-            .map(|&h| {
-                KeyNorms::of(if h.x.is_nan() {
-                    Err(MathError::NotARotation)
-                } else {
-                    Ok(h)
-                })
-            })
-            .collect();
-        // Segments whose keys have N of one sign, for every axis in one pass.
+        let mut norms: Vec<KeyNorms> = Vec::with_capacity(keys.len());
+        // With the norms, in the same pass: the segments whose keys have N
+        // of one sign, and each axis's smallest |N|.
         let mut on_one_sheet = [0; 3];
-        for w in norms.windows(2) {
-            let (k0, k1) = (&w[0], &w[1]);
-            for (a, count) in on_one_sheet.iter_mut().enumerate() {
-                *count += usize::from(k0.valid[a] & k1.valid[a] & (k0.n[a] * k1.n[a] >= 0.0));
-            }
-        }
-        // And each axis's smallest |N|.
         let mut smallest = [f64::INFINITY; 3];
-        for k in &norms {
+        let mut previous: Option<KeyNorms> = None;
+        for &h in keys.iter() {
+            let k = if h.x.is_nan() {
+                KeyNorms::NOT_A_ROTATION
+            } else {
+                KeyNorms::of_key(h)
+            };
+            if let Some(p) = previous {
+                for (a, count) in on_one_sheet.iter_mut().enumerate() {
+                    *count += usize::from(p.valid[a] & k.valid[a] & (p.n[a] * k.n[a] >= 0.0));
+                }
+            }
             for (m, n) in smallest.iter_mut().zip(k.n) {
                 *m = m.min(n.abs());
             }
+            norms.push(k);
+            previous = Some(k);
         }
         SplitKeys {
             keys,
