@@ -189,11 +189,12 @@ impl Axis {
 }
 
 /// One key's checked N for the axes x, y and z, held without `Result`s:
-/// `n` is N also where its check failed, which `valid` records.
+/// `n` is N also where its check failed, which `valid` records (bit `a`
+/// for the axis of index `a`).
 #[derive(Debug, Clone, Copy)]
 struct KeyNorms {
     n: [f64; 3],
-    valid: [bool; 3],
+    valid: u8,
     /// Whether the key could be normalised (otherwise nothing is valid).
     rotation: bool,
 }
@@ -202,9 +203,15 @@ impl KeyNorms {
     /// What a key that could not be normalised has.
     const NOT_A_ROTATION: KeyNorms = KeyNorms {
         n: [f64::NAN; 3],
-        valid: [false; 3],
+        valid: 0,
         rotation: false,
     };
+
+    /// Whether the key has an N for the axis of index `a`.
+    #[inline(always)]
+    fn valid(&self, a: usize) -> bool {
+        (self.valid >> a) & 1 != 0
+    }
 
     /// The norms of a normalised key ([`checked_split_norms`]).
     #[inline]
@@ -231,17 +238,17 @@ impl KeyNorms {
         let (w, x, y, z) = (h.w * h.w, h.x * h.x, h.y * h.y, h.z * h.z);
         let sum = w + x + y + z;
         let tol = crate::math::split::TOL_NULL * sum;
-        let (above, below) = (tol * (1.0 + 1e-9), tol * (1.0 - 1e-9));
-        let m = n.map(f64::abs);
-        let clear = |m: f64| (m > above) | (m < below);
+        let margin = tol * 1e-9;
+        let [m0, m1, m2] = n.map(f64::abs);
+        let near = |m: f64| (m - tol).abs() <= margin;
         // (A finite key has a finite sum: the range also rejects the rest.)
         let usual = (1e-300..=1e300).contains(&sum);
-        if !(usual & clear(m[0]) & clear(m[1]) & clear(m[2])) {
+        if !usual | near(m0) | near(m1) | near(m2) {
             return KeyNorms::of_exactly(h);
         }
         KeyNorms {
             n,
-            valid: m.map(|m| m > above),
+            valid: u8::from(m0 > tol) | (u8::from(m1 > tol) << 1) | (u8::from(m2 > tol) << 2),
             rotation: true,
         }
     }
@@ -256,9 +263,10 @@ impl KeyNorms {
         // The squared Euclidean length of the split forms (w, x, y, z),
         // (w, y, z, x), (w, z, x, y), as `checked_norm` computes it.
         let sums = [w + x + y + z, w + y + z + x, w + z + x + y];
-        let valid = std::array::from_fn(|a| {
+        let valid = (0..3).fold(0, |valid, a| {
             let e2 = sums[a].sqrt().powi(2);
-            !(!finite || e2 == 0.0 || n[a].abs() <= crate::math::split::TOL_NULL * e2)
+            let ok = !(!finite || e2 == 0.0 || n[a].abs() <= crate::math::split::TOL_NULL * e2);
+            valid | (u8::from(ok) << a)
         });
         KeyNorms {
             n,
@@ -274,7 +282,7 @@ impl KeyNorms {
     fn failure(k0: &KeyNorms, k1: &KeyNorms, a: usize) -> MathError {
         if !(k0.rotation && k1.rotation) {
             MathError::NotARotation
-        } else if !k0.valid[a] {
+        } else if !k0.valid(a) {
             MathError::LightlikeKey { norm: k0.n[a] }
         } else {
             MathError::LightlikeKey { norm: k1.n[a] }
@@ -287,7 +295,7 @@ impl KeyNorms {
     fn checked(&self, a: usize) -> Result<f64, MathError> {
         if !self.rotation {
             Err(MathError::NotARotation)
-        } else if self.valid[a] {
+        } else if self.valid(a) {
             Ok(self.n[a])
         } else {
             Err(MathError::LightlikeKey { norm: self.n[a] })
@@ -407,23 +415,24 @@ impl<'a> SplitKeys<'a> {
         // of one sign, and each axis's smallest |N|.
         let mut on_one_sheet = [0; 3];
         let mut smallest = [f64::INFINITY; 3];
-        let mut previous: Option<KeyNorms> = None;
+        // The key before (none before the first: nothing valid).
+        let (mut n0, mut valid0) = ([0.0; 3], 0u8);
         for &h in keys.iter() {
             let k = if h.x.is_nan() {
                 KeyNorms::NOT_A_ROTATION
             } else {
                 KeyNorms::of_key(h)
             };
-            if let Some(p) = previous {
-                for (a, count) in on_one_sheet.iter_mut().enumerate() {
-                    *count += usize::from(p.valid[a] & k.valid[a] & (p.n[a] * k.n[a] >= 0.0));
-                }
+            let same_sign = (0..3).fold(0, |same, a| same | (u8::from(n0[a] * k.n[a] >= 0.0) << a));
+            let both = valid0 & k.valid & same_sign;
+            for (a, count) in on_one_sheet.iter_mut().enumerate() {
+                *count += usize::from((both >> a) & 1);
+                // (NaN, for a key that is not a rotation, is never smaller.)
+                let m = k.n[a].abs();
+                smallest[a] = if m < smallest[a] { m } else { smallest[a] };
             }
-            for (m, n) in smallest.iter_mut().zip(k.n) {
-                *m = m.min(n.abs());
-            }
+            (n0, valid0) = (k.n, k.valid);
             norms.push(k);
-            previous = Some(k);
         }
         SplitKeys {
             keys,
@@ -522,7 +531,7 @@ impl<'a> SplitKeys<'a> {
         for (h, k) in self.keys.windows(2).zip(self.norms.windows(2)) {
             let (n0, n1) = (k[0].n[A], k[1].n[A]);
             let nn = n0 * n1;
-            let on_one_sheet = k[0].valid[A] & k[1].valid[A] & (nn >= 0.0);
+            let on_one_sheet = k[0].valid(A) & k[1].valid(A) & (nn >= 0.0);
             let opposite = h[0].dot(h[1]) < 0.0;
             let b = to_split(h[0], axis).bilinear(to_split(h[1], axis));
             let b = n0.signum() * negate_if(opposite, b);
@@ -558,7 +567,7 @@ impl<'a> SplitKeys<'a> {
         let inv_sqrt_n: Vec<f64> = self
             .norms
             .iter()
-            .map(|k| inv_sqrt_n(k.valid[A].then_some(k.n[A])))
+            .map(|k| inv_sqrt_n(k.valid(A).then_some(k.n[A])))
             .collect();
         let (mut paths, mut long_way, mut obtuse) = (0, 0, 0);
         let segments = inv_sqrt_n.len().saturating_sub(1);
@@ -577,7 +586,7 @@ impl<'a> SplitKeys<'a> {
         {
             let opposite = h[0].dot(h[1]) < 0.0;
             let (p, q) = (to_split(h[0], axis) * s[0], to_split(h[1], axis) * s[1]);
-            let valid = k[0].valid[A] & k[1].valid[A];
+            let valid = k[0].valid(A) & k[1].valid(A);
             let (c, outcome) = cosine(valid, opposite, k[0].n[A], p, k[1].n[A], q, hemisphere);
             let path = matches!(outcome, Outcome::Path | Outcome::Negated);
             paths += usize::from(path);
