@@ -234,6 +234,17 @@ impl KeyNorms {
     /// the exact test ([`KeyNorms::of_exactly`]).
     #[inline(always)]
     fn of_key(h: DQuat) -> KeyNorms {
+        match KeyNorms::of_clear_key(h) {
+            (k, true) => k,
+            (_, false) => KeyNorms::of_exactly(h),
+        }
+    }
+
+    /// The norms of key `h` as the one-sum test of [`KeyNorms::of_key`]
+    /// decides them, and whether it decides them all (otherwise the norms
+    /// are to be found by [`KeyNorms::of_exactly`]), without a branch.
+    #[inline(always)]
+    fn of_clear_key(h: DQuat) -> (KeyNorms, bool) {
         let n = split_norms(h);
         let (w, x, y, z) = (h.w * h.w, h.x * h.x, h.y * h.y, h.z * h.z);
         let sum = w + x + y + z;
@@ -243,14 +254,13 @@ impl KeyNorms {
         let near = |m: f64| (m - tol).abs() <= margin;
         // (A finite key has a finite sum: the range also rejects the rest.)
         let usual = (1e-300..=1e300).contains(&sum);
-        if !usual | near(m0) | near(m1) | near(m2) {
-            return KeyNorms::of_exactly(h);
-        }
-        KeyNorms {
+        let clear = usual & !near(m0) & !near(m1) & !near(m2);
+        let k = KeyNorms {
             n,
             valid: u8::from(m0 > tol) | (u8::from(m1 > tol) << 1) | (u8::from(m2 > tol) << 2),
             rotation: true,
-        }
+        };
+        (k, clear)
     }
 
     /// [`KeyNorms::of_key`] by the exact test on every axis.
@@ -327,9 +337,10 @@ enum Outcome {
 }
 
 /// The checks of a segment between two keys, as `rescale_pair` makes them:
-/// whether both keys have an N (`valid`), their N and their split forms
-/// rescaled to |N| = 1 (`p`, `q`), given whether they lie in opposite
-/// hemispheres (`h0 · h1 < 0`). Returns the pair's `c` and the outcome.
+/// whether both keys have an N (`valid`), their N and the bilinear product
+/// `b = B(p, q)` of their split forms rescaled to |N| = 1, given whether
+/// they lie in opposite hemispheres (`h0 · h1 < 0`). Returns the pair's `c`
+/// and the outcome.
 ///
 /// Checked in the order of `rescale_pair`: the keys' N, their signs, then
 /// `c`. The Euclidean hemisphere rule negates the second key, which negates
@@ -340,16 +351,7 @@ enum Outcome {
 /// segments in five fail, which no branch predictor foresees.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn cosine(
-    valid: bool,
-    opposite: bool,
-    n0: f64,
-    p: SplitQuat,
-    n1: f64,
-    q: SplitQuat,
-    hemisphere: Hemisphere,
-) -> (f64, Outcome) {
-    let b = p.bilinear(q);
+fn cosine(valid: bool, opposite: bool, n0: f64, b: f64, n1: f64, hemisphere: Hemisphere) -> (f64, Outcome) {
     let negated = opposite && hemisphere == Hemisphere::Euclidean;
     let c = n0.signum() * negate_if(negated, b);
     let flipped = hemisphere == Hemisphere::Lorentz && c < 0.0;
@@ -410,29 +412,44 @@ impl<'a> SplitKeys<'a> {
     /// The checks of unit `keys` (NaN marks those that could not be
     /// normalised).
     fn checked(keys: Cow<'a, [DQuat]>) -> SplitKeys<'a> {
+        /// Keys taken at a time: each pass over a block is short and
+        /// simple enough for the compiler to keep in registers.
+        const BLOCK: usize = 64;
         let mut norms: Vec<KeyNorms> = Vec::with_capacity(keys.len());
-        // With the norms, in the same pass: the segments whose keys have N
-        // of one sign, and each axis's smallest |N|.
+        // With the norms, a block at a time: the segments whose keys have
+        // N of one sign, and each axis's smallest |N|.
         let mut on_one_sheet = [0; 3];
         let mut smallest = [f64::INFINITY; 3];
         // The key before (none before the first: nothing valid).
-        let (mut n0, mut valid0) = ([0.0; 3], 0u8);
-        for &h in keys.iter() {
-            let k = if h.x.is_nan() {
-                KeyNorms::NOT_A_ROTATION
-            } else {
-                KeyNorms::of_key(h)
-            };
-            let same_sign = (0..3).fold(0, |same, a| same | (u8::from(n0[a] * k.n[a] >= 0.0) << a));
-            let both = valid0 & k.valid & same_sign;
-            for (a, count) in on_one_sheet.iter_mut().enumerate() {
-                *count += usize::from((both >> a) & 1);
-                // (NaN, for a key that is not a rotation, is never smaller.)
-                let m = k.n[a].abs();
-                smallest[a] = if m < smallest[a] { m } else { smallest[a] };
+        let mut before = KeyNorms::NOT_A_ROTATION;
+        for block in keys.chunks(BLOCK) {
+            let start = norms.len();
+            let mut decided = true;
+            norms.extend(block.iter().map(|&h| {
+                let (k, clear) = KeyNorms::of_clear_key(h);
+                decided &= clear;
+                k
+            }));
+            if !decided {
+                for (k, &h) in norms[start..].iter_mut().zip(block) {
+                    *k = if h.x.is_nan() {
+                        KeyNorms::NOT_A_ROTATION
+                    } else {
+                        KeyNorms::of_key(h)
+                    };
+                }
             }
-            (n0, valid0) = (k.n, k.valid);
-            norms.push(k);
+            for k in &norms[start..] {
+                let same_sign = (0..3).fold(0, |same, a| same | (u8::from(before.n[a] * k.n[a] >= 0.0) << a));
+                let both = before.valid & k.valid & same_sign;
+                for (a, count) in on_one_sheet.iter_mut().enumerate() {
+                    *count += usize::from((both >> a) & 1);
+                    // (NaN, for a key that is not a rotation, is never smaller.)
+                    let m = k.n[a].abs();
+                    smallest[a] = if m < smallest[a] { m } else { smallest[a] };
+                }
+                before = *k;
+            }
         }
         SplitKeys {
             keys,
@@ -543,7 +560,7 @@ impl<'a> SplitKeys<'a> {
                 // Near the bound: c as the plan computes it.
                 let (s0, s1) = (inv_sqrt_n(Some(n0)), inv_sqrt_n(Some(n1)));
                 let (p, q) = (to_split(h[0], axis) * s0, to_split(h[1], axis) * s1);
-                cosine(true, opposite, n0, p, n1, q, Hemisphere::Euclidean).1 == Outcome::NoGeodesic
+                cosine(true, opposite, n0, p.bilinear(q), n1, Hemisphere::Euclidean).1 == Outcome::NoGeodesic
             } else {
                 on_one_sheet & (b < 0.0) & (b2 > bound)
             };
@@ -587,7 +604,7 @@ impl<'a> SplitKeys<'a> {
             let opposite = h[0].dot(h[1]) < 0.0;
             let (p, q) = (to_split(h[0], axis) * s[0], to_split(h[1], axis) * s[1]);
             let valid = k[0].valid(A) & k[1].valid(A);
-            let (c, outcome) = cosine(valid, opposite, k[0].n[A], p, k[1].n[A], q, hemisphere);
+            let (c, outcome) = cosine(valid, opposite, k[0].n[A], p.bilinear(q), k[1].n[A], hemisphere);
             let path = matches!(outcome, Outcome::Path | Outcome::Negated);
             paths += usize::from(path);
             // The representative ±h1 against the Euclidean one.
