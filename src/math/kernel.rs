@@ -154,7 +154,7 @@ impl Kernel {
     /// division. Near t = 1, `E − u` cancels to an absolute error of about
     /// 2 ulp(E) in the first, against a second of about E²: a few parts in
     /// 10¹⁶ of the point. Otherwise the weights themselves.
-    #[inline]
+    #[inline(always)]
     pub fn scaled_weights(&self, t: f64) -> (f64, f64) {
         if let Form::Sinh {
             phi,
