@@ -80,9 +80,10 @@ impl Kernel {
                 }
             }
         } else {
-            // φ = acosh c, by log1p near 1 and ln(2c) where c² would overflow.
-            // Below that, log1p's argument is e^φ − 1 = c − 1 + √(c² − 1)
-            // itself, free of cancellation: no expm1 is needed for it.
+            // φ = acosh c, by ln(1 + y) ([`log1p_from_0_15`]) up to c = 1e8 and
+            // ln(2c) above, where c² could overflow. Below, the argument y
+            // is e^φ − 1 = c − 1 + √(c² − 1) itself, free of cancellation:
+            // no e^φ − 1 is needed for it.
             let (phi, expm1_phi) = if c > 1e8 {
                 let phi = libm::log(c) + std::f64::consts::LN_2;
                 (phi, libm::expm1(phi))
