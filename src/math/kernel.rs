@@ -244,8 +244,8 @@ const ROUNDER: f64 = 1.5 * 4_503_599_627_370_496.0;
 /// its Taylor polynomial of degree 13 (truncation below 5e−18), written as
 /// `r + r²·q(r)` so that small `r` keeps full relative precision, and
 /// `e^x − 1 = 2^k·(e^r − 1) + (2^k − 1)`, both terms exact but the sum.
-/// The result is within 5 ulps of `e^x − 1` (against the library's
-/// `expm1`, tests compare them); near 0 it is `x` to the last bit or two.
+/// The result is within 3 ulps of the standard library's `expm1` (a test
+/// sweeps the range); near 0 it is `x` to the last bit or two.
 #[inline]
 fn expm1_0_300(x: f64) -> f64 {
     // 1/n! for n = 2 … 13.
@@ -302,8 +302,8 @@ fn expm1_of_exponent(x: f64) -> f64 {
 /// order (the next term is below 1e−32). `E = m·2^e` with `m ∈ [√½, √2)`,
 /// `ln m = 2 atanh(s)` with `s = (m − 1)/(m + 1)`, `|s| ≤ 0.1716`, summed
 /// to `s²¹` (truncation below 3e−18 of the sum), and `e·LN2_HI` is exact.
-/// Within 4 ulps of `ln(1 + y)` (tests compare it with the library's
-/// `log1p`): the largest relative error comes where `e = 1` and `ln m`,
+/// Within 3 ulps of the standard library's `log1p` (a test sweeps the
+/// range): the largest relative error comes where `e = 1` and `ln m`,
 /// near −0.35, is subtracted from ln 2.
 #[inline]
 fn log1p_from_0_15(y: f64, inv: f64) -> f64 {

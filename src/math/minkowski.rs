@@ -350,7 +350,6 @@ enum Outcome {
 /// without branches: on the benchmark's large random steps about two
 /// segments in five fail, which no branch predictor foresees.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
 fn cosine(valid: bool, opposite: bool, n0: f64, b: f64, n1: f64, hemisphere: Hemisphere) -> (f64, Outcome) {
     let negated = opposite && hemisphere == Hemisphere::Euclidean;
     let c = n0.signum() * negate_if(negated, b);
