@@ -331,16 +331,7 @@ fn log1p_from_0_15(y: f64, inv: f64) -> f64 {
     let m = f64::from_bits(bits - ((e as u64) << 52));
     let s = (m - 1.0) / (m + 1.0);
     let z = s * s;
-    let z2 = z * z;
-    let z4 = z2 * z2;
-    let z8 = z4 * z4;
-    let b0 = C[0] + C[1] * z;
-    let b1 = C[2] + C[3] * z;
-    let b2 = C[4] + C[5] * z;
-    let b3 = C[6] + C[7] * z;
-    let b4 = C[8] + C[9] * z;
-    let p = ((b0 + b1 * z2) + (b2 + b3 * z2) * z4) + b4 * z8;
-    let ln_m = 2.0 * s + s * z * p;
+    let ln_m = 2.0 * s + s * z * estrin_9(&C, z);
     let e = e as f64;
     e * LN2_HI + (ln_m + (e * LN2_LO + err))
 }
@@ -422,22 +413,27 @@ fn sin_0_pi_pair(x: [f64; 2]) -> [f64; 2] {
         }
     });
     let x2 = [x[0] * x[0], x[1] * x[1]];
-    // Estrin's scheme in y = x² (pairs of terms, then pairs of pairs): the
-    // longest chain of dependent operations is about half of Horner's,
-    // which the evaluation of each frame waits on.
-    let lane = |x: f64, y: f64| {
-        let y2 = y * y;
-        let y4 = y2 * y2;
-        let y8 = y4 * y4;
-        let q0 = C[0] + C[1] * y;
-        let q1 = C[2] + C[3] * y;
-        let q2 = C[4] + C[5] * y;
-        let q3 = C[6] + C[7] * y;
-        let q4 = C[8] + C[9] * y;
-        let p = ((q0 + q1 * y2) + (q2 + q3 * y2) * y4) + q4 * y8;
-        x + x * y * p
-    };
+    // Estrin's scheme in y = x², whose shorter chain of dependent
+    // operations each frame waits on.
+    let lane = |x: f64, y: f64| x + x * y * estrin_9(&C, y);
     [lane(x[0], x2[0]), lane(x[1], x2[1])]
+}
+
+/// The polynomial `c[0] + c[1]·y + … + c[9]·y⁹` by Estrin's scheme (pairs
+/// of terms, then pairs of pairs), in that order of operations for every
+/// caller: the longest chain of dependent operations is about half of
+/// Horner's.
+#[inline(always)]
+fn estrin_9(c: &[f64; 10], y: f64) -> f64 {
+    let y2 = y * y;
+    let y4 = y2 * y2;
+    let y8 = y4 * y4;
+    let q0 = c[0] + c[1] * y;
+    let q1 = c[2] + c[3] * y;
+    let q2 = c[4] + c[5] * y;
+    let q3 = c[6] + c[7] * y;
+    let q4 = c[8] + c[9] * y;
+    ((q0 + q1 * y2) + (q2 + q3 * y2) * y4) + q4 * y8
 }
 
 /// The slerp coefficient `b(t; c)`.
