@@ -42,13 +42,10 @@ enum Form {
     Elliptic { theta: f64, inv_sin: f64 },
     /// c > 1 with φ ≤ [`SINH_LIMIT`]: sinh(tφ)/sinh φ from `e^{tφ} − 1`
     /// ([`expm1_0_300`]), with
-    /// `inv_sinh` = 1/sinh φ, `expm1_phi` = e^φ − 1 and `inv_exp` = e^−φ.
-    Sinh {
-        phi: f64,
-        inv_sinh: f64,
-        expm1_phi: f64,
-        inv_exp: f64,
-    },
+    /// `expm1_phi` = e^φ − 1 and `inv_exp` = e^−φ. (1/sinh φ is found where
+    /// it is used, [`inv_sinh`]: normalised combinations, the weights of
+    /// most segments in this form, do without it.)
+    Sinh { phi: f64, expm1_phi: f64, inv_exp: f64 },
     /// c > 1: sinh(tφ)/sinh φ in overflow-free form; `inv_denom` =
     /// 1/expm1(−2φ).
     Hyperbolic { phi: f64, inv_denom: f64 },
@@ -93,11 +90,8 @@ impl Kernel {
                 (log1p_from_0_15(expm1_phi, 1.0 / (1.0 + expm1_phi)), expm1_phi)
             };
             if phi <= SINH_LIMIT {
-                // 1/sinh φ = 2e^φ/(e^{2φ} − 1), with one division.
-                let e = expm1_phi;
                 Form::Sinh {
                     phi,
-                    inv_sinh: (2.0 * (e + 1.0)) / (e * (e + 2.0)),
                     expm1_phi,
                     inv_exp: 1.0 / (expm1_phi + 1.0),
                 }
@@ -120,7 +114,7 @@ impl Kernel {
         match self.form {
             Form::Series { z } => t * series(t, z),
             Form::Elliptic { theta, inv_sin } => sin_0_pi(t * theta) * inv_sin,
-            Form::Sinh { phi, inv_sinh, .. } => sinh_of_expm1(expm1_of_exponent(t * phi)) * inv_sinh,
+            Form::Sinh { phi, expm1_phi, .. } => sinh_of_expm1(expm1_of_exponent(t * phi)) * inv_sinh(expm1_phi),
             // sinh(tφ)/sinh φ = e^{(t−1)φ} (1 − e^{−2tφ}) / (1 − e^{−2φ}).
             Form::Hyperbolic { phi, inv_denom } => libm::exp((t - 1.0) * phi) * libm::expm1(-2.0 * t * phi) * inv_denom,
             Form::Invalid => f64::NAN,
@@ -183,14 +177,10 @@ impl Kernel {
             // Near t = 1 the difference cancels to an absolute error of
             // about ulp(e^φ)/e^{tφ} ≈ 1e−16, so a(t) is off by at most
             // 1e−16/sinh φ < 1e−15 (φ > 0.14 here).
-            Form::Sinh {
-                phi,
-                inv_sinh,
-                expm1_phi,
-                ..
-            } if t > 0.0 && t < 1.0 => {
+            Form::Sinh { phi, expm1_phi, .. } if t > 0.0 && t < 1.0 => {
                 let e1 = expm1_0_300(t * phi);
                 let e2 = (expm1_phi - e1) / (e1 + 1.0);
+                let inv_sinh = inv_sinh(expm1_phi);
                 (sinh_of_expm1(e2) * inv_sinh, sinh_of_expm1(e1) * inv_sinh)
             }
             _ => (self.coefficient(s), self.coefficient(t)),
@@ -209,6 +199,13 @@ fn at_end(t: f64) -> Option<f64> {
     } else {
         None
     }
+}
+
+/// `1/sinh φ` from `e = e^φ − 1`: `2e^φ/(e^{2φ} − 1) = 2(e + 1)/(e(e + 2))`,
+/// with one division.
+#[inline]
+fn inv_sinh(e: f64) -> f64 {
+    (2.0 * (e + 1.0)) / (e * (e + 2.0))
 }
 
 /// Below this φ the kernel evaluates sinh directly ([`sinh_of_expm1`]); above it
