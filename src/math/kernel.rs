@@ -43,8 +43,8 @@ enum Form {
     /// c > 1 with φ ≤ [`SINH_LIMIT`]: sinh(tφ)/sinh φ from `e^{tφ} − 1`
     /// ([`expm1_0_300`]), with
     /// `expm1_phi` = e^φ − 1 and `inv_exp` = e^−φ. (1/sinh φ is found where
-    /// it is used, [`inv_sinh`]: normalised combinations, the weights of
-    /// most segments in this form, do without it.)
+    /// it is used, [`inv_sinh`]: the weights of Minkowski frames, which are
+    /// normalised ([`Kernel::scaled_weights`]), do without it.)
     Sinh { phi: f64, expm1_phi: f64, inv_exp: f64 },
     /// c > 1: sinh(tφ)/sinh φ in overflow-free form; `inv_denom` =
     /// 1/expm1(−2φ).
