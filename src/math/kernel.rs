@@ -262,18 +262,7 @@ fn expm1_0_300(x: f64) -> f64 {
     ];
     let k = (x * std::f64::consts::LOG2_E + ROUNDER) - ROUNDER;
     let r = (x - k * LN2_HI) - k * LN2_LO;
-    // Estrin's scheme, as for the sine.
-    let r2 = r * r;
-    let r4 = r2 * r2;
-    let r8 = r4 * r4;
-    let a0 = C[0] + C[1] * r;
-    let a1 = C[2] + C[3] * r;
-    let a2 = C[4] + C[5] * r;
-    let a3 = C[6] + C[7] * r;
-    let a4 = C[8] + C[9] * r;
-    let a5 = C[10] + C[11] * r;
-    let q = ((a0 + a1 * r2) + (a2 + a3 * r2) * r4) + (a4 + a5 * r2) * r8;
-    let em1 = r + r2 * q;
+    let em1 = r + r * r * estrin(&C, r);
     // 2^k, for 0 ≤ k ≤ 433.
     let scale = f64::from_bits(((k as i64 + 1023) as u64) << 52);
     scale * em1 + (scale - 1.0)
@@ -328,7 +317,7 @@ fn log1p_from_0_15(y: f64, inv: f64) -> f64 {
     let m = f64::from_bits(bits - ((e as u64) << 52));
     let s = (m - 1.0) / (m + 1.0);
     let z = s * s;
-    let ln_m = 2.0 * s + s * z * estrin_9(&C, z);
+    let ln_m = 2.0 * s + s * z * estrin(&C, z);
     let e = e as f64;
     e * LN2_HI + (ln_m + (e * LN2_LO + err))
 }
@@ -412,25 +401,35 @@ fn sin_0_pi_pair(x: [f64; 2]) -> [f64; 2] {
     let x2 = [x[0] * x[0], x[1] * x[1]];
     // Estrin's scheme in y = x², whose shorter chain of dependent
     // operations each frame waits on.
-    let lane = |x: f64, y: f64| x + x * y * estrin_9(&C, y);
+    let lane = |x: f64, y: f64| x + x * y * estrin(&C, y);
     [lane(x[0], x2[0]), lane(x[1], x2[1])]
 }
 
-/// The polynomial `c[0] + c[1]·y + … + c[9]·y⁹` by Estrin's scheme (pairs
-/// of terms, then pairs of pairs), in that order of operations for every
-/// caller: the longest chain of dependent operations is about half of
-/// Horner's.
+/// The polynomial `c[0] + c[1]·y + … + c[N − 1]·y^(N − 1)` by Estrin's
+/// scheme: neighbouring terms paired (`c[0] + c[1]·y`, `c[2] + c[3]·y`, …),
+/// then neighbouring pairs with `y²`, then with `y⁴`, and so on, an odd one
+/// out carried up as it is. For ten terms that is
+/// `((q0 + q1·y²) + (q2 + q3·y²)·y⁴) + q4·y⁸`. The longest chain of
+/// dependent operations is about log₂ N multiply-adds, against Horner's N.
+/// Up to 16 terms, in four levels: every loop has a count known when `N`
+/// is, so the whole evaluation unrolls into straight-line code.
 #[inline(always)]
-fn estrin_9(c: &[f64; 10], y: f64) -> f64 {
-    let y2 = y * y;
-    let y4 = y2 * y2;
-    let y8 = y4 * y4;
-    let q0 = c[0] + c[1] * y;
-    let q1 = c[2] + c[3] * y;
-    let q2 = c[4] + c[5] * y;
-    let q3 = c[6] + c[7] * y;
-    let q4 = c[8] + c[9] * y;
-    ((q0 + q1 * y2) + (q2 + q3 * y2) * y4) + q4 * y8
+fn estrin<const N: usize>(c: &[f64; N], y: f64) -> f64 {
+    const { assert!(N >= 1 && N <= 16) };
+    let mut terms = *c;
+    let mut len = N;
+    let mut power = y;
+    for _ in 0..4 {
+        for i in 0..len / 2 {
+            terms[i] = terms[2 * i] + terms[2 * i + 1] * power;
+        }
+        if len % 2 == 1 {
+            terms[len / 2] = terms[len - 1];
+        }
+        len = len.div_ceil(2);
+        power *= power;
+    }
+    terms[0]
 }
 
 /// The slerp coefficient `b(t; c)`.
@@ -545,6 +544,30 @@ mod tests {
             let f = (i as f64 * golden).fract();
             (a + (b - a) * f).exp().clamp(lo, hi)
         })
+    }
+
+    #[test]
+    fn estrin_pairs_terms_in_the_order_its_doc_writes() {
+        // Ten and twelve terms (the sine and logarithm, and e^x − 1) against
+        // the scheme written out, bit for bit, over 14 decades of both signs.
+        let c10: [f64; 10] = std::array::from_fn(|i| (-1f64).powi(i as i32) / (i as f64 + 1.7).powi(3));
+        let c12: [f64; 12] = std::array::from_fn(|i| 1.0 / (i as f64 + 2.3).powi(2));
+        let ten = |y: f64| {
+            let c = &c10;
+            let (y2, y4, y8) = (y * y, y * y * (y * y), y * y * (y * y) * (y * y * (y * y)));
+            let q = [0, 2, 4, 6, 8].map(|i| c[i] + c[i + 1] * y);
+            ((q[0] + q[1] * y2) + (q[2] + q[3] * y2) * y4) + q[4] * y8
+        };
+        let twelve = |y: f64| {
+            let c = &c12;
+            let (y2, y4, y8) = (y * y, y * y * (y * y), y * y * (y * y) * (y * y * (y * y)));
+            let q = [0, 2, 4, 6, 8, 10].map(|i| c[i] + c[i + 1] * y);
+            ((q[0] + q[1] * y2) + (q[2] + q[3] * y2) * y4) + (q[4] + q[5] * y2) * y8
+        };
+        for y in spread(1e-12, 10.0, 20_000).flat_map(|y| [y, -y]) {
+            assert_eq!(estrin(&c10, y).to_bits(), ten(y).to_bits(), "y = {y:e}");
+            assert_eq!(estrin(&c12, y).to_bits(), twelve(y).to_bits(), "y = {y:e}");
+        }
     }
 
     #[test]
