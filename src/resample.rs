@@ -322,11 +322,14 @@ pub fn dense_float32(
     })
 }
 
-/// Frames evaluated per run by [`float32_frames`].
-const RUN: usize = 1 << 14;
+/// Frames evaluated per run by [`float32_frames`]: a rotation run's float32
+/// frames take 32 KiB, which a scan (`report`, `check`) holds on each
+/// thread beside its own lists, and which stay in the cache while it reads
+/// them.
+const RUN: usize = 1 << 11;
 
 /// The one place where output frames are made: evaluates `track` at
-/// `frames`, a run of 16,384 frames (`RUN`) at a time (the segment cursor and the
+/// `frames`, a run of 2,048 frames (`RUN`) at a time (the segment cursor and the
 /// signs carry across runs), makes rotations sign-continuous, and hands
 /// every run of scalars, rounded to the float32 the file stores, to `put`.
 /// Returns the sign discontinuities repaired; fails for the first value
