@@ -279,22 +279,38 @@ pub fn report_each<T: Send>(
 ) -> Result<Report> {
     let model = Model::new(asset, &options.resample);
     model.ensure_ok()?;
-    channels_in_order(&model, options, detail, make, each)?;
+    channels_in_order(&model, options, detail, Ahead::TwoPerThread, make, each)?;
     Ok(Report {
         reduction: reduction(&model)?,
         ..head(options)
     })
 }
 
+/// How many channels [`channels_in_order`] makes ahead of the one `each`
+/// takes.
+#[derive(Debug, Clone, Copy)]
+enum Ahead {
+    /// Two per thread: room for channels of uneven cost while `each`
+    /// takes each one quickly.
+    TwoPerThread,
+    /// One more than the threads, for the JSON document: its writer
+    /// formats every channel's velocities and speeds itself, so with more
+    /// than a few threads the channels wait for it whatever the room, and
+    /// each channel that waits holds those numbers. (On two threads the
+    /// document is written as fast as with two per thread.)
+    OneSpare,
+}
+
 /// Makes every rotation channel's report of the checked `model`, in
-/// `detail`, and hands it to `make` on one of the threads, at most two per
-/// thread ahead of the one handed to `each`, which takes what `make` gives
-/// in document order. An animation of over [`PARALLEL_FRAMES`] frames has
-/// its channels made one at a time.
+/// `detail`, and hands it to `make` on one of the threads, at most
+/// `ahead` of the one handed to `each`, which takes what `make` gives in
+/// document order. An animation of over [`PARALLEL_FRAMES`] frames has its
+/// channels made one at a time.
 fn channels_in_order<T: Send>(
     model: &Model,
     options: &ReportOptions,
     detail: Detail,
+    ahead: Ahead,
     make: impl Fn(ChannelReport) -> Result<T> + Sync,
     each: &mut dyn FnMut(T) -> Result<()>,
 ) -> Result<()> {
@@ -307,7 +323,11 @@ fn channels_in_order<T: Send>(
                 .transpose()
         };
         let long = model.frames(a).is_some_and(|f| f.times.len() > PARALLEL_FRAMES);
-        let (threads, window) = if long { (1, 1) } else { (threads, 2 * threads) };
+        let window = match ahead {
+            Ahead::TwoPerThread => 2 * threads,
+            Ahead::OneSpare => threads + 1,
+        };
+        let (threads, window) = if long { (1, 1) } else { (threads, window) };
         crate::ordered::in_order(channels.len(), threads, window, made, |next| {
             while let Some(made) = next() {
                 if let Some(made) = made? {
@@ -595,12 +615,13 @@ pub fn write_json_each<T: Send>(
         let made = make(&c)?;
         Ok((made, JsonDoc::serialise_to_vec(c)?))
     };
-    channels_in_order(&model, options, Detail::Full, serialised, &mut |(made, channel)| {
+    let mut write = |(made, channel): (T, SerialisedChannel)| {
         // Before the channel: a first `each` that fails leaves the
         // document unwritten.
         each(made)?;
         doc.serialised_channel(&channel)
-    })?;
+    };
+    channels_in_order(&model, options, Detail::Full, Ahead::OneSpare, serialised, &mut write)?;
     SeriesCache::forget();
     let report = Report {
         reduction: reduction(&model)?,
