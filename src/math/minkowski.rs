@@ -163,9 +163,7 @@ pub fn minkowski_info(h0: DQuat, h1: DQuat, axis: Axis, hemisphere: Hemisphere) 
 /// same sum of the same squares in the same order, and the squares are
 /// computed once.
 pub fn split_norms(h: DQuat) -> [f64; 3] {
-    let (w, x, y, z) = (h.w * h.w, h.x * h.x, h.y * h.y, h.z * h.z);
-    // N = a0² + a1² − a2² − a3² of (w, x, y, z), (w, y, z, x), (w, z, x, y).
-    [w + x - y - z, w + y - z - x, w + z - x - y]
+    squares_sums(h).0
 }
 
 /// The checked N of one key normalised in the Euclidean norm (`h`, or why
@@ -245,22 +243,14 @@ impl KeyNorms {
     /// are to be found by [`KeyNorms::of_exactly`]), without a branch.
     #[inline(always)]
     fn of_clear_key(h: DQuat) -> (KeyNorms, bool) {
-        let n = split_norms(h);
-        let (w, x, y, z) = (h.w * h.w, h.x * h.x, h.y * h.y, h.z * h.z);
-        let sum = w + x + y + z;
-        let tol = crate::math::split::TOL_NULL * sum;
-        let margin = tol * 1e-9;
-        let [m0, m1, m2] = n.map(f64::abs);
-        let near = |m: f64| (m - tol).abs() <= margin;
-        // (A finite key has a finite sum: the range also rejects the rest.)
-        let usual = (1e-300..=1e300).contains(&sum);
-        let clear = usual & !near(m0) & !near(m1) & !near(m2);
+        let (n, sum) = squares_sums(h);
+        let (valid, unclear) = one_sum_test(n, sum);
         let k = KeyNorms {
             n,
-            valid: u8::from(m0 > tol) | (u8::from(m1 > tol) << 1) | (u8::from(m2 > tol) << 2),
+            valid: u8::from(valid[0]) | (u8::from(valid[1]) << 1) | (u8::from(valid[2]) << 2),
             rotation: true,
         };
-        (k, clear)
+        (k, !unclear)
     }
 
     /// [`KeyNorms::of_key`] by the exact test on every axis.
@@ -311,6 +301,30 @@ impl KeyNorms {
             Err(MathError::LightlikeKey { norm: self.n[a] })
         }
     }
+}
+
+/// A key's N for x, y and z ([`split_norms`]) and the sum of its squares,
+/// which the one-sum test compares them with ([`one_sum_test`]).
+#[inline(always)]
+fn squares_sums(h: DQuat) -> ([f64; 3], f64) {
+    let (w, x, y, z) = (h.w * h.w, h.x * h.x, h.y * h.y, h.z * h.z);
+    // N = a0² + a1² − a2² − a3² of (w, x, y, z), (w, y, z, x), (w, z, x, y).
+    ([w + x - y - z, w + y - z - x, w + z - x - y], w + x + y + z)
+}
+
+/// The one-sum test of [`KeyNorms::of_key`] for a key whose N for x, y and
+/// z are `n` and whose squares sum to `sum`: whether each |N| is above
+/// `TOL_NULL · sum`, and whether the test cannot decide them all (an |N|
+/// within a part in 10⁹ of the bound, or a sum out of [1e−300, 1e300],
+/// which a key that is not finite has).
+#[inline(always)]
+fn one_sum_test(n: [f64; 3], sum: f64) -> ([bool; 3], bool) {
+    let tol = crate::math::split::TOL_NULL * sum;
+    let margin = tol * 1e-9;
+    let m = n.map(f64::abs);
+    let near = m.map(|m| (m - tol).abs() <= margin);
+    let unusual = !(1e-300..=1e300).contains(&sum);
+    (m.map(|m| m > tol), unusual | near[0] | near[1] | near[2])
 }
 
 /// A key's `1/√|N|`, 1 when N failed its check (`None`).
@@ -421,34 +435,62 @@ impl<'a> SplitKeys<'a> {
         let mut smallest = [f64::INFINITY; 3];
         // The key before (none before the first: nothing valid).
         let mut before = KeyNorms::NOT_A_ROTATION;
+        // A pass over the block for each step, on arrays of one number per
+        // key and axis, which the compiler makes vector instructions of.
+        let mut n = [[0.0; BLOCK]; 3];
+        let mut sum = [0.0; BLOCK];
+        // Whether each key has an N for the axis: 1 or 0, as wide as N.
+        let mut ok = [[0u64; BLOCK]; 3];
         for block in keys.chunks(BLOCK) {
+            let len = block.len();
+            // The one-sum test of `KeyNorms::of_clear_key`, a step at a time.
+            for (i, &h) in block.iter().enumerate() {
+                let ([n0, n1, n2], s) = squares_sums(h);
+                (n[0][i], n[1][i], n[2][i], sum[i]) = (n0, n1, n2, s);
+            }
+            let mut unclear = false;
+            for i in 0..len {
+                let (valid, undecided) = one_sum_test([n[0][i], n[1][i], n[2][i]], sum[i]);
+                unclear |= undecided;
+                for a in 0..3 {
+                    ok[a][i] = u64::from(valid[a]);
+                }
+            }
             let start = norms.len();
-            let mut decided = true;
-            norms.extend(block.iter().map(|&h| {
-                let (k, clear) = KeyNorms::of_clear_key(h);
-                decided &= clear;
-                k
+            norms.extend((0..len).map(|i| KeyNorms {
+                n: [n[0][i], n[1][i], n[2][i]],
+                valid: (ok[0][i] | (ok[1][i] << 1) | (ok[2][i] << 2)) as u8,
+                rotation: true,
             }));
-            if !decided {
-                for (k, &h) in norms[start..].iter_mut().zip(block) {
+            // A key the one-sum test cannot decide: the block's keys take
+            // the exact test, whose results the passes below read.
+            if unclear {
+                for (i, (k, &h)) in norms[start..].iter_mut().zip(block).enumerate() {
                     *k = if h.x.is_nan() {
                         KeyNorms::NOT_A_ROTATION
                     } else {
                         KeyNorms::of_key(h)
                     };
+                    for a in 0..3 {
+                        (n[a][i], ok[a][i]) = (k.n[a], u64::from(k.valid(a)));
+                    }
                 }
             }
-            for k in &norms[start..] {
-                let same_sign = (0..3).fold(0, |same, a| same | (u8::from(before.n[a] * k.n[a] >= 0.0) << a));
-                let both = before.valid & k.valid & same_sign;
-                for (a, count) in on_one_sheet.iter_mut().enumerate() {
-                    *count += usize::from((both >> a) & 1);
-                    // (NaN, for a key that is not a rotation, is never smaller.)
-                    let m = k.n[a].abs();
+            for a in 0..3 {
+                let (n, ok) = (&n[a][..len], &ok[a][..len]);
+                // The segment into the block's first key, then those inside it.
+                let mut count = u64::from(before.valid(a)) & ok[0] & u64::from(before.n[a] * n[0] >= 0.0);
+                for i in 1..len {
+                    count += ok[i - 1] & ok[i] & u64::from(n[i - 1] * n[i] >= 0.0);
+                }
+                on_one_sheet[a] += count as usize;
+                // (NaN, for a key that is not a rotation, is never smaller.)
+                for &n in n {
+                    let m = n.abs();
                     smallest[a] = if m < smallest[a] { m } else { smallest[a] };
                 }
-                before = *k;
             }
+            before = norms[norms.len() - 1];
         }
         SplitKeys {
             keys,
@@ -869,32 +911,45 @@ mod tests {
         }
     }
 
+    /// Keys that probe the checks of N: mostly random, some on the light
+    /// cone for x (w² + x² = y² + z²), zero or not finite, and some with
+    /// |N| for x at the light-cone tolerance, within a few parts in 10¹²
+    /// (the margin of the test without square roots) to either side, of
+    /// either sign.
+    fn probe_key() -> impl Strategy<Value = DQuat> {
+        (
+            (-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0),
+            0usize..8,
+            -40i32..=40,
+        )
+            .prop_map(|((x, y, z, w), special, nudge)| {
+                let mut h = DQuat::from_xyzw(x, y, z, w);
+                match special {
+                    1 => h = DQuat::from_xyzw(x, x, x, x),
+                    5 | 6 => {
+                        let tol = crate::math::split::TOL_NULL * (1.0 + f64::from(nudge) * 5e-11);
+                        let tol = if special == 5 { tol } else { -tol };
+                        let (r1, r2) = (((1.0 + tol) / 2.0).sqrt(), ((1.0 - tol) / 2.0).sqrt());
+                        let (a, b) = (x * 3.0, y * 3.0);
+                        h = DQuat::from_xyzw(
+                            r1 * libm::sin(a),
+                            r2 * libm::cos(b),
+                            r2 * libm::sin(b),
+                            r1 * libm::cos(a),
+                        );
+                    }
+                    2 => h = DQuat::from_xyzw(0.0, 0.0, 0.0, 0.0),
+                    3 => h.y = f64::NAN,
+                    4 => h.z = f64::INFINITY,
+                    _ => {}
+                }
+                h
+            })
+    }
+
     proptest! {
         #[test]
-        fn norms_for_all_axes_are_each_axis_norm_bit_for_bit(
-            (x, y, z, w) in (-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0),
-            special in 0usize..8,
-            nudge in -40i32..=40,
-        ) {
-            let mut h = DQuat::from_xyzw(x, y, z, w);
-            match special {
-                // On the light cone for x (w² + x² = y² + z²), zero, not finite.
-                1 => h = DQuat::from_xyzw(x, x, x, x),
-                // |N| for x at the light-cone tolerance, within a few parts in
-                // 10¹² (the margin of the test without square roots) to either
-                // side, of either sign.
-                5 | 6 => {
-                    let tol = crate::math::split::TOL_NULL * (1.0 + f64::from(nudge) * 5e-11);
-                    let tol = if special == 5 { tol } else { -tol };
-                    let (r1, r2) = (((1.0 + tol) / 2.0).sqrt(), ((1.0 - tol) / 2.0).sqrt());
-                    let (a, b) = (x * 3.0, y * 3.0);
-                    h = DQuat::from_xyzw(r1 * libm::sin(a), r2 * libm::cos(b), r2 * libm::sin(b), r1 * libm::cos(a));
-                }
-                2 => h = DQuat::from_xyzw(0.0, 0.0, 0.0, 0.0),
-                3 => h.y = f64::NAN,
-                4 => h.z = f64::INFINITY,
-                _ => {}
-            }
+        fn norms_for_all_axes_are_each_axis_norm_bit_for_bit(h in probe_key()) {
             let all = split_norms(h);
             let checked = checked_split_norms(normalize(h));
             for (a, axis) in Axis::ALL.into_iter().enumerate() {
@@ -907,6 +962,46 @@ mod tests {
                     }
                     (p, q) => prop_assert_eq!(p, q),
                 }
+            }
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(300))]
+
+        #[test]
+        fn keys_checked_a_block_at_a_time_are_each_keys_checks(
+            keys in proptest::collection::vec(probe_key(), 1..300),
+            // Runs of one kind, so that blocks of 64 keys are all decided
+            // by the one-sum test, or hold keys it cannot decide.
+            run in 1usize..100,
+        ) {
+            let keys: Vec<DQuat> = keys.chunks(run).flat_map(|c| std::iter::repeat_n(c[0], c.len())).chain(keys.iter().copied()).collect();
+            let split = SplitKeys::new(&keys);
+            for (a, axis) in Axis::ALL.into_iter().enumerate() {
+                // Each key's N checked on its own, for this axis alone.
+                let norms: Vec<Result<f64, MathError>> =
+                    keys.iter().map(|&h| normalize(h).and_then(|h| checked_norm(to_split(h, axis)))).collect();
+                for (i, want) in norms.iter().enumerate() {
+                    match (split.norm(i, axis), want) {
+                        (Ok(p), Ok(q)) => prop_assert_eq!(p.to_bits(), q.to_bits(), "key {} axis {}", i, a),
+                        (Err(MathError::LightlikeKey { norm: p }), Err(MathError::LightlikeKey { norm: q })) => {
+                            prop_assert!(p.to_bits() == q.to_bits() || (p.is_nan() && q.is_nan()));
+                        }
+                        (p, q) => prop_assert_eq!(&p, q, "key {} axis {}", i, a),
+                    }
+                }
+                let on_one_sheet = norms
+                    .windows(2)
+                    .filter(|w| matches!((w[0], w[1]), (Ok(n0), Ok(n1)) if n0 * n1 >= 0.0))
+                    .count();
+                prop_assert_eq!(split.segments_on_one_sheet(axis), on_one_sheet, "axis {}", a);
+                let smallest = keys
+                    .iter()
+                    .filter_map(|&h| normalize(h).ok())
+                    .map(|h| split_norm(h, axis).abs())
+                    .fold(f64::INFINITY, f64::min);
+                prop_assert_eq!(split.smallest_norm(axis).to_bits(), smallest.to_bits(), "axis {}", a);
             }
         }
     }
