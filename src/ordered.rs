@@ -32,6 +32,73 @@ pub fn machine_threads() -> usize {
     *THREADS.get_or_init(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
 }
 
+/// The processor a thread runs on, where the system says (Linux with
+/// glibc; elsewhere nothing, and [`Cpu::leave`] does nothing).
+///
+/// A thread started by a busy thread is often placed on the starter's
+/// processor, beside it, and the scheduler can take tens of milliseconds
+/// to move one of them to an idle processor: on two cores, a Minkowski
+/// `resample` of the benchmark's 4× asset lost 7 to 10 ms so in about half
+/// of the runs. [`Cpu::leave`] moves the new thread off at once.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Cpu(Option<usize>);
+
+impl Cpu {
+    /// The processor the calling thread runs on now.
+    pub(crate) fn current() -> Cpu {
+        #[cfg(all(target_os = "linux", target_env = "gnu"))]
+        {
+            // SAFETY: takes nothing; returns −1 on failure.
+            let cpu = unsafe { libc::sched_getcpu() };
+            Cpu(usize::try_from(cpu).ok())
+        }
+        #[cfg(not(all(target_os = "linux", target_env = "gnu")))]
+        Cpu(None)
+    }
+
+    /// Moves the calling thread to another processor it may run on, if
+    /// there is one, and lets it run on every processor it could before:
+    /// a hint for where it starts, which the scheduler is free to change.
+    pub(crate) fn leave(self) {
+        #[cfg(all(target_os = "linux", target_env = "gnu"))]
+        if let (Some(cpu), Some(allowed)) = (self.0, affinity::get())
+            && cpu < libc::CPU_SETSIZE as usize
+        {
+            let mut elsewhere = allowed;
+            // SAFETY: `cpu` is below the set's size; counting reads the set.
+            let others = unsafe {
+                libc::CPU_CLR(cpu, &mut elsewhere);
+                libc::CPU_COUNT(&elsewhere)
+            };
+            // (Setting the set moves the thread at once when it excludes
+            // the processor it runs on; setting it back does not move it.)
+            if others > 0 && affinity::set(&elsewhere) {
+                affinity::set(&allowed);
+            }
+        }
+    }
+}
+
+/// The calling thread's set of allowed processors.
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+mod affinity {
+    const SIZE: usize = std::mem::size_of::<libc::cpu_set_t>();
+
+    /// The set, if the system gives it.
+    pub(crate) fn get() -> Option<libc::cpu_set_t> {
+        // SAFETY: `cpu_set_t` is plain bits, for which zero is valid.
+        let mut set: libc::cpu_set_t = unsafe { std::mem::zeroed() };
+        // SAFETY: writes at most `SIZE` bytes to `set`, for this thread.
+        (unsafe { libc::sched_getaffinity(0, SIZE, &mut set) } == 0).then_some(set)
+    }
+
+    /// Sets it; whether the system did.
+    pub(crate) fn set(set: &libc::cpu_set_t) -> bool {
+        // SAFETY: reads `SIZE` bytes of `set`, for this thread.
+        unsafe { libc::sched_setaffinity(0, SIZE, set) == 0 }
+    }
+}
+
 /// What the workers and the taker share.
 struct State<T> {
     /// The next item a worker takes.
@@ -191,7 +258,11 @@ pub(crate) fn in_order<T: Send, R>(
     };
     std::thread::scope(|scope| {
         for _ in 1..threads.clamp(1, count.max(1)) {
-            scope.spawn(|| shared.work(count, window, &make));
+            let (here, shared, make) = (Cpu::current(), &shared, &make);
+            scope.spawn(move || {
+                here.leave();
+                shared.work(count, window, make)
+            });
         }
         let _stop = StopGuard(&shared);
         let mut next = 0;
@@ -247,6 +318,51 @@ mod tests {
                 assert_eq!(seen, want, "{count} items on {threads} threads");
             }
         }
+    }
+
+    /// A thread on one of two allowed processors that leaves it runs on
+    /// the other, and may again run on both; with one allowed processor it
+    /// stays.
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    #[test]
+    fn a_thread_that_leaves_its_processor_runs_on_another_and_keeps_its_set() {
+        // SAFETY (for the blocks below): the sets are plain bits; the
+        // processors named are below the set's size.
+        let set_of = |cpus: &[usize]| {
+            let mut set: libc::cpu_set_t = unsafe { std::mem::zeroed() };
+            cpus.iter().for_each(|&c| unsafe { libc::CPU_SET(c, &mut set) });
+            set
+        };
+        let same = |a: &libc::cpu_set_t, b: &libc::cpu_set_t| unsafe { libc::CPU_EQUAL(a, b) };
+        // On a thread of its own, whose set ends with it.
+        std::thread::spawn(move || {
+            let allowed = affinity::get().expect("the system gives the thread's processors");
+            let cpus: Vec<usize> = (0..libc::CPU_SETSIZE as usize)
+                .filter(|&c| unsafe { libc::CPU_ISSET(c, &allowed) })
+                .take(2)
+                .collect();
+            let one = set_of(&cpus[..1]);
+            assert!(affinity::set(&one));
+            assert_eq!(Cpu::current(), Cpu(Some(cpus[0])));
+            Cpu::current().leave();
+            assert_eq!(Cpu::current(), Cpu(Some(cpus[0])), "nowhere else to go");
+            assert!(same(&affinity::get().unwrap(), &one));
+            assert!(
+                cpus.len() == 2 || std::env::var_os("CI").is_none(),
+                "CI machines have two processors"
+            );
+            if let [first, second] = cpus[..] {
+                let two = set_of(&cpus);
+                assert!(affinity::set(&two));
+                let here = Cpu::current();
+                assert_eq!(here, Cpu(Some(first)), "a set that holds it does not move it");
+                here.leave();
+                assert_eq!(Cpu::current(), Cpu(Some(second)));
+                assert!(same(&affinity::get().unwrap(), &two));
+            }
+        })
+        .join()
+        .unwrap();
     }
 
     #[test]
