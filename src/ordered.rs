@@ -37,9 +37,9 @@ pub fn machine_threads() -> usize {
 ///
 /// A thread started by a busy thread is often placed on the starter's
 /// processor, beside it, and the scheduler can take tens of milliseconds
-/// to move one of them to an idle processor: on two cores, a Minkowski
-/// `resample` of the benchmark's 4× asset lost 7 to 10 ms so in about half
-/// of the runs. [`Cpu::leave`] moves the new thread off at once.
+/// to move one of them to an idle processor: on two cores, the threads of
+/// a Minkowski `resample` of the benchmark's 4× asset waited 6 to 13 ms so
+/// in 7 of 16 runs. [`Cpu::leave`] moves the new thread off at once.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) struct Cpu(Option<usize>);
 
