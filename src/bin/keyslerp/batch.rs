@@ -134,8 +134,8 @@ pub fn workers(jobs: Option<u16>, count: usize) -> usize {
         .min(count.max(1))
 }
 
-/// Runs `work` on jobs `0..count` on `workers` threads (one worker is the
-/// calling thread), each taking the next job when it is done with one (so
+/// Runs `work` on jobs `0..count` on `workers` threads (one worker: the
+/// calling thread; more: threads of their own), each taking the next job when it is done with one (so
 /// at most `workers` are in hand at once), and hands each result to `done`
 /// in job order, as soon as every
 /// job before it is done. `work` also says whether the job failed; with
