@@ -349,7 +349,7 @@ mod tests {
             assert!(same(&affinity::get().unwrap(), &one));
             assert!(
                 cpus.len() == 2 || std::env::var_os("CI").is_none(),
-                "CI machines have two processors"
+                "the CI machine has two processors or more"
             );
             if let [first, second] = cpus[..] {
                 let two = set_of(&cpus);

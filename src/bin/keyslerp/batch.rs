@@ -135,10 +135,10 @@ pub fn workers(jobs: Option<u16>, count: usize) -> usize {
 }
 
 /// Runs `work` on jobs `0..count` on `workers` threads (one worker: the
-/// calling thread; more: threads of their own), each taking the next job when it is done with one (so
-/// at most `workers` are in hand at once), and hands each result to `done`
-/// in job order, as soon as every
-/// job before it is done. `work` also says whether the job failed; with
+/// calling thread; more: threads of their own), each taking the next job
+/// when it is done with one (so at most `workers` are in hand at once),
+/// and hands each result to `done` in job order, as soon as every job
+/// before it is done. `work` also says whether the job failed; with
 /// `fail_fast`, no job starts after one failed, and `done` is not called
 /// for jobs not run.
 pub fn run<T: Send>(
