@@ -760,7 +760,59 @@ impl ComponentType {
 pub(crate) enum FileBytes {
     Heap(Vec<u8>),
     #[cfg(target_os = "linux")]
-    Mapped(memmap2::MmapMut),
+    Mapped(Aligned),
+}
+
+/// Bytes in an anonymous mapping of their own, from its first 2 MiB
+/// boundary on ([`read_large`]).
+#[cfg(target_os = "linux")]
+pub(crate) struct Aligned {
+    map: memmap2::MmapMut,
+    start: usize,
+    len: usize,
+}
+
+/// The size of a transparent huge page on x86_64 and on aarch64 with 4 KiB
+/// pages. Elsewhere aligning to it costs nothing but the unused part of
+/// the mapping, which is never touched.
+#[cfg(target_os = "linux")]
+const HUGE_PAGE: usize = 2 << 20;
+
+#[cfg(target_os = "linux")]
+impl Aligned {
+    /// `len` bytes of zeros, starting at a [`HUGE_PAGE`] boundary and
+    /// advised for transparent huge pages: the kernel places a mapping
+    /// whose length is not a multiple of 2 MiB anywhere, and only the huge
+    /// pages that lie whole inside it can be huge (a 6.4 MB mapping had
+    /// kept 2.2 MB of it, 550 pages, faulted in one by one). The pages of
+    /// the last partial huge page are ordinary ones, so the memory used is
+    /// `len` rounded up to a page.
+    fn zeroed(len: usize) -> std::io::Result<Aligned> {
+        let map = memmap2::MmapOptions::new()
+            .len(len.checked_add(HUGE_PAGE).ok_or(std::io::ErrorKind::OutOfMemory)?)
+            .map_anon()?;
+        let start = (map.as_ptr() as usize).next_multiple_of(HUGE_PAGE) - map.as_ptr() as usize;
+        // Advice only: without huge pages, the pages are faulted in one by
+        // one as usual.
+        let _ = map.advise_range(memmap2::Advice::HugePage, start, len);
+        Ok(Aligned { map, start, len })
+    }
+}
+
+#[cfg(target_os = "linux")]
+impl std::ops::Deref for Aligned {
+    type Target = [u8];
+
+    fn deref(&self) -> &[u8] {
+        &self.map[self.start..self.start + self.len]
+    }
+}
+
+#[cfg(target_os = "linux")]
+impl std::ops::DerefMut for Aligned {
+    fn deref_mut(&mut self) -> &mut [u8] {
+        &mut self.map[self.start..self.start + self.len]
+    }
 }
 
 impl FileBytes {
@@ -769,11 +821,7 @@ impl FileBytes {
         match self {
             FileBytes::Heap(bytes) => bytes.truncate(len),
             #[cfg(target_os = "linux")]
-            FileBytes::Mapped(bytes) => {
-                if len < bytes.len() {
-                    *self = FileBytes::Heap(bytes[..len].to_vec());
-                }
-            }
+            FileBytes::Mapped(bytes) => bytes.len = bytes.len.min(len),
         }
     }
 }
@@ -826,10 +874,11 @@ fn read_file(path: &Path) -> std::io::Result<FileBytes> {
 ///
 /// Most of the time of reading a large file that is in the page cache goes
 /// to faulting in the fresh pages that receive it, and to copying it. So on
-/// Linux a large file is read into an anonymous mapping of its own, advised
-/// for transparent huge pages (one fault per 2 MiB instead of 512, where
-/// the system allows them), and a larger one in pieces on up to four
-/// threads at once, so that faults and copies happen on every core.
+/// Linux a large file is read into an anonymous mapping of its own, aligned
+/// and advised for transparent huge pages (one fault per 2 MiB instead of
+/// 512, where the system allows them: [`Aligned`]), and a larger one in
+/// pieces of whole huge pages on up to four threads at once, so that faults
+/// and copies happen on every core.
 #[cfg(target_os = "linux")]
 fn read_large(file: &std::fs::File, len: u64) -> std::io::Result<Option<(FileBytes, bool)>> {
     use std::os::unix::fs::FileExt;
@@ -839,16 +888,14 @@ fn read_large(file: &std::fs::File, len: u64) -> std::io::Result<Option<(FileByt
     if len < LARGE_READ {
         return Ok(None);
     }
-    let mut bytes = memmap2::MmapOptions::new().len(size).map_anon()?;
-    // Advice only: without huge pages, the pages are faulted in one by one
-    // as usual.
-    let _ = bytes.advise(memmap2::Advice::HugePage);
+    let mut bytes = Aligned::zeroed(size)?;
     let threads = if len >= PARALLEL_READ {
         crate::ordered::machine_threads().min(4)
     } else {
         1
     };
-    let piece = size.div_ceil(threads);
+    // Pieces of whole huge pages, so that no two threads fault in the same.
+    let piece = size.div_ceil(HUGE_PAGE).div_ceil(threads) * HUGE_PAGE;
     let read = |(i, chunk): (usize, &mut [u8])| file.read_exact_at(chunk, (i * piece) as u64);
     let read = if threads == 1 {
         read((0, &mut bytes))
@@ -1154,6 +1201,29 @@ mod tests {
         }
     }
 
+    /// Fresh aligned memory is zeros from a huge page's start, as long as
+    /// asked, and shortened it keeps its start.
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn aligned_memory_starts_at_a_huge_page() {
+        for len in [1, 4096, HUGE_PAGE - 1, HUGE_PAGE, 3 * HUGE_PAGE + 12345] {
+            let mut bytes = FileBytes::Mapped(Aligned::zeroed(len).unwrap());
+            assert_eq!(bytes.len(), len);
+            assert_eq!(bytes.as_ptr() as usize % HUGE_PAGE, 0, "{len}");
+            assert!(bytes.iter().all(|&b| b == 0));
+            let FileBytes::Mapped(aligned) = &mut bytes else {
+                unreachable!()
+            };
+            if let Some(last) = aligned.last_mut() {
+                *last = 7;
+            }
+            let start = bytes.as_ptr();
+            bytes.truncate(len - 1);
+            assert_eq!((bytes.len(), bytes.as_ptr()), (len - 1, start));
+            assert!(bytes.iter().all(|&b| b == 0));
+        }
+    }
+
     #[test]
     fn large_files_read_in_pieces_are_the_file() {
         let dir = tempfile::tempdir().unwrap();
@@ -1165,8 +1235,10 @@ mod tests {
             std::fs::write(&big, &bytes).unwrap();
             let read = read_file(&big).unwrap();
             assert!(*read == bytes[..], "{len} bytes");
-            // On Linux, in memory of its own.
+            // On Linux, in memory of its own, from a huge page's start.
             assert_eq!(matches!(read, FileBytes::Heap(_)), cfg!(not(target_os = "linux")));
+            #[cfg(target_os = "linux")]
+            assert_eq!(read.as_ptr() as usize % HUGE_PAGE, 0, "{len} bytes");
         }
         let bytes = vec![7u8; 1000];
         let small = dir.path().join("small.glb");
