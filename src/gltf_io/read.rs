@@ -1207,16 +1207,12 @@ mod tests {
     #[test]
     fn aligned_memory_starts_at_a_huge_page() {
         for len in [1, 4096, HUGE_PAGE - 1, HUGE_PAGE, 3 * HUGE_PAGE + 12345] {
-            let mut bytes = FileBytes::Mapped(Aligned::zeroed(len).unwrap());
-            assert_eq!(bytes.len(), len);
-            assert_eq!(bytes.as_ptr() as usize % HUGE_PAGE, 0, "{len}");
-            assert!(bytes.iter().all(|&b| b == 0));
-            let FileBytes::Mapped(aligned) = &mut bytes else {
-                unreachable!()
-            };
-            if let Some(last) = aligned.last_mut() {
-                *last = 7;
-            }
+            let mut aligned = Aligned::zeroed(len).unwrap();
+            assert_eq!(aligned.len(), len);
+            assert_eq!(aligned.as_ptr() as usize % HUGE_PAGE, 0, "{len}");
+            assert!(aligned.iter().all(|&b| b == 0));
+            aligned[len - 1] = 7;
+            let mut bytes = FileBytes::Mapped(aligned);
             let start = bytes.as_ptr();
             bytes.truncate(len - 1);
             assert_eq!((bytes.len(), bytes.as_ptr()), (len - 1, start));
