@@ -205,6 +205,24 @@ impl KeyNorms {
         rotation: false,
     };
 
+    /// The bit of [`KeyNorms::flags`] that says the key is a rotation.
+    const ROTATION: u8 = 1 << 3;
+
+    /// `valid`, with [`KeyNorms::ROTATION`] for a rotation.
+    fn flags(&self) -> u8 {
+        self.valid | if self.rotation { KeyNorms::ROTATION } else { 0 }
+    }
+
+    /// The norms `n` of a key whose [`KeyNorms::flags`] are `flags`.
+    #[inline(always)]
+    fn from_flags(n: [f64; 3], flags: u8) -> KeyNorms {
+        KeyNorms {
+            n,
+            valid: flags & !KeyNorms::ROTATION,
+            rotation: flags & KeyNorms::ROTATION != 0,
+        }
+    }
+
     /// Whether the key has an N for the axis of index `a`.
     #[inline(always)]
     fn valid(&self, a: usize) -> bool {
@@ -275,17 +293,18 @@ impl KeyNorms {
         }
     }
 
-    /// Why a segment from a key of norms `k0` to one of `k1` has no path
-    /// when they do not both have an N for the axis of index `a`, as the
-    /// checks of the pair find it: first whether both keys are rotations,
-    /// then the first key's N, then the second's.
-    fn failure(k0: &KeyNorms, k1: &KeyNorms, a: usize) -> MathError {
-        if !(k0.rotation && k1.rotation) {
+    /// Why a segment from a key of [`KeyNorms::flags`] `f0` and N `n0` for
+    /// the axis of index `a` to one of `f1` and `n1` has no path when they
+    /// do not both have an N for that axis, as the checks of the pair find
+    /// it: first whether both keys are rotations, then the first key's N,
+    /// then the second's.
+    fn failure((f0, n0): (u8, f64), (f1, n1): (u8, f64), a: usize) -> MathError {
+        if f0 & f1 & KeyNorms::ROTATION == 0 {
             MathError::NotARotation
-        } else if !k0.valid(a) {
-            MathError::LightlikeKey { norm: k0.n[a] }
+        } else if (f0 >> a) & 1 == 0 {
+            MathError::LightlikeKey { norm: n0 }
         } else {
-            MathError::LightlikeKey { norm: k1.n[a] }
+            MathError::LightlikeKey { norm: n1 }
         }
     }
 
@@ -398,7 +417,14 @@ fn cosine(valid: bool, opposite: bool, n0: f64, b: f64, n1: f64, hemisphere: Hem
 pub struct SplitKeys<'a> {
     /// The unit keys (NaN where a key could not be normalised).
     keys: Cow<'a, [DQuat]>,
-    norms: Vec<KeyNorms>,
+    /// The keys' components x, y, z and w, an array each, and their
+    /// checked N as arrays too ([`KeyNorms`]: N for x, y and z, and each
+    /// key's [`KeyNorms::flags`]): the loops over segments read the two
+    /// keys of each from arrays, which the compiler makes vector
+    /// instructions of.
+    components: [Vec<f64>; 4],
+    n: [Vec<f64>; 3],
+    flags: Vec<u8>,
     /// [`SplitKeys::segments_on_one_sheet`] for x, y and z.
     on_one_sheet: [usize; 3],
     /// [`SplitKeys::smallest_norm`] for x, y and z.
@@ -428,7 +454,10 @@ impl<'a> SplitKeys<'a> {
         /// Keys taken at a time: each pass over a block is short and
         /// simple enough for the compiler to keep in registers.
         const BLOCK: usize = 64;
-        let mut norms: Vec<KeyNorms> = Vec::with_capacity(keys.len());
+        let count = keys.len();
+        let mut components: [Vec<f64>; 4] = std::array::from_fn(|_| Vec::with_capacity(count));
+        let mut norms: [Vec<f64>; 3] = std::array::from_fn(|_| Vec::with_capacity(count));
+        let mut flags = Vec::with_capacity(count);
         // With the norms, a block at a time: the segments whose keys have
         // N of one sign, and each axis's smallest |N|.
         let mut on_one_sheet = [0; 3];
@@ -441,6 +470,7 @@ impl<'a> SplitKeys<'a> {
         let mut sum = [0.0; BLOCK];
         // Whether each key has an N for the axis: 1 or 0, as wide as N.
         let mut ok = [[0u64; BLOCK]; 3];
+        let mut bits = [0u8; BLOCK];
         for block in keys.chunks(BLOCK) {
             let len = block.len();
             // The one-sum test of `KeyNorms::of_clear_key`, a step at a time.
@@ -456,17 +486,14 @@ impl<'a> SplitKeys<'a> {
                     ok[a][i] = u64::from(valid[a]);
                 }
             }
-            let start = norms.len();
-            norms.extend((0..len).map(|i| KeyNorms {
-                n: [n[0][i], n[1][i], n[2][i]],
-                valid: (ok[0][i] | (ok[1][i] << 1) | (ok[2][i] << 2)) as u8,
-                rotation: true,
-            }));
+            for i in 0..len {
+                bits[i] = (ok[0][i] | (ok[1][i] << 1) | (ok[2][i] << 2)) as u8 | KeyNorms::ROTATION;
+            }
             // A key the one-sum test cannot decide: the block's keys take
             // the exact test, whose results the passes below read.
             if unclear {
-                for (i, (k, &h)) in norms[start..].iter_mut().zip(block).enumerate() {
-                    *k = if h.x.is_nan() {
+                for (i, &h) in block.iter().enumerate() {
+                    let k = if h.x.is_nan() {
                         KeyNorms::NOT_A_ROTATION
                     } else {
                         KeyNorms::of_key(h)
@@ -474,8 +501,16 @@ impl<'a> SplitKeys<'a> {
                     for a in 0..3 {
                         (n[a][i], ok[a][i]) = (k.n[a], u64::from(k.valid(a)));
                     }
+                    bits[i] = k.flags();
                 }
             }
+            for (array, n) in norms.iter_mut().zip(&n) {
+                array.extend_from_slice(&n[..len]);
+            }
+            for (c, array) in components.iter_mut().enumerate() {
+                array.extend(block.iter().map(|h| h.to_array()[c]));
+            }
+            flags.extend_from_slice(&bits[..len]);
             for a in 0..3 {
                 let (n, ok) = (&n[a][..len], &ok[a][..len]);
                 // The segment into the block's first key, then those inside it.
@@ -490,14 +525,21 @@ impl<'a> SplitKeys<'a> {
                     smallest[a] = if m < smallest[a] { m } else { smallest[a] };
                 }
             }
-            before = norms[norms.len() - 1];
+            before = KeyNorms::from_flags([n[0][len - 1], n[1][len - 1], n[2][len - 1]], bits[len - 1]);
         }
         SplitKeys {
             keys,
-            norms,
+            components,
+            n: norms,
+            flags,
             on_one_sheet,
             smallest,
         }
+    }
+
+    /// The checked N of key `i` for x, y and z.
+    fn key_norms(&self, i: usize) -> KeyNorms {
+        KeyNorms::from_flags(std::array::from_fn(|a| self.n[a][i]), self.flags[i])
     }
 
     /// The keys, of unit length, as the segments use them.
@@ -513,14 +555,13 @@ impl<'a> SplitKeys<'a> {
 
     /// How many keys have |N| below `bound` for `axis`.
     pub fn norms_below(&self, axis: Axis, bound: f64) -> usize {
-        let a = axis.index();
-        self.norms.iter().filter(|k| k.n[a].abs() < bound).count()
+        self.n[axis.index()].iter().filter(|n| n.abs() < bound).count()
     }
 
     /// The checked N of key `i` for `axis`: `Err` for a key that is not a
     /// rotation or lies on the light cone (`|N| ≤ 1e−6`).
     pub fn norm(&self, i: usize, axis: Axis) -> Result<f64, MathError> {
-        self.norms[i].checked(axis.index())
+        self.key_norms(i).checked(axis.index())
     }
 
     /// The segments whose keys pass the checks that need no pair: both
@@ -584,33 +625,89 @@ impl<'a> SplitKeys<'a> {
         /// exact test (rounding moves it by a few parts in 10⁹).
         const MARGIN: f64 = 1e-6;
         const T2: f64 = (-1.0 + TOL_ANTI) * (-1.0 + TOL_ANTI);
+        /// Segments counted at a time, without a branch, before the count
+        /// is compared with `slack`.
+        const BLOCK: usize = 256;
         let axis = Axis::ALL[A];
-        let mut no_geodesic = 0;
-        for (h, k) in self.keys.windows(2).zip(self.norms.windows(2)) {
-            let (n0, n1) = (k[0].n[A], k[1].n[A]);
+        let all = self.pairs::<A>();
+        let segments = all.len();
+        // Whether segment `i` of `pairs` fails by the test without square
+        // roots, and whether it lies too near the bound for that test to
+        // decide.
+        #[inline(always)]
+        fn test(pairs: &Pairs<'_>, i: usize) -> (bool, bool, bool) {
+            let (n0, n1) = (pairs.n0[i], pairs.n1[i]);
             let nn = n0 * n1;
-            let on_one_sheet = k[0].valid(A) & k[1].valid(A) & (nn >= 0.0);
-            let opposite = h[0].dot(h[1]) < 0.0;
-            let b = to_split(h[0], axis).bilinear(to_split(h[1], axis));
-            let b = n0.signum() * negate_if(opposite, b);
+            let on_one_sheet = pairs.valid(i) & (nn >= 0.0);
+            let opposite = pairs.opposite(i);
+            let b = n0.signum() * negate_if(opposite, pairs.bilinear(i));
             let (b2, bound) = (b * b, T2 * nn);
             let near = on_one_sheet & (b < 0.0) & ((b2 - bound).abs() <= MARGIN * bound);
+            (on_one_sheet & (b < 0.0) & (b2 > bound), near, opposite)
+        }
+        let mut no_geodesic = 0;
+        let mut start = 0;
+        while start < segments {
+            let end = segments.min(start + BLOCK);
+            let pairs = all.range(start, end);
+            let (mut fails, mut near) = (0, false);
+            for i in 0..pairs.len() {
+                let (f, n, _) = test(&pairs, i);
+                fails += usize::from(f);
+                near |= n;
+            }
             // (Rare, so the branch is predicted: everything else is decided
             // without one.)
-            let fails = if near {
+            if near {
                 // Near the bound: c as the plan computes it.
-                let (s0, s1) = (inv_sqrt_n(Some(n0)), inv_sqrt_n(Some(n1)));
-                let (p, q) = (to_split(h[0], axis) * s0, to_split(h[1], axis) * s1);
-                cosine(true, opposite, n0, p.bilinear(q), n1, Hemisphere::Euclidean).1 == Outcome::NoGeodesic
-            } else {
-                on_one_sheet & (b < 0.0) & (b2 > bound)
-            };
-            no_geodesic += usize::from(fails);
+                fails = (0..pairs.len())
+                    .filter(|&i| match test(&pairs, i) {
+                        (_, true, opposite) => {
+                            let (h0, h1) = (self.keys[start + i], self.keys[start + i + 1]);
+                            let (n0, n1) = (pairs.n0[i], pairs.n1[i]);
+                            let (s0, s1) = (inv_sqrt_n(Some(n0)), inv_sqrt_n(Some(n1)));
+                            let (p, q) = (to_split(h0, axis) * s0, to_split(h1, axis) * s1);
+                            cosine(true, opposite, n0, p.bilinear(q), n1, Hemisphere::Euclidean).1
+                                == Outcome::NoGeodesic
+                        }
+                        (fails, false, _) => fails,
+                    })
+                    .count();
+            }
+            no_geodesic += fails;
             if no_geodesic > slack {
                 return None;
             }
+            start = end;
         }
         Some(no_geodesic)
+    }
+
+    /// The segments' two keys as arrays of one length each, for the axis
+    /// of index `A`.
+    #[inline(always)]
+    fn pairs<'k, const A: usize>(&'k self) -> Pairs<'k> {
+        let len = self.keys.len();
+        let segments = len.saturating_sub(1);
+        let [x, y, z, w] = self.components.each_ref().map(|c| &c[..len]);
+        let xyz = [x, y, z];
+        // The split form for the axis ([`to_split`]): w, the axis's
+        // component, then the other two in x, y, z order.
+        let split = [w, xyz[A], xyz[(A + 1) % 3], xyz[(A + 2) % 3]];
+        let first = |c: &'k [f64]| -> &'k [f64] { &c[..segments] };
+        let second = |c: &'k [f64]| -> &'k [f64] { &c[len - segments..] };
+        let (n, flags) = (&self.n[A][..len], &self.flags[..len]);
+        Pairs {
+            axis: A,
+            h0: [x, y, z, w].map(first),
+            h1: [x, y, z, w].map(second),
+            p0: split.map(first),
+            p1: split.map(second),
+            n0: first(n),
+            n1: second(n),
+            f0: &flags[..segments],
+            f1: &flags[len - segments..],
+        }
     }
 
     /// [`SplitKeys::segments`] for the axis of index `A` and the Lorentz rule
@@ -622,43 +719,51 @@ impl<'a> SplitKeys<'a> {
         } else {
             Hemisphere::Euclidean
         };
-        let inv_sqrt_n: Vec<f64> = self
-            .norms
+        let pairs = self.pairs::<A>();
+        let segments = pairs.len();
+        let (n, flags) = (&self.n[A], &self.flags);
+        let inv_sqrt_n: Vec<f64> = n
             .iter()
-            .map(|k| inv_sqrt_n(k.valid(A).then_some(k.n[A])))
+            .zip(flags)
+            .map(|(&n, &f)| inv_sqrt_n(((f >> A) & 1 != 0).then_some(n)))
             .collect();
+        let (s0, s1) = (&inv_sqrt_n[..segments], &inv_sqrt_n[inv_sqrt_n.len() - segments..]);
+        let mut c = vec![0.0; segments];
+        let mut outcome = vec![Outcome::Path; segments];
         let (mut paths, mut long_way, mut obtuse) = (0, 0, 0);
-        let segments = inv_sqrt_n.len().saturating_sub(1);
-        let mut planned = Vec::with_capacity(segments);
-        // The segments without a path, listed without a branch: each
-        // segment's index is written at the end of the list, which grows
-        // only when the segment fails.
-        let mut failed = vec![0; segments];
-        // A loop, not a closure: the axis and the rule stay constants in it.
-        for (i, ((h, k), s)) in self
-            .keys
-            .windows(2)
-            .zip(self.norms.windows(2))
-            .zip(inv_sqrt_n.windows(2))
-            .enumerate()
-        {
-            let opposite = h[0].dot(h[1]) < 0.0;
-            let (p, q) = (to_split(h[0], axis) * s[0], to_split(h[1], axis) * s[1]);
-            let valid = k[0].valid(A) & k[1].valid(A);
-            let (c, outcome) = cosine(valid, opposite, k[0].n[A], p.bilinear(q), k[1].n[A], hemisphere);
-            let path = matches!(outcome, Outcome::Path | Outcome::Negated);
+        // A pass over the segments with the same operations on the same
+        // values as `minkowski_info`, and no branch: each key's split form
+        // rescaled to |N| = 1 as `to_split(h, axis) * s` computes it.
+        for (i, (c, o)) in c.iter_mut().zip(&mut outcome).enumerate() {
+            let (p, q, s0, s1) = (&pairs.p0, &pairs.p1, s0[i], s1[i]);
+            // `SplitQuat::bilinear` of the rescaled forms, in its order.
+            let b = (p[0][i] * s0) * (q[0][i] * s1) + (p[1][i] * s0) * (q[1][i] * s1)
+                - (p[2][i] * s0) * (q[2][i] * s1)
+                - (p[3][i] * s0) * (q[3][i] * s1);
+            let opposite = pairs.opposite(i);
+            let (ci, oi) = cosine(pairs.valid(i), opposite, pairs.n0[i], b, pairs.n1[i], hemisphere);
+            let path = matches!(oi, Outcome::Path | Outcome::Negated);
             paths += usize::from(path);
             // The representative ±h1 against the Euclidean one.
-            long_way += usize::from(path & ((outcome == Outcome::Negated) != opposite));
-            obtuse += usize::from(path & (hemisphere == Hemisphere::Euclidean) & (c < 0.0));
-            planned.push(Planned { c, outcome });
-            failed[i + usize::from(path) - paths] = i;
+            long_way += usize::from(path & ((oi == Outcome::Negated) != opposite));
+            obtuse += usize::from(path & (hemisphere == Hemisphere::Euclidean) & (ci < 0.0));
+            (*c, *o) = (ci, oi);
         }
-        failed.truncate(segments - paths);
+        // The segments without a path, listed without a branch: each
+        // segment's index is written at the end of the list, which grows
+        // only when the segment fails (into a last slot once all are in).
+        let mut failed = vec![0; segments - paths + 1];
+        let mut failures = 0;
+        for (i, o) in outcome.iter().enumerate() {
+            failed[failures] = i;
+            failures += usize::from(!matches!(o, Outcome::Path | Outcome::Negated));
+        }
+        failed.truncate(failures);
         AxisSegments {
             axis,
             inv_sqrt_n,
-            planned,
+            c,
+            outcome,
             failed,
             paths,
             long_way,
@@ -667,11 +772,67 @@ impl<'a> SplitKeys<'a> {
     }
 }
 
-/// One planned segment: its `c` and what its checks found.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-struct Planned {
-    c: f64,
-    outcome: Outcome,
+/// The segments of [`SplitKeys`] for one axis, each key of each segment
+/// read from arrays of one length ([`SplitKeys::pairs`]): the first keys'
+/// components (x, y, z, w), split forms (not rescaled), N and
+/// [`KeyNorms::flags`], and the same of the second keys.
+struct Pairs<'k> {
+    axis: usize,
+    h0: [&'k [f64]; 4],
+    h1: [&'k [f64]; 4],
+    p0: [&'k [f64]; 4],
+    p1: [&'k [f64]; 4],
+    n0: &'k [f64],
+    n1: &'k [f64],
+    f0: &'k [u8],
+    f1: &'k [u8],
+}
+
+impl<'k> Pairs<'k> {
+    /// How many segments.
+    #[inline(always)]
+    fn len(&self) -> usize {
+        self.n0.len()
+    }
+
+    /// Segments `start..end` alone.
+    #[inline(always)]
+    fn range(&self, start: usize, end: usize) -> Pairs<'k> {
+        let f = |c: &'k [f64]| -> &'k [f64] { &c[start..end] };
+        Pairs {
+            axis: self.axis,
+            h0: self.h0.map(f),
+            h1: self.h1.map(f),
+            p0: self.p0.map(f),
+            p1: self.p1.map(f),
+            n0: f(self.n0),
+            n1: f(self.n1),
+            f0: &self.f0[start..end],
+            f1: &self.f1[start..end],
+        }
+    }
+
+    /// Whether segment `i`'s keys lie in opposite hemispheres: `DQuat::dot`
+    /// in its order, below 0.
+    #[inline(always)]
+    fn opposite(&self, i: usize) -> bool {
+        let (a, b) = (&self.h0, &self.h1);
+        a[0][i] * b[0][i] + a[1][i] * b[1][i] + a[2][i] * b[2][i] + a[3][i] * b[3][i] < 0.0
+    }
+
+    /// `B(P, Q)` of segment `i`'s split forms, as `SplitQuat::bilinear`
+    /// computes it.
+    #[inline(always)]
+    fn bilinear(&self, i: usize) -> f64 {
+        let (p, q) = (&self.p0, &self.p1);
+        p[0][i] * q[0][i] + p[1][i] * q[1][i] - p[2][i] * q[2][i] - p[3][i] * q[3][i]
+    }
+
+    /// Whether both keys of segment `i` have an N for the axis.
+    #[inline(always)]
+    fn valid(&self, i: usize) -> bool {
+        ((self.f0[i] & self.f1[i]) >> self.axis) & 1 != 0
+    }
 }
 
 /// The segments of a track planned for one timelike axis
@@ -681,7 +842,9 @@ pub struct AxisSegments {
     axis: Axis,
     /// Each key's `1/√|N|` (1 when N failed its check).
     inv_sqrt_n: Vec<f64>,
-    planned: Vec<Planned>,
+    /// Each segment's `c` and what its checks found.
+    c: Vec<f64>,
+    outcome: Vec<Outcome>,
     /// The segments without a path, in order.
     failed: Vec<usize>,
     paths: usize,
@@ -709,17 +872,15 @@ impl AxisSegments {
             "segments planned from these keys"
         );
         let a = self.axis.index();
+        let (n, flags) = (&keys.n[a], &keys.flags);
         self.failed.iter().map(move |&i| {
-            let (k0, k1) = (&keys.norms[i], &keys.norms[i + 1]);
-            let planned = self.planned[i];
-            let error = match planned.outcome {
+            let error = match self.outcome[i] {
                 // (`failed` lists no segment with a path.)
-                Outcome::Key | Outcome::Path | Outcome::Negated => KeyNorms::failure(k0, k1, a),
-                Outcome::MixedSign => MathError::MixedSign {
-                    n0: k0.n[a],
-                    n1: k1.n[a],
-                },
-                Outcome::NoGeodesic => MathError::NoGeodesic { c: planned.c },
+                Outcome::Key | Outcome::Path | Outcome::Negated => {
+                    KeyNorms::failure((flags[i], n[i]), (flags[i + 1], n[i + 1]), a)
+                }
+                Outcome::MixedSign => MathError::MixedSign { n0: n[i], n1: n[i + 1] },
+                Outcome::NoGeodesic => MathError::NoGeodesic { c: self.c[i] },
             };
             (i, error)
         })
@@ -742,7 +903,8 @@ impl AxisSegments {
     pub fn prepare(self) -> PreparedSegments {
         PreparedSegments {
             inv_sqrt_n: self.inv_sqrt_n,
-            planned: self.planned,
+            c: self.c,
+            outcome: self.outcome,
         }
     }
 }
@@ -753,7 +915,8 @@ impl AxisSegments {
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct PreparedSegments {
     inv_sqrt_n: Vec<f64>,
-    planned: Vec<Planned>,
+    c: Vec<f64>,
+    outcome: Vec<Outcome>,
 }
 
 impl PreparedSegments {
@@ -765,7 +928,7 @@ impl PreparedSegments {
     #[inline(always)]
     pub fn segment(&self, keys: &[DQuat], i: usize) -> Option<Segment> {
         debug_assert_eq!(keys.len(), self.inv_sqrt_n.len(), "segments planned from these keys");
-        let Planned { c, outcome } = self.planned[i];
+        let (c, outcome) = (self.c[i], self.outcome[i]);
         if !matches!(outcome, Outcome::Path | Outcome::Negated) {
             return None;
         }
@@ -778,12 +941,12 @@ impl PreparedSegments {
 
     /// How many segments there are (one fewer than keys, or none).
     pub fn len(&self) -> usize {
-        self.planned.len()
+        self.c.len()
     }
 
     /// Whether there are no segments.
     pub fn is_empty(&self) -> bool {
-        self.planned.is_empty()
+        self.c.is_empty()
     }
 }
 
@@ -883,7 +1046,7 @@ mod tests {
             for (a, axis) in Axis::ALL.into_iter().enumerate() {
                 let n: Vec<f64> = once.iter().map(|&k| split_norm(k, axis)).collect();
                 for (i, n) in n.iter().enumerate() {
-                    prop_assert_eq!(unit.norms[i].n[a].to_bits(), n.to_bits());
+                    prop_assert_eq!(unit.n[a][i].to_bits(), n.to_bits());
                 }
                 let smallest = n.iter().map(|n| n.abs()).fold(f64::INFINITY, f64::min);
                 prop_assert_eq!(unit.smallest_norm(axis).to_bits(), smallest.to_bits());
