@@ -402,6 +402,19 @@ fn cosine(valid: bool, opposite: bool, n0: f64, b: f64, n1: f64, hemisphere: Hem
     (c, if valid { outcome } else { Outcome::Key })
 }
 
+/// Whether the loops over keys and segments of [`SplitKeys`] run with
+/// AVX2's four-wide vectors (on x86-64 processors that have it) rather
+/// than two-wide ones. Either way each key and segment is computed with the
+/// same operations in the same order, element by element (no fused
+/// multiply-add, and every sum across elements is a count of integers or
+/// a smallest value), so the results are the same bit for bit: a test
+/// compares the two.
+#[cfg(target_arch = "x86_64")]
+#[inline]
+fn has_avx2() -> bool {
+    std::arch::is_x86_feature_detected!("avx2")
+}
+
 /// The keys of a track prepared for Minkowski segments on any timelike
 /// axis: each key of unit Euclidean length, as segments use it, and its N
 /// for x, y and z checked, once and without building segments.
@@ -449,8 +462,27 @@ impl<'a> SplitKeys<'a> {
     }
 
     /// The checks of unit `keys` (NaN marks those that could not be
-    /// normalised).
+    /// normalised), with wide vectors where the processor has them
+    /// ([`has_avx2`]).
     fn checked(keys: Cow<'a, [DQuat]>) -> SplitKeys<'a> {
+        #[cfg(target_arch = "x86_64")]
+        if has_avx2() {
+            // SAFETY: the processor has AVX2.
+            return unsafe { SplitKeys::checked_avx2(keys) };
+        }
+        SplitKeys::checked_in(keys)
+    }
+
+    /// [`SplitKeys::checked_in`] compiled for AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn checked_avx2(keys: Cow<'a, [DQuat]>) -> SplitKeys<'a> {
+        SplitKeys::checked_in(keys)
+    }
+
+    /// [`SplitKeys::checked`] for any processor.
+    #[inline(always)]
+    fn checked_in(keys: Cow<'a, [DQuat]>) -> SplitKeys<'a> {
         /// Keys taken at a time: each pass over a block is short and
         /// simple enough for the compiler to keep in registers.
         const BLOCK: usize = 64;
@@ -621,6 +653,24 @@ impl<'a> SplitKeys<'a> {
     /// rule for the axis of index `A` ([`SplitKeys::count_paths`]); `None`
     /// once there are more than `slack`.
     fn count_no_geodesic<const A: usize>(&self, slack: usize) -> Option<usize> {
+        #[cfg(target_arch = "x86_64")]
+        if has_avx2() {
+            // SAFETY: the processor has AVX2.
+            return unsafe { self.count_no_geodesic_avx2::<A>(slack) };
+        }
+        self.count_no_geodesic_in::<A>(slack)
+    }
+
+    /// [`SplitKeys::count_no_geodesic_in`] compiled for AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn count_no_geodesic_avx2<const A: usize>(&self, slack: usize) -> Option<usize> {
+        self.count_no_geodesic_in::<A>(slack)
+    }
+
+    /// [`SplitKeys::count_no_geodesic`] for any processor.
+    #[inline(always)]
+    fn count_no_geodesic_in<const A: usize>(&self, slack: usize) -> Option<usize> {
         /// Pairs whose `B²` is within this fraction of `T² N0 N1` take the
         /// exact test (rounding moves it by a few parts in 10⁹).
         const MARGIN: f64 = 1e-6;
@@ -713,6 +763,24 @@ impl<'a> SplitKeys<'a> {
     /// [`SplitKeys::segments`] for the axis of index `A` and the Lorentz rule
     /// if `LORENTZ`, else the Euclidean one.
     fn plan_with<const A: usize, const LORENTZ: bool>(&self) -> AxisSegments {
+        #[cfg(target_arch = "x86_64")]
+        if has_avx2() {
+            // SAFETY: the processor has AVX2.
+            return unsafe { self.plan_avx2::<A, LORENTZ>() };
+        }
+        self.plan_in::<A, LORENTZ>()
+    }
+
+    /// [`SplitKeys::plan_in`] compiled for AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn plan_avx2<const A: usize, const LORENTZ: bool>(&self) -> AxisSegments {
+        self.plan_in::<A, LORENTZ>()
+    }
+
+    /// [`SplitKeys::plan_with`] for any processor.
+    #[inline(always)]
+    fn plan_in<const A: usize, const LORENTZ: bool>(&self) -> AxisSegments {
         let axis = Axis::ALL[A];
         let hemisphere = if LORENTZ {
             Hemisphere::Lorentz
@@ -1108,6 +1176,87 @@ mod tests {
                 }
                 h
             })
+    }
+
+    /// Whether the AVX2 loops can be compared with the two-wide ones here:
+    /// on CI, whose machine has AVX2, they must.
+    #[cfg(target_arch = "x86_64")]
+    // A test that cannot compare says so.
+    #[allow(clippy::print_stderr)]
+    fn avx2_to_compare() -> bool {
+        let ci = std::env::var("CI").is_ok_and(|v| v == "true");
+        assert!(
+            has_avx2() || !ci,
+            "CI's machine has no AVX2: the AVX2 loops go untested"
+        );
+        if !has_avx2() {
+            eprintln!("no AVX2 on this processor: its loops are not compared");
+        }
+        has_avx2()
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    proptest! {
+        #[test]
+        fn wide_vectors_check_and_plan_bit_for_bit_as_narrow_ones(
+            keys in proptest::collection::vec(probe_key(), 1..600),
+            // Runs of one key, and pairs at the antipodal bound, so that
+            // segments of every outcome and the count's exact test occur.
+            run in 1usize..40,
+            bound in proptest::bool::ANY,
+        ) {
+            if !avx2_to_compare() {
+                return Ok(());
+            }
+            let mut keys: Vec<DQuat> = keys.chunks(run).flat_map(|c| std::iter::repeat_n(c[0], c.len())).chain(keys.iter().copied()).collect();
+            if bound {
+                // For axis x, with N = 0.3 (`paths_are_counted_as_planned_at_the_antipodal_bound`),
+                // c = (0.65 cos φ − 0.35)/0.3 falls through −1 + 1e−6 at φ_b:
+                // pairs on both sides of it, some close enough for the count's
+                // exact test.
+                let (r, r_) = ((0.65f64).sqrt(), (0.35f64).sqrt());
+                let phi_b = libm::acos((0.05 + 3e-7) / 0.65);
+                let far = (0..200).map(|k| 1.3 + f64::from(k) * 2e-3);
+                let near = (-50..50).map(|k| phi_b + f64::from(k) * 1e-12);
+                for phi in far.chain(near) {
+                    keys.push(DQuat::from_xyzw(0.0, r_, 0.0, r));
+                    keys.push(DQuat::from_xyzw(r * libm::sin(phi), r_, 0.0, r * libm::cos(phi)));
+                }
+            }
+            let keys: Vec<DQuat> = keys.iter().map(|&k| normalize(k).unwrap_or(DQuat::NAN)).collect();
+            // Dispatched (AVX2 here) against the loops compiled for any
+            // processor.
+            let (wide, narrow) = (SplitKeys::checked(Cow::Borrowed(&keys)), SplitKeys::checked_in(Cow::Borrowed(&keys)));
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            for c in 0..4 {
+                prop_assert_eq!(bits(&wide.components[c]), bits(&narrow.components[c]));
+            }
+            for a in 0..3 {
+                prop_assert_eq!(bits(&wide.n[a]), bits(&narrow.n[a]));
+                prop_assert_eq!(wide.smallest[a].to_bits(), narrow.smallest[a].to_bits());
+            }
+            prop_assert_eq!(&wide.flags, &narrow.flags);
+            prop_assert_eq!(wide.on_one_sheet, narrow.on_one_sheet);
+            macro_rules! compare_plans {
+                ($a:literal, $lorentz:literal) => {{
+                    let (w, n) = (wide.plan_with::<$a, $lorentz>(), narrow.plan_in::<$a, $lorentz>());
+                    prop_assert_eq!(bits(&w.inv_sqrt_n), bits(&n.inv_sqrt_n));
+                    prop_assert_eq!(bits(&w.c), bits(&n.c));
+                    prop_assert_eq!(&w.outcome, &n.outcome);
+                    prop_assert_eq!(&w.failed, &n.failed);
+                    prop_assert_eq!((w.paths, w.long_way, w.obtuse), (n.paths, n.long_way, n.obtuse));
+                    for slack in [0, 1, 3, usize::MAX] {
+                        prop_assert_eq!(wide.count_no_geodesic::<$a>(slack), narrow.count_no_geodesic_in::<$a>(slack));
+                    }
+                }};
+            }
+            compare_plans!(0, false);
+            compare_plans!(1, false);
+            compare_plans!(2, false);
+            compare_plans!(0, true);
+            compare_plans!(1, true);
+            compare_plans!(2, true);
+        }
     }
 
     proptest! {
