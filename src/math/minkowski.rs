@@ -503,12 +503,14 @@ impl<'a> SplitKeys<'a> {
         // Whether each key has an N for the axis: 1 or 0, as wide as N.
         let mut ok = [[0u64; BLOCK]; 3];
         let mut bits = [0u8; BLOCK];
+        let mut xyzw = [[0.0; BLOCK]; 4];
         for block in keys.chunks(BLOCK) {
             let len = block.len();
             // The one-sum test of `KeyNorms::of_clear_key`, a step at a time.
             for (i, &h) in block.iter().enumerate() {
                 let ([n0, n1, n2], s) = squares_sums(h);
                 (n[0][i], n[1][i], n[2][i], sum[i]) = (n0, n1, n2, s);
+                (xyzw[0][i], xyzw[1][i], xyzw[2][i], xyzw[3][i]) = (h.x, h.y, h.z, h.w);
             }
             let mut unclear = false;
             for i in 0..len {
@@ -539,8 +541,8 @@ impl<'a> SplitKeys<'a> {
             for (array, n) in norms.iter_mut().zip(&n) {
                 array.extend_from_slice(&n[..len]);
             }
-            for (c, array) in components.iter_mut().enumerate() {
-                array.extend(block.iter().map(|h| h.to_array()[c]));
+            for (array, c) in components.iter_mut().zip(&xyzw) {
+                array.extend_from_slice(&c[..len]);
             }
             flags.extend_from_slice(&bits[..len]);
             for a in 0..3 {
