@@ -430,12 +430,10 @@ fn has_avx2() -> bool {
 pub struct SplitKeys<'a> {
     /// The unit keys (NaN where a key could not be normalised).
     keys: Cow<'a, [DQuat]>,
-    /// The keys' components x, y, z and w, an array each, and their
-    /// checked N as arrays too ([`KeyNorms`]: N for x, y and z, and each
-    /// key's [`KeyNorms::flags`]): the loops over segments read the two
-    /// keys of each from arrays, which the compiler makes vector
-    /// instructions of.
-    components: [Vec<f64>; 4],
+    /// The keys' checked N ([`KeyNorms`]) as arrays: N for x, y and z, an
+    /// array each, and each key's [`KeyNorms::flags`]. The loops over
+    /// segments read the two keys of each from these and from `keys`,
+    /// which the compiler makes vector instructions of.
     n: [Vec<f64>; 3],
     flags: Vec<u8>,
     /// [`SplitKeys::segments_on_one_sheet`] for x, y and z.
@@ -487,7 +485,6 @@ impl<'a> SplitKeys<'a> {
         /// simple enough for the compiler to keep in registers.
         const BLOCK: usize = 64;
         let count = keys.len();
-        let mut components: [Vec<f64>; 4] = std::array::from_fn(|_| Vec::with_capacity(count));
         let mut norms: [Vec<f64>; 3] = std::array::from_fn(|_| Vec::with_capacity(count));
         let mut flags = Vec::with_capacity(count);
         // With the norms, a block at a time: the segments whose keys have
@@ -503,14 +500,12 @@ impl<'a> SplitKeys<'a> {
         // Whether each key has an N for the axis: 1 or 0, as wide as N.
         let mut ok = [[0u64; BLOCK]; 3];
         let mut bits = [0u8; BLOCK];
-        let mut xyzw = [[0.0; BLOCK]; 4];
         for block in keys.chunks(BLOCK) {
             let len = block.len();
             // The one-sum test of `KeyNorms::of_clear_key`, a step at a time.
             for (i, &h) in block.iter().enumerate() {
                 let ([n0, n1, n2], s) = squares_sums(h);
                 (n[0][i], n[1][i], n[2][i], sum[i]) = (n0, n1, n2, s);
-                (xyzw[0][i], xyzw[1][i], xyzw[2][i], xyzw[3][i]) = (h.x, h.y, h.z, h.w);
             }
             let mut unclear = false;
             for i in 0..len {
@@ -541,9 +536,6 @@ impl<'a> SplitKeys<'a> {
             for (array, n) in norms.iter_mut().zip(&n) {
                 array.extend_from_slice(&n[..len]);
             }
-            for (array, c) in components.iter_mut().zip(&xyzw) {
-                array.extend_from_slice(&c[..len]);
-            }
             flags.extend_from_slice(&bits[..len]);
             for a in 0..3 {
                 let (n, ok) = (&n[a][..len], &ok[a][..len]);
@@ -563,7 +555,6 @@ impl<'a> SplitKeys<'a> {
         }
         SplitKeys {
             keys,
-            components,
             n: norms,
             flags,
             on_one_sheet,
@@ -741,20 +732,13 @@ impl<'a> SplitKeys<'a> {
     fn pairs<'k, const A: usize>(&'k self) -> Pairs<'k> {
         let len = self.keys.len();
         let segments = len.saturating_sub(1);
-        let [x, y, z, w] = self.components.each_ref().map(|c| &c[..len]);
-        let xyz = [x, y, z];
-        // The split form for the axis ([`to_split`]): w, the axis's
-        // component, then the other two in x, y, z order.
-        let split = [w, xyz[A], xyz[(A + 1) % 3], xyz[(A + 2) % 3]];
         let first = |c: &'k [f64]| -> &'k [f64] { &c[..segments] };
         let second = |c: &'k [f64]| -> &'k [f64] { &c[len - segments..] };
         let (n, flags) = (&self.n[A][..len], &self.flags[..len]);
         Pairs {
-            axis: A,
-            h0: [x, y, z, w].map(first),
-            h1: [x, y, z, w].map(second),
-            p0: split.map(first),
-            p1: split.map(second),
+            axis: Axis::ALL[A],
+            k0: &self.keys[..segments],
+            k1: &self.keys[len - segments..],
             n0: first(n),
             n1: second(n),
             f0: &flags[..segments],
@@ -805,11 +789,8 @@ impl<'a> SplitKeys<'a> {
         // values as `minkowski_info`, and no branch: each key's split form
         // rescaled to |N| = 1 as `to_split(h, axis) * s` computes it.
         for (i, (c, o)) in c.iter_mut().zip(&mut outcome).enumerate() {
-            let (p, q, s0, s1) = (&pairs.p0, &pairs.p1, s0[i], s1[i]);
-            // `SplitQuat::bilinear` of the rescaled forms, in its order.
-            let b = (p[0][i] * s0) * (q[0][i] * s1) + (p[1][i] * s0) * (q[1][i] * s1)
-                - (p[2][i] * s0) * (q[2][i] * s1)
-                - (p[3][i] * s0) * (q[3][i] * s1);
+            let (p, q) = (to_split(pairs.k0[i], axis) * s0[i], to_split(pairs.k1[i], axis) * s1[i]);
+            let b = p.bilinear(q);
             let opposite = pairs.opposite(i);
             let (ci, oi) = cosine(pairs.valid(i), opposite, pairs.n0[i], b, pairs.n1[i], hemisphere);
             let path = matches!(oi, Outcome::Path | Outcome::Negated);
@@ -847,11 +828,9 @@ impl<'a> SplitKeys<'a> {
 /// components (x, y, z, w), split forms (not rescaled), N and
 /// [`KeyNorms::flags`], and the same of the second keys.
 struct Pairs<'k> {
-    axis: usize,
-    h0: [&'k [f64]; 4],
-    h1: [&'k [f64]; 4],
-    p0: [&'k [f64]; 4],
-    p1: [&'k [f64]; 4],
+    axis: Axis,
+    k0: &'k [DQuat],
+    k1: &'k [DQuat],
     n0: &'k [f64],
     n1: &'k [f64],
     f0: &'k [u8],
@@ -868,40 +847,33 @@ impl<'k> Pairs<'k> {
     /// Segments `start..end` alone.
     #[inline(always)]
     fn range(&self, start: usize, end: usize) -> Pairs<'k> {
-        let f = |c: &'k [f64]| -> &'k [f64] { &c[start..end] };
         Pairs {
             axis: self.axis,
-            h0: self.h0.map(f),
-            h1: self.h1.map(f),
-            p0: self.p0.map(f),
-            p1: self.p1.map(f),
-            n0: f(self.n0),
-            n1: f(self.n1),
+            k0: &self.k0[start..end],
+            k1: &self.k1[start..end],
+            n0: &self.n0[start..end],
+            n1: &self.n1[start..end],
             f0: &self.f0[start..end],
             f1: &self.f1[start..end],
         }
     }
 
-    /// Whether segment `i`'s keys lie in opposite hemispheres: `DQuat::dot`
-    /// in its order, below 0.
+    /// Whether segment `i`'s keys lie in opposite hemispheres.
     #[inline(always)]
     fn opposite(&self, i: usize) -> bool {
-        let (a, b) = (&self.h0, &self.h1);
-        a[0][i] * b[0][i] + a[1][i] * b[1][i] + a[2][i] * b[2][i] + a[3][i] * b[3][i] < 0.0
+        self.k0[i].dot(self.k1[i]) < 0.0
     }
 
-    /// `B(P, Q)` of segment `i`'s split forms, as `SplitQuat::bilinear`
-    /// computes it.
+    /// `B(P, Q)` of segment `i`'s split forms.
     #[inline(always)]
     fn bilinear(&self, i: usize) -> f64 {
-        let (p, q) = (&self.p0, &self.p1);
-        p[0][i] * q[0][i] + p[1][i] * q[1][i] - p[2][i] * q[2][i] - p[3][i] * q[3][i]
+        to_split(self.k0[i], self.axis).bilinear(to_split(self.k1[i], self.axis))
     }
 
     /// Whether both keys of segment `i` have an N for the axis.
     #[inline(always)]
     fn valid(&self, i: usize) -> bool {
-        ((self.f0[i] & self.f1[i]) >> self.axis) & 1 != 0
+        ((self.f0[i] & self.f1[i]) >> self.axis.index()) & 1 != 0
     }
 }
 
@@ -1230,9 +1202,6 @@ mod tests {
             // processor.
             let (wide, narrow) = (SplitKeys::checked(Cow::Borrowed(&keys)), SplitKeys::checked_in(Cow::Borrowed(&keys)));
             let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-            for c in 0..4 {
-                prop_assert_eq!(bits(&wide.components[c]), bits(&narrow.components[c]));
-            }
             for a in 0..3 {
                 prop_assert_eq!(bits(&wide.n[a]), bits(&narrow.n[a]));
                 prop_assert_eq!(wide.smallest[a].to_bits(), narrow.smallest[a].to_bits());
