@@ -824,9 +824,9 @@ impl<'a> SplitKeys<'a> {
 }
 
 /// The segments of [`SplitKeys`] for one axis, each key of each segment
-/// read from arrays of one length ([`SplitKeys::pairs`]): the first keys'
-/// components (x, y, z, w), split forms (not rescaled), N and
-/// [`KeyNorms::flags`], and the same of the second keys.
+/// read from arrays of one length ([`SplitKeys::pairs`]): the first keys,
+/// their N for the axis and their [`KeyNorms::flags`], and the same of
+/// the second keys (the arrays shifted by one).
 struct Pairs<'k> {
     axis: Axis,
     k0: &'k [DQuat],
