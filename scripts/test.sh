@@ -55,3 +55,8 @@ fi
 
 cargo test --all-targets --locked
 cargo test --doc --locked
+# The math's tests again, optimised: the compiler makes vector instructions
+# only then (the Minkowski plan's two-wide and AVX2 loops, the paired
+# sines), and the tests that compare them with one value at a time test
+# that code only there.
+cargo test --release --locked --lib math::
