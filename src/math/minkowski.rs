@@ -187,46 +187,29 @@ impl Axis {
 }
 
 /// One key's checked N for the axes x, y and z, held without `Result`s:
-/// `n` is N also where its check failed, which `valid` records (bit `a`
-/// for the axis of index `a`).
+/// `n` is N also where its check failed, which `flags` records (bit `a`
+/// for the axis of index `a`), with [`KeyNorms::ROTATION`] for a key that
+/// could be normalised (otherwise nothing is valid).
 #[derive(Debug, Clone, Copy)]
 struct KeyNorms {
     n: [f64; 3],
-    valid: u8,
-    /// Whether the key could be normalised (otherwise nothing is valid).
-    rotation: bool,
+    flags: u8,
 }
 
 impl KeyNorms {
     /// What a key that could not be normalised has.
     const NOT_A_ROTATION: KeyNorms = KeyNorms {
         n: [f64::NAN; 3],
-        valid: 0,
-        rotation: false,
+        flags: 0,
     };
 
     /// The bit of [`KeyNorms::flags`] that says the key is a rotation.
     const ROTATION: u8 = 1 << 3;
 
-    /// `valid`, with [`KeyNorms::ROTATION`] for a rotation.
-    fn flags(&self) -> u8 {
-        self.valid | if self.rotation { KeyNorms::ROTATION } else { 0 }
-    }
-
-    /// The norms `n` of a key whose [`KeyNorms::flags`] are `flags`.
-    #[inline(always)]
-    fn from_flags(n: [f64; 3], flags: u8) -> KeyNorms {
-        KeyNorms {
-            n,
-            valid: flags & !KeyNorms::ROTATION,
-            rotation: flags & KeyNorms::ROTATION != 0,
-        }
-    }
-
     /// Whether the key has an N for the axis of index `a`.
     #[inline(always)]
     fn valid(&self, a: usize) -> bool {
-        (self.valid >> a) & 1 != 0
+        (self.flags >> a) & 1 != 0
     }
 
     /// The norms of a normalised key ([`checked_split_norms`]).
@@ -265,8 +248,7 @@ impl KeyNorms {
         let (valid, unclear) = one_sum_test(n, sum);
         let k = KeyNorms {
             n,
-            valid: u8::from(valid[0]) | (u8::from(valid[1]) << 1) | (u8::from(valid[2]) << 2),
-            rotation: true,
+            flags: u8::from(valid[0]) | (u8::from(valid[1]) << 1) | (u8::from(valid[2]) << 2) | KeyNorms::ROTATION,
         };
         (k, !unclear)
     }
@@ -288,8 +270,7 @@ impl KeyNorms {
         });
         KeyNorms {
             n,
-            valid,
-            rotation: true,
+            flags: valid | KeyNorms::ROTATION,
         }
     }
 
@@ -312,7 +293,7 @@ impl KeyNorms {
     /// normalised is [`MathError::NotARotation`], the one error
     /// normalising gives.
     fn checked(&self, a: usize) -> Result<f64, MathError> {
-        if !self.rotation {
+        if self.flags & KeyNorms::ROTATION == 0 {
             Err(MathError::NotARotation)
         } else if self.valid(a) {
             Ok(self.n[a])
@@ -353,10 +334,9 @@ fn inv_sqrt_n(n: Option<f64>) -> f64 {
 }
 
 /// What the checks of one segment found ([`SplitKeys::segments`]).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Outcome {
     /// A path, with the second key as it is.
-    #[default]
     Path,
     /// A path, with the second key negated.
     Negated,
@@ -367,6 +347,14 @@ enum Outcome {
     MixedSign,
     /// No path: `c ≤ −1 + TOL_ANTI`.
     NoGeodesic,
+}
+
+impl Outcome {
+    /// Whether the segment has a path (with either representative).
+    #[inline(always)]
+    fn has_path(self) -> bool {
+        matches!(self, Outcome::Path | Outcome::Negated)
+    }
 }
 
 /// The checks of a segment between two keys, as `rescale_pair` makes them:
@@ -530,7 +518,7 @@ impl<'a> SplitKeys<'a> {
                     for a in 0..3 {
                         (n[a][i], ok[a][i]) = (k.n[a], u64::from(k.valid(a)));
                     }
-                    bits[i] = k.flags();
+                    bits[i] = k.flags;
                 }
             }
             for (array, n) in norms.iter_mut().zip(&n) {
@@ -551,7 +539,10 @@ impl<'a> SplitKeys<'a> {
                     smallest[a] = if m < smallest[a] { m } else { smallest[a] };
                 }
             }
-            before = KeyNorms::from_flags([n[0][len - 1], n[1][len - 1], n[2][len - 1]], bits[len - 1]);
+            before = KeyNorms {
+                n: [n[0][len - 1], n[1][len - 1], n[2][len - 1]],
+                flags: bits[len - 1],
+            };
         }
         SplitKeys {
             keys,
@@ -564,7 +555,10 @@ impl<'a> SplitKeys<'a> {
 
     /// The checked N of key `i` for x, y and z.
     fn key_norms(&self, i: usize) -> KeyNorms {
-        KeyNorms::from_flags(std::array::from_fn(|a| self.n[a][i]), self.flags[i])
+        KeyNorms {
+            n: std::array::from_fn(|a| self.n[a][i]),
+            flags: self.flags[i],
+        }
     }
 
     /// The keys, of unit length, as the segments use them.
@@ -732,15 +726,13 @@ impl<'a> SplitKeys<'a> {
     fn pairs<'k, const A: usize>(&'k self) -> Pairs<'k> {
         let len = self.keys.len();
         let segments = len.saturating_sub(1);
-        let first = |c: &'k [f64]| -> &'k [f64] { &c[..segments] };
-        let second = |c: &'k [f64]| -> &'k [f64] { &c[len - segments..] };
-        let (n, flags) = (&self.n[A][..len], &self.flags[..len]);
+        let (n, flags) = (&self.n[A], &self.flags);
         Pairs {
             axis: Axis::ALL[A],
             k0: &self.keys[..segments],
             k1: &self.keys[len - segments..],
-            n0: first(n),
-            n1: second(n),
+            n0: &n[..segments],
+            n1: &n[len - segments..],
             f0: &flags[..segments],
             f1: &flags[len - segments..],
         }
@@ -793,7 +785,7 @@ impl<'a> SplitKeys<'a> {
             let b = p.bilinear(q);
             let opposite = pairs.opposite(i);
             let (ci, oi) = cosine(pairs.valid(i), opposite, pairs.n0[i], b, pairs.n1[i], hemisphere);
-            let path = matches!(oi, Outcome::Path | Outcome::Negated);
+            let path = oi.has_path();
             paths += usize::from(path);
             // The representative ±h1 against the Euclidean one.
             long_way += usize::from(path & ((oi == Outcome::Negated) != opposite));
@@ -807,7 +799,7 @@ impl<'a> SplitKeys<'a> {
         let mut failures = 0;
         for (i, o) in outcome.iter().enumerate() {
             failed[failures] = i;
-            failures += usize::from(!matches!(o, Outcome::Path | Outcome::Negated));
+            failures += usize::from(!o.has_path());
         }
         failed.truncate(failures);
         AxisSegments {
@@ -971,7 +963,7 @@ impl PreparedSegments {
     pub fn segment(&self, keys: &[DQuat], i: usize) -> Option<Segment> {
         debug_assert_eq!(keys.len(), self.inv_sqrt_n.len(), "segments planned from these keys");
         let (c, outcome) = (self.c[i], self.outcome[i]);
-        if !matches!(outcome, Outcome::Path | Outcome::Negated) {
+        if !outcome.has_path() {
             return None;
         }
         // The representative without a branch on it, which random keys
