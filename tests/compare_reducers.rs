@@ -18,6 +18,7 @@ mod common;
 use std::path::{Path, PathBuf};
 
 use common::players::{Measured, measure};
+use rayon::prelude::*;
 
 fn gltf_transform() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/js/node_modules/.bin/gltf-transform")
@@ -91,6 +92,101 @@ const ASSETS: [&str; 10] = [
     "SimpleMorph/SimpleMorph.gltf",
 ];
 
+/// One asset's rows of the two tables, its key counts at glTF-Transform's
+/// default tolerance (glTF-Transform's, keyslerp's), and where keyslerp
+/// kept more keys than glTF-Transform at twice those errors.
+struct Compared {
+    first: String,
+    second: String,
+    keys: (usize, usize),
+    more: Option<String>,
+}
+
+/// The comparison of the tables on the shared asset `name`, in `dir`.
+fn compare(assets: &Path, dir: &Path, name: &str) -> Compared {
+    let rot = |m: &Measured| {
+        m.by_property
+            .get("rotation")
+            .map_or("–".into(), |p| format!("{:.2e} / {:.2e}", p.slerp, p.lerp))
+    };
+    let world = |m: &Measured| format!("{:.2e} / {:.2e}", m.world.slerp, m.world.lerp);
+    let kb = |f: &Path| size(f) as f64 / 1024.0;
+    let input = assets.join(name);
+    let stem = common::asset_name(&input);
+    let dense = dir.join(format!("{stem}-dense.glb"));
+    common::resample_ok(&input, &dense, &[]);
+    let all = common::players::key_count(&dense);
+
+    // glTF-Transform at its default tolerance, and keyslerp bounded by
+    // the errors its output was measured to have (at least 10⁻⁴° and
+    // 10⁻⁶ units, where float32 keys end).
+    let gt = dir.join(format!("{stem}-gt.glb"));
+    gt_resample(&dense, &gt, None);
+    let theirs = measure(&input, &gt, (30.0, 1.0), None);
+    let floors = [1e-4, 1e-6, 1e-6, 1e-6, 1e-6];
+    let mut bounds = errors(&theirs);
+    for ((_, b), f) in bounds.iter_mut().zip(floors) {
+        *b = b.max(f);
+    }
+    let at_theirs = dir.join(format!("{stem}-keyslerp.glb"));
+    let m = ours(&input, &at_theirs, &bounds);
+    let first = format!(
+        "| {stem} | {} | {} | {:.1} | {} | {} | {} | {:.1} | {} | {} |\n",
+        all,
+        theirs.keys,
+        kb(&gt),
+        rot(&theirs),
+        world(&theirs),
+        m.keys,
+        kb(&at_theirs),
+        rot(&m),
+        world(&m)
+    );
+    let keys = (theirs.keys, m.keys);
+
+    // Both at twice those errors: glTF-Transform at the largest
+    // tolerance whose output stays within them (bisected), keyslerp
+    // reduced to them.
+    for (_, b) in &mut bounds {
+        *b *= 2.0;
+    }
+    let (mut lo, mut hi) = (1e-4f64, 1.0f64);
+    let mut best = (theirs.keys, 1e-4, size(&gt));
+    for step in 0..7 {
+        let t = (lo * hi).sqrt();
+        let out = dir.join(format!("{stem}-gt{step}.glb"));
+        gt_resample(&dense, &out, Some(t));
+        let m = measure(&input, &out, (30.0, 1.0), None);
+        if within(&m, &bounds) {
+            if m.keys < best.0 {
+                best = (m.keys, t, size(&out));
+            }
+            lo = t;
+        } else {
+            hi = t;
+        }
+    }
+    let at_bound = dir.join(format!("{stem}-keyslerp2.glb"));
+    let m = ours(&input, &at_bound, &bounds);
+    let second = format!(
+        "| {stem} | {:.2e}, {:.2e} | {} ({:.1e}) | {:.1} | {} | {:.1} |\n",
+        bounds[0].1,
+        bounds[4].1,
+        best.0,
+        best.1,
+        best.2 as f64 / 1024.0,
+        m.keys,
+        kb(&at_bound)
+    );
+    let more = (m.keys > best.0).then(|| format!("{name}: keyslerp {} keys, glTF-Transform {}", m.keys, best.0));
+    Compared {
+        first,
+        second,
+        keys,
+        more,
+    }
+}
+
 #[test]
 fn fewer_keys_than_gltf_transform_at_equal_measured_error() {
     let Some(assets) = common::shared_assets() else { return };
@@ -99,93 +195,26 @@ fn fewer_keys_than_gltf_transform_at_equal_measured_error() {
         "npm ci in tests/js installs @gltf-transform/cli"
     );
     let dir = tempfile::tempdir().unwrap();
+    // The assets on every processor (each runs glTF-Transform nine times),
+    // their rows in the order of `ASSETS`.
+    let compared: Vec<Compared> = ASSETS
+        .par_iter()
+        .map(|name| compare(&assets, dir.path(), name))
+        .collect();
     let mut first = String::from(
         "| asset | dense keys | glTF-Transform keys | KB | rotation error ° (slerp / lerp) | world error (slerp / lerp) | keyslerp keys at those errors | KB | rotation error ° (slerp / lerp) | world error (slerp / lerp) |\n|---|---|---|---|---|---|---|---|---|---|\n",
     );
     let mut second = String::from(
         "| asset | bound: rotation °, world | glTF-Transform keys (tolerance) | KB | keyslerp keys | KB |\n|---|---|---|---|---|---|\n",
     );
-    let rot = |m: &Measured| {
-        m.by_property
-            .get("rotation")
-            .map_or("–".into(), |p| format!("{:.2e} / {:.2e}", p.slerp, p.lerp))
-    };
-    let world = |m: &Measured| format!("{:.2e} / {:.2e}", m.world.slerp, m.world.lerp);
-    let kb = |f: &Path| size(f) as f64 / 1024.0;
     let (mut gt_keys, mut our_keys) = (0, 0);
     let mut more = Vec::new();
-    for name in ASSETS {
-        let input = assets.join(name);
-        let stem = common::asset_name(&input);
-        let dense = dir.path().join(format!("{stem}-dense.glb"));
-        common::resample_ok(&input, &dense, &[]);
-        let all = common::players::key_count(&dense);
-
-        // glTF-Transform at its default tolerance, and keyslerp bounded by
-        // the errors its output was measured to have (at least 10⁻⁴° and
-        // 10⁻⁶ units, where float32 keys end).
-        let gt = dir.path().join(format!("{stem}-gt.glb"));
-        gt_resample(&dense, &gt, None);
-        let theirs = measure(&input, &gt, (30.0, 1.0), None);
-        let floors = [1e-4, 1e-6, 1e-6, 1e-6, 1e-6];
-        let mut bounds = errors(&theirs);
-        for ((_, b), f) in bounds.iter_mut().zip(floors) {
-            *b = b.max(f);
-        }
-        let at_theirs = dir.path().join(format!("{stem}-keyslerp.glb"));
-        let m = ours(&input, &at_theirs, &bounds);
-        first += &format!(
-            "| {stem} | {} | {} | {:.1} | {} | {} | {} | {:.1} | {} | {} |\n",
-            all,
-            theirs.keys,
-            kb(&gt),
-            rot(&theirs),
-            world(&theirs),
-            m.keys,
-            kb(&at_theirs),
-            rot(&m),
-            world(&m)
-        );
-        gt_keys += theirs.keys;
-        our_keys += m.keys;
-
-        // Both at twice those errors: glTF-Transform at the largest
-        // tolerance whose output stays within them (bisected), keyslerp
-        // reduced to them.
-        for (_, b) in &mut bounds {
-            *b *= 2.0;
-        }
-        let (mut lo, mut hi) = (1e-4f64, 1.0f64);
-        let mut best = (theirs.keys, 1e-4, size(&gt));
-        for step in 0..7 {
-            let t = (lo * hi).sqrt();
-            let out = dir.path().join(format!("{stem}-gt{step}.glb"));
-            gt_resample(&dense, &out, Some(t));
-            let m = measure(&input, &out, (30.0, 1.0), None);
-            if within(&m, &bounds) {
-                if m.keys < best.0 {
-                    best = (m.keys, t, size(&out));
-                }
-                lo = t;
-            } else {
-                hi = t;
-            }
-        }
-        let at_bound = dir.path().join(format!("{stem}-keyslerp2.glb"));
-        let m = ours(&input, &at_bound, &bounds);
-        second += &format!(
-            "| {stem} | {:.2e}, {:.2e} | {} ({:.1e}) | {:.1} | {} | {:.1} |\n",
-            bounds[0].1,
-            bounds[4].1,
-            best.0,
-            best.1,
-            best.2 as f64 / 1024.0,
-            m.keys,
-            kb(&at_bound)
-        );
-        if m.keys > best.0 {
-            more.push(format!("{name}: keyslerp {} keys, glTF-Transform {}", m.keys, best.0));
-        }
+    for c in compared {
+        first += &c.first;
+        second += &c.second;
+        gt_keys += c.keys.0;
+        our_keys += c.keys.1;
+        more.extend(c.more);
     }
     eprintln!("{first}\nkeys in all: glTF-Transform {gt_keys}, keyslerp {our_keys}\n\n{second}");
     assert!(our_keys < gt_keys, "glTF-Transform {gt_keys} keys, keyslerp {our_keys}");
