@@ -58,5 +58,6 @@ cargo test --doc --locked
 # The math's tests again, optimised: the compiler makes vector instructions
 # only then (the Minkowski plan's two-wide and AVX2 loops, the paired
 # sines), and the tests that compare them with one value at a time test
-# that code only there.
-cargo test --release --locked --lib math::
+# that code only there. The profile (Cargo.toml) compiles this crate as
+# release does.
+cargo test --profile math-test --locked --lib math::
