@@ -209,7 +209,14 @@ impl KeyNorms {
     /// Whether the key has an N for the axis of index `a`.
     #[inline(always)]
     fn valid(&self, a: usize) -> bool {
-        (self.flags >> a) & 1 != 0
+        KeyNorms::has_n(self.flags, a)
+    }
+
+    /// Whether [`KeyNorms::flags`] `flags` give an N for the axis of index
+    /// `a`.
+    #[inline(always)]
+    fn has_n(flags: u8, a: usize) -> bool {
+        (flags >> a) & 1 != 0
     }
 
     /// The norms of a normalised key ([`checked_split_norms`]).
@@ -282,7 +289,7 @@ impl KeyNorms {
     fn failure((f0, n0): (u8, f64), (f1, n1): (u8, f64), a: usize) -> MathError {
         if f0 & f1 & KeyNorms::ROTATION == 0 {
             MathError::NotARotation
-        } else if (f0 >> a) & 1 == 0 {
+        } else if !KeyNorms::has_n(f0, a) {
             MathError::LightlikeKey { norm: n0 }
         } else {
             MathError::LightlikeKey { norm: n1 }
@@ -700,7 +707,7 @@ impl<'a> SplitKeys<'a> {
                 fails = (0..pairs.len())
                     .filter(|&i| match test(&pairs, i) {
                         (_, true, opposite) => {
-                            let (h0, h1) = (self.keys[start + i], self.keys[start + i + 1]);
+                            let (h0, h1) = (pairs.k0[i], pairs.k1[i]);
                             let (n0, n1) = (pairs.n0[i], pairs.n1[i]);
                             let (s0, s1) = (inv_sqrt_n(Some(n0)), inv_sqrt_n(Some(n1)));
                             let (p, q) = (to_split(h0, axis) * s0, to_split(h1, axis) * s1);
@@ -771,7 +778,7 @@ impl<'a> SplitKeys<'a> {
         let inv_sqrt_n: Vec<f64> = n
             .iter()
             .zip(flags)
-            .map(|(&n, &f)| inv_sqrt_n(((f >> A) & 1 != 0).then_some(n)))
+            .map(|(&n, &f)| inv_sqrt_n(KeyNorms::has_n(f, A).then_some(n)))
             .collect();
         let (s0, s1) = (&inv_sqrt_n[..segments], &inv_sqrt_n[inv_sqrt_n.len() - segments..]);
         let mut c = vec![0.0; segments];
@@ -865,7 +872,7 @@ impl<'k> Pairs<'k> {
     /// Whether both keys of segment `i` have an N for the axis.
     #[inline(always)]
     fn valid(&self, i: usize) -> bool {
-        ((self.f0[i] & self.f1[i]) >> self.axis.index()) & 1 != 0
+        KeyNorms::has_n(self.f0[i] & self.f1[i], self.axis.index())
     }
 }
 
